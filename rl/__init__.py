@@ -1,0 +1,1 @@
+"""Learners and their parts: exact planners, SVI, CMAC approximators, metrics, I/O."""

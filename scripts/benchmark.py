@@ -1,0 +1,51 @@
+"""Times our code against named peers in the same run and prints the ratios.
+
+    python scripts/benchmark.py            # full sizes
+    python scripts/benchmark.py --quick    # within a minute
+
+Writes `<out>/benchmark.json`: one row per comparison with name, ours, peer,
+unit, ratio and target. Absolute rates vary from machine to machine and run to
+run; the ratios are what to compare.
+"""
+
+import argparse
+import json
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+from benchmarks import svi  # noqa: E402
+
+from rl.io import write_json_atomic  # noqa: E402
+
+AREAS = {"svi": svi}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes, under a minute")
+    parser.add_argument("--only", choices=sorted(AREAS), action="append",
+                        help="run only these areas (repeatable)")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out"),
+                        help="directory for benchmark.json (default: out)")
+    args = parser.parse_args(argv)
+
+    rows = []
+    for name in args.only or AREAS:
+        rows.extend(AREAS[name].compare(quick=args.quick))
+
+    header = f"{'name':58} {'ours':>12} {'peer':>12} {'unit':>14} {'ratio':>8} {'target':>7}"
+    print(header)
+    print("-" * len(header))
+    for row in rows:
+        met = "" if row.ratio >= row.target else "  (below target)"
+        print(f"{row.name:58} {row.ours:12.4g} {row.peer:12.4g} {row.unit:>14} "
+              f"{row.ratio:8.2f} {row.target:7.2f}{met}")
+    write_json_atomic(args.out / "benchmark.json",
+                      {"quick": args.quick, "rows": [row.as_dict() for row in rows]})
+    print(f"wrote {args.out / 'benchmark.json'}")
+
+
+if __name__ == "__main__":
+    main()
