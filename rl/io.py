@@ -4,6 +4,8 @@ A file is written to a temporary sibling and renamed over the target, so a reade
 sees the old file or the new one, never half of one.
 """
 
+import csv
+import dataclasses
 import json
 import os
 import pathlib
@@ -50,3 +52,27 @@ def load_npz(path):
     """Loads an .npz written by `save_npz_atomic` into a dict, refusing pickled data."""
     with np.load(path, allow_pickle=False) as data:
         return {name: data[name] for name in data.files}
+
+
+def write_csv_atomic(path, header, rows):
+    """Writes `rows` (sequences matching `header`) as CSV to `path` atomically."""
+    def write(f):
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerows(rows)
+
+    return _atomic(path, write, "w")
+
+
+def prepare_run_dir(path, config):
+    """Creates the run directory `path` and writes `config` (a dataclass) as config.json."""
+    path = pathlib.Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(path / "config.json", dataclasses.asdict(config))
+    return path
+
+
+def write_figure_atomic(path, figure, dpi=120):
+    """Saves a matplotlib `figure` to `path` (format from the suffix) atomically."""
+    path = pathlib.Path(path)
+    return _atomic(path, lambda f: figure.savefig(f, format=path.suffix[1:], dpi=dpi), "wb")

@@ -51,13 +51,13 @@ def validate(transitions, rewards, available=None):
     if bad.any():
         x, u, y = np.argwhere(bad)[0]
         raise ValueError(
-            f"transitions[{x}, {u}, {y}] = {transitions[x, u, y]!r}: probabilities must be "
+            f"transitions[{x}, {u}, {y}] = {float(transitions[x, u, y])}: probabilities must be "
             "finite and non-negative"
         )
     bad = ~np.isfinite(rewards)
     if bad.any():
         x, u, y = np.argwhere(bad)[0]
-        raise ValueError(f"rewards[{x}, {u}, {y}] = {rewards[x, u, y]!r} is not finite")
+        raise ValueError(f"rewards[{x}, {u}, {y}] = {float(rewards[x, u, y])} is not finite")
     empty = ~available.any(axis=1)
     if empty.any():
         raise ValueError(f"state {int(np.argmax(empty))} has no available action")
@@ -66,7 +66,7 @@ def validate(transitions, rewards, available=None):
     if bad.any():
         x, u = np.argwhere(bad)[0]
         raise ValueError(
-            f"transitions[{x}, {u}, :] sums to {sums[x, u]!r}, not 1: each available "
+            f"transitions[{x}, {u}, :] sums to {float(sums[x, u]):.12g}, not 1: each available "
             "action's next-state probabilities must sum to 1"
         )
     return transitions, rewards, available

@@ -1,0 +1,74 @@
+"""Runs every experiment of the lab with its defaults and writes out/REPORT.md.
+
+Each experiment writes its own run directory under --out (figures, CSV,
+config.json, report.md); the report joins their sections with the benchmark.
+"""
+
+import argparse
+import json
+import pathlib
+import platform
+import sys
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+import benchmark  # noqa: E402
+import explicit_model  # noqa: E402
+import figure_1_2  # noqa: E402
+import planning_table  # noqa: E402
+
+from rl import io  # noqa: E402
+
+EXPERIMENTS = {
+    "planning": planning_table.main,
+    "figure_1_2": figure_1_2.main,
+    "explicit_model": explicit_model.main,
+}
+
+
+def benchmark_section(path):
+    rows = json.loads(path.read_text())["rows"]
+    lines = "\n".join(
+        f"| {r['name']} | {r['ours']:.4g} | {r['peer']:.4g} | {r['unit']} | {r['ratio']:.2f} "
+        f"| ≥ {r['target']:g} | {'yes' if r['ratio'] >= r['target'] else 'no'} |" for r in rows)
+    return f"""## Benchmark
+
+`scripts/benchmark.py`: our code against a named peer in the same run; rates vary between
+machines and runs, the ratios are what to compare.
+
+| comparison | ours | peer | unit | ratio | target | met |
+|---|---|---|---|---|---|---|
+{lines}
+"""
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out"),
+                        help="output directory (default: out)")
+    parser.add_argument("--only", choices=sorted(EXPERIMENTS), action="append",
+                        help="run only these experiments (repeatable)")
+    parser.add_argument("--quick-benchmark", action="store_true",
+                        help="run the benchmark at its quick sizes")
+    args = parser.parse_args(argv)
+    sections, timings = [], []
+    for name in args.only or EXPERIMENTS:
+        start = time.perf_counter()
+        run_dir = EXPERIMENTS[name](["--out", str(args.out / name)])
+        timings.append(f"{name} {time.perf_counter() - start:.0f} s")
+        sections.append((run_dir / "report.md").read_text())
+    benchmark.main(["--out", str(args.out)] + (["--quick"] if args.quick_benchmark else []))
+    sections.append(benchmark_section(args.out / "benchmark.json"))
+    header = f"""# RL Control Lab: reproduction report
+
+Every experiment of the lab, run by `make reproduce` with its defaults (Python
+{platform.python_version()}, {platform.machine()}); each section's files are in the directory
+named in its figure links. Times: {", ".join(timings)}.
+"""
+    path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([header, *sections]))
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
