@@ -8,13 +8,12 @@ V*(x) - V^η(x), and whether it is the optimal policy. Writes explicit_model.png
 curves.csv, config.json and report.md into the run directory.
 """
 
-import argparse
 import dataclasses
-import pathlib
 
 import numpy as np
 from tqdm import tqdm
 
+import cli
 import tasks
 from rl import io, planning
 from rl.explicit_model import ModelEstimate
@@ -111,18 +110,7 @@ def first_reaching(checkpoints, shares, level):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    defaults = ExplicitModelConfig()
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/explicit_model"),
-                        help="run directory (default: out/explicit_model)")
-    for field in dataclasses.fields(ExplicitModelConfig):
-        parser.add_argument(f"--{field.name.replace('_', '-')}", type=field.type,
-                            default=getattr(defaults, field.name),
-                            help=f"default: {getattr(defaults, field.name)}")
-    args = parser.parse_args(argv)
-    config = ExplicitModelConfig(**{f.name: getattr(args, f.name)
-                                    for f in dataclasses.fields(ExplicitModelConfig)})
-    out = io.prepare_run_dir(args.out, config)
+    config, out = cli.parse_config(ExplicitModelConfig, __doc__, "out/explicit_model", argv)
     checkpoints, curves = run(config)
     io.write_csv_atomic(out / "curves.csv", ["transitions", *curves], [
         [int(c), *(f"{curves[name][i].mean():.6g}" for name in curves)]

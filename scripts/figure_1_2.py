@@ -8,13 +8,12 @@ figure_1_2.png, runs.csv (one row per run), config.json and report.md, which
 checks the chapter's claims against the measurements.
 """
 
-import argparse
 import dataclasses
-import pathlib
 
 import numpy as np
 from tqdm import tqdm
 
+import cli
 import tasks
 from rl import io, planning
 from rl.metrics import PolicyStabilization, policy_matches
@@ -185,18 +184,7 @@ The chapter's claims, measured:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    defaults = Figure12Config()
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/figure_1_2"),
-                        help="run directory (default: out/figure_1_2)")
-    for field in dataclasses.fields(Figure12Config):
-        parser.add_argument(f"--{field.name.replace('_', '-')}", type=field.type,
-                            default=getattr(defaults, field.name),
-                            help=f"default: {getattr(defaults, field.name)}")
-    args = parser.parse_args(argv)
-    config = Figure12Config(**{f.name: getattr(args, f.name)
-                               for f in dataclasses.fields(Figure12Config)})
-    out = io.prepare_run_dir(args.out, config)
+    config, out = cli.parse_config(Figure12Config, __doc__, "out/figure_1_2", argv)
     results = run(config)
     summary = summarize(config, results)
     names = np.array(tasks.load("howard", "taxicab").action_names)

@@ -5,12 +5,11 @@ policy changes by bisection, and does the same for section 2's two-state example
 Writes planning.csv, config.json and report.md into the run directory.
 """
 
-import argparse
 import dataclasses
-import pathlib
 
 import numpy as np
 
+import cli
 import tasks
 from rl import io, planning
 from rl.svi import check_count
@@ -56,14 +55,7 @@ def policy_changes(env, config):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/planning"),
-                        help="run directory (default: out/planning)")
-    parser.add_argument("--grid", type=int, default=PlanningTableConfig.grid,
-                        help="γ grid points searched for changes (default: %(default)s)")
-    args = parser.parse_args(argv)
-    config = PlanningTableConfig(grid=args.grid)
-    out = io.prepare_run_dir(args.out, config)
+    config, out = cli.parse_config(PlanningTableConfig, __doc__, "out/planning", argv)
     sections, rows = [], []
     for task in ("taxicab", "two_state"):
         env = tasks.load("howard", task)
