@@ -9,9 +9,9 @@ of factory functions; `ALL_TASKS` lists every `(domain, task)` pair.
 # dm_control.utils.containers uses collections.abc without importing it.
 import collections.abc  # noqa: F401
 
-from tasks import howard
+from tasks import cartpole, howard
 
-_DOMAINS = {"howard": howard}
+_DOMAINS = {"cartpole": cartpole, "howard": howard}
 
 ALL_TASKS = tuple(
     (domain_name, task_name)

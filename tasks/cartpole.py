@@ -1,0 +1,178 @@
+"""The Barto-Sutton-Anderson (1983) cart-pole as dm_control tasks with bang-bang control.
+
+    env = tasks.load("cartpole", "balance", task_kwargs={"random": 0})
+
+Actions are `DiscreteArray(3)`: 0 = +F (the chapter's "impulse left"), 1 = -F
+("impulse right"), 2 = no force, with F = 20 N held for the 0.02 s control
+period. Observations are `state` = (θ, θ̇, ẋ), the chapter's state vector, and
+`cart_position` = x. Trials start with θ uniform in ±0.1° and the rest at zero
+and fail at |θ| ≥ 12°; rewards and constants are in `tasks.cartpole_logic`,
+whose functions this module and the batched simulator share.
+
+Every factory takes `time_limit` (s), `random` (a seed or a RandomState),
+`failure_angle_degrees`, `track_limit` (m, None for an unbounded track; Barto's
+is 2.4) and `force` (N) as task_kwargs, and `environment_kwargs` for
+`dm_control.rl.control.Environment` (control_timestep defaults to 0.02 s).
+Divergent physics ends the episode as a failure instead of raising.
+"""
+
+import functools
+import importlib.resources
+
+from dm_control import mujoco
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import containers
+from dm_env import specs
+
+from tasks import cartpole_logic as logic
+
+SUITE = containers.TaggedTasks()
+
+
+@functools.cache
+def _model_xml():
+    return (importlib.resources.files("tasks.models") / "cartpole.xml").read_text()
+
+
+def get_model_and_assets():
+    """Returns the model's MJCF string and its (empty) dict of assets."""
+    return _model_xml(), {}
+
+
+@SUITE.add("chapter")
+def balance(time_limit=logic.TIME_LIMIT, random=None,
+            failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
+            force=logic.FORCE, environment_kwargs=None):
+    """Balancing with failure-only reinforcement: 0 each step, -1 on failure."""
+    return _environment("balance", time_limit, random, failure_angle_degrees,
+                        track_limit, force, environment_kwargs)
+
+
+@SUITE.add("chapter")
+def balance_continuous(time_limit=logic.TIME_LIMIT, random=None,
+                       failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES,
+                       track_limit=None, force=logic.FORCE, environment_kwargs=None):
+    """Balancing with reinforcement -|θ|/θ_fail each step and -1 on failure."""
+    return _environment("balance_continuous", time_limit, random, failure_angle_degrees,
+                        track_limit, force, environment_kwargs)
+
+
+@SUITE.add("chapter")
+def goal(time_limit=logic.TIME_LIMIT, random=None,
+         failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
+         force=logic.FORCE, environment_kwargs=None):
+    """Reaching x = 1 m balanced and slow: -0.001 each step, +10 at the goal, -1 on failure."""
+    return _environment("goal", time_limit, random, failure_angle_degrees,
+                        track_limit, force, environment_kwargs)
+
+
+def _environment_kwargs(environment_kwargs):
+    """`environment_kwargs` with control_timestep 0.02 s unless the timing is given."""
+    if environment_kwargs is None:
+        environment_kwargs = {}
+    if not isinstance(environment_kwargs, dict):
+        raise TypeError(f"environment_kwargs must be a dict or None, got {environment_kwargs!r}")
+    environment_kwargs = dict(environment_kwargs)
+    if "control_timestep" not in environment_kwargs and "n_sub_steps" not in environment_kwargs:
+        environment_kwargs["control_timestep"] = logic.CONTROL_TIMESTEP
+    return environment_kwargs
+
+
+def _environment(task, time_limit, random, failure_angle_degrees, track_limit, force,
+                 environment_kwargs):
+    config = logic.TaskConfig(task=task, time_limit=time_limit,
+                              failure_angle_degrees=failure_angle_degrees,
+                              track_limit=track_limit, force=force)
+    environment_kwargs = _environment_kwargs(environment_kwargs)
+    physics = Physics.from_xml_string(*get_model_and_assets())
+    return control.Environment(physics, CartPoleTask(config, random=random),
+                               time_limit=config.time_limit, **environment_kwargs)
+
+
+class Physics(mujoco.Physics):
+    """The cart-pole's physics, with accessors named after the problem.
+
+    A step whose state diverges (dm_control's `PhysicsError`) does not raise: the
+    state before it is restored and `diverged()` is true until the next reset.
+    """
+
+    _diverged = False
+
+    def pole_angle(self):
+        """θ in radians, 0 upright, positive toward +x."""
+        return self.data.qpos[1]
+
+    def pole_angular_velocity(self):
+        """θ̇ in rad/s."""
+        return self.data.qvel[1]
+
+    def cart_position(self):
+        """x in metres."""
+        return self.data.qpos[0]
+
+    def cart_velocity(self):
+        """ẋ in m/s."""
+        return self.data.qvel[0]
+
+    def diverged(self):
+        """Whether a step of this episode diverged."""
+        return self._diverged
+
+    def step(self, nstep=1):
+        qpos, qvel, time = self.data.qpos.copy(), self.data.qvel.copy(), self.data.time
+        try:
+            super().step(nstep)
+        except control.PhysicsError:
+            self.data.qpos[:], self.data.qvel[:], self.data.time = qpos, qvel, time
+            self._diverged = True
+
+    def reset(self, keyframe_id=None):
+        self._diverged = False
+        super().reset(keyframe_id)
+
+
+class CartPoleTask(base.Task):
+    """A cart-pole task: bang-bang actions, the chapter's state, `config`'s reward."""
+
+    def __init__(self, config, random=None):
+        """Initializes the task.
+
+        Args:
+          config: a `tasks.cartpole_logic.TaskConfig`.
+          random: None, an integer seed or a `numpy.random.RandomState`; every
+            random draw of the task comes from it.
+        """
+        if not isinstance(config, logic.TaskConfig):
+            raise TypeError(f"config must be a tasks.cartpole_logic.TaskConfig, got {config!r}")
+        super().__init__(random=logic.random_state(random))
+        self.config = config
+        self._reward, self._ended = 0.0, False
+
+    def action_spec(self, physics):
+        """`DiscreteArray(3)`: 0 = +F, 1 = -F, 2 = no force."""
+        return specs.DiscreteArray(logic.NUM_ACTIONS, name="action")
+
+    def initialize_episode(self, physics):
+        """θ uniform in ±0.1° from `self.random`; x, ẋ and θ̇ zero."""
+        physics.data.qpos[1] = logic.initial_angle(self.random)
+        super().initialize_episode(physics)
+
+    def before_step(self, action, physics):
+        """Holds the action's force on the cart; an invalid action raises ValueError."""
+        physics.data.ctrl[0] = logic.forces(action, self.config.force)
+
+    def after_step(self, physics):
+        reward, ended = logic.outcome(self.config, physics.data.qpos, physics.data.qvel,
+                                      physics.diverged())
+        self._reward, self._ended = float(reward), bool(ended)
+        super().after_step(physics)
+
+    def get_observation(self, physics):
+        return logic.observation(physics.data.qpos, physics.data.qvel)
+
+    def get_reward(self, physics):
+        return self._reward
+
+    def get_termination(self, physics):
+        return 0.0 if self._ended else None
