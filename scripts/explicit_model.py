@@ -125,7 +125,7 @@ def main(argv=None):
 ρ̂ and R̂ estimated from counts and solved by value iteration (untried pairs planned as a stay
 with reward 0). Error of a policy η: mean over states of V*(x) − V^η(x).
 
-![explicit model vs SVI](explicit_model/explicit_model.png)
+![explicit model vs SVI](explicit_model.png)
 
 | transitions per run | SVI: value loss | SVI: optimal | explicit model: value loss | explicit model: optimal |
 |---|---|---|---|---|

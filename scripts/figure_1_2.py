@@ -153,7 +153,7 @@ optimal policy (policy iteration) is ({" ".join(names[results["optimal"]])}) in 
 (1, 2, 3). {never} runs never held a policy for {config.window} iterations within the horizon;
 they count as not optimal and as stabilizing at the horizon.
 
-![Figure 1-2](figure_1_2/figure_1_2.png)
+![Figure 1-2](figure_1_2.png)
 
 | exploration 1 − ξ | median stabilization time | interquartile range | earliest stable policy optimal | greedy policy optimal at the end |
 |---|---|---|---|---|

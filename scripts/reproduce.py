@@ -8,12 +8,14 @@ import argparse
 import json
 import pathlib
 import platform
+import re
 import sys
 import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import benchmark  # noqa: E402
+import cmac_demo  # noqa: E402
 import explicit_model  # noqa: E402
 import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
@@ -24,6 +26,7 @@ EXPERIMENTS = {
     "planning": planning_table.main,
     "figure_1_2": figure_1_2.main,
     "explicit_model": explicit_model.main,
+    "cmac": cmac_demo.main,
 }
 
 
@@ -57,7 +60,9 @@ def main(argv=None):
         start = time.perf_counter()
         run_dir = EXPERIMENTS[name](["--out", str(args.out / name)])
         timings.append(f"{name} {time.perf_counter() - start:.0f} s")
-        sections.append((run_dir / "report.md").read_text())
+        # The section links its figures beside it; from out/ they are in its run directory.
+        sections.append(re.sub(r"!\[([^\]]*)\]\(([^/)]+)\)", rf"![\1]({name}/\2)",
+                               (run_dir / "report.md").read_text()))
     benchmark.main(["--out", str(args.out)] + (["--quick"] if args.quick_benchmark else []))
     sections.append(benchmark_section(args.out / "benchmark.json"))
     header = f"""# RL Control Lab: reproduction report

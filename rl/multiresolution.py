@@ -1,0 +1,205 @@
+"""Multiresolution CMAC (Moody 1989): a coarse-to-fine stack of CMACs whose outputs add.
+
+Level 1 learns the target y_1 = y; level l learns what the coarser levels
+leave, y_l = y − Σ_{j<l} f_j. So level l's LMS error at x is
+
+    ε_l = y − Σ_{j≤l} f_j(x),
+
+and the stack's prediction is Σ_l f_l(x). Two ways to train it (Shewchuk & Dean 1990):
+
+- `Staged`: one level at a time, coarse first, each for a fixed number of steps
+  with a learning rate falling to zero; afterwards nothing learns, so a target
+  that drifts is not followed.
+- `Parallel`: all levels at every step, each with a fixed rate, finer levels
+  slower; it keeps adapting.
+
+Both are schedules of per-level learning rates for `MultiresolutionCMAC.update`.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from rl.cmac import CMAC, CMACConfig, _expect_arrays, _is_int, _known_fields, _read, _stem
+from rl.io import save_npz_atomic, write_json_atomic
+from rl.lms import check_learning_rate, check_targets
+
+
+@dataclasses.dataclass(frozen=True)
+class MultiresolutionConfig:
+    """The levels of a multiresolution CMAC, coarse to fine.
+
+    Attributes:
+      levels: `CMACConfig`s (or their dicts) over one box, each level's
+        resolution at least its predecessor's in every dimension.
+    """
+
+    levels: tuple
+
+    def __post_init__(self):
+        if not isinstance(self.levels, (tuple, list)) or not self.levels:
+            raise ValueError(
+                f"levels must be a non-empty sequence of CMACConfigs, got {self.levels!r}")
+        levels = tuple(CMACConfig.from_dict(level) if isinstance(level, dict) else level
+                       for level in self.levels)
+        for index, level in enumerate(levels):
+            if not isinstance(level, CMACConfig):
+                raise TypeError(f"levels[{index}] must be a CMACConfig, got {type(level).__name__}")
+            if (level.lower, level.upper) != (levels[0].lower, levels[0].upper):
+                raise ValueError(
+                    f"every level must cover the same box; levels[{index}] covers "
+                    f"{level.lower}..{level.upper}, levels[0] {levels[0].lower}..{levels[0].upper}"
+                )
+            if index and any(f < c for f, c in zip(level.resolution, levels[index - 1].resolution)):
+                raise ValueError(
+                    f"levels must go coarse to fine; levels[{index}].resolution {level.resolution} "
+                    f"is coarser than levels[{index - 1}].resolution {levels[index - 1].resolution}"
+                )
+        object.__setattr__(self, "levels", levels)
+
+    @classmethod
+    def geometric(cls, lower, upper, coarsest, num_levels, factor=2, **level_fields):
+        """Levels whose resolution grows by `factor` from `coarsest`.
+
+        `level_fields` (num_partitions, num_storage, offsets, hash_seed,
+        hash_per_run) apply to every level; level l hashes with hash_seed + l.
+        """
+        if not _is_int(num_levels) or num_levels < 1:
+            raise ValueError(f"num_levels must be an int >= 1, got {num_levels!r}")
+        if not _is_int(factor) or factor < 1:
+            raise ValueError(f"factor must be an int >= 1, got {factor!r}")
+        coarsest = np.broadcast_to(np.asarray(coarsest), (len(np.atleast_1d(lower)),))
+        seed = level_fields.pop("hash_seed", 0)
+        return cls(tuple(
+            CMACConfig(lower, upper, tuple(int(r) * factor**level for r in coarsest),
+                       hash_seed=seed + level, **level_fields)
+            for level in range(num_levels)
+        ))
+
+    def to_dict(self) -> dict:
+        return {"levels": [level.to_dict() for level in self.levels]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "MultiresolutionConfig":
+        return cls(**_known_fields(cls, data))
+
+
+@dataclasses.dataclass(frozen=True)
+class Staged:
+    """Staged training: level l learns during steps [l·T, (l+1)·T) only.
+
+    Within its stage the rate falls linearly to zero, β_τ = β_0 (1 − τ/T) for
+    τ = 0, …, T−1; after the last stage every rate is zero.
+    """
+
+    steps_per_level: int = 2000
+    initial_rate: float = 0.5
+
+    def __post_init__(self):
+        if not _is_int(self.steps_per_level) or self.steps_per_level < 1:
+            raise ValueError(f"steps_per_level must be an int >= 1, got {self.steps_per_level!r}")
+        if not 0 < self.initial_rate <= 1:
+            raise ValueError(f"initial_rate β_0 must lie in (0, 1], got {self.initial_rate!r}")
+
+    def rates(self, step: int, num_levels: int) -> np.ndarray:
+        """β for each level at `step` (0-based), float64 (L,)."""
+        rates = np.zeros(num_levels)
+        level, into = divmod(int(step), self.steps_per_level)
+        if level < num_levels:
+            rates[level] = self.initial_rate * (1 - into / self.steps_per_level)
+        return rates
+
+
+@dataclasses.dataclass(frozen=True)
+class Parallel:
+    """Parallel training: every level at every step with fixed β_l = β_0 · ratio^l."""
+
+    initial_rate: float = 0.5
+    ratio: float = 0.5
+
+    def __post_init__(self):
+        if not 0 < self.initial_rate <= 1:
+            raise ValueError(f"initial_rate β_0 must lie in (0, 1], got {self.initial_rate!r}")
+        if not 0 < self.ratio <= 1:
+            raise ValueError(
+                f"ratio must lie in (0, 1] (finer levels no faster), got {self.ratio!r}")
+
+    def rates(self, step: int, num_levels: int) -> np.ndarray:
+        """β for each level (the same at every step), float64 (L,)."""
+        return self.initial_rate * self.ratio ** np.arange(num_levels)
+
+
+class MultiresolutionCMAC:
+    """B runs of a multiresolution CMAC; batching and outputs as in `rl.cmac.CMAC`.
+
+    Attributes:
+      config: the `MultiresolutionConfig`.
+      levels: one `CMAC` per level, coarse to fine, sharing num_runs and num_outputs.
+    """
+
+    def __init__(self, config: MultiresolutionConfig, num_runs: int = 1, num_outputs=None):
+        if not isinstance(config, MultiresolutionConfig):
+            raise TypeError(f"config must be a MultiresolutionConfig, got {type(config).__name__}")
+        self.config = config
+        self.levels = [CMAC(level, num_runs, num_outputs) for level in config.levels]
+        self.num_runs = self.levels[0].num_runs
+        self.num_outputs = self.levels[0].num_outputs
+
+    def predict(self, x) -> np.ndarray:
+        """Σ_l f_l(x): float64 (B, ...), or (B, ..., K) with outputs."""
+        return sum(level.predict(x) for level in self.levels)
+
+    def update(self, x, target, learning_rates, output=None) -> np.ndarray:
+        """One LMS step of every level toward its residual; returns ε = y − Σ_l f_l(x).
+
+        Level l moves by β_l ε_l with ε_l = y − Σ_{j≤l} f_j(x), all computed
+        before the step: level l's target is level l−1's error.
+
+        Args:
+          x: one input per run, (B, d).
+          target: y, (B,).
+          learning_rates: β_l ≥ 0, (L,) for all runs or (B, L); a level with
+            β_l = 0 is left as is (see `Staged.rates`, `Parallel.rates`).
+          output: with outputs, the output to update in each run, int (B,).
+
+        Returns:
+          ε, float64 (B,), the stack's error before the step.
+        """
+        num_levels = len(self.levels)
+        rates = np.asarray(learning_rates)
+        if rates.shape not in ((num_levels,), (self.num_runs, num_levels)):
+            raise ValueError(
+                f"learning_rates must have shape ({num_levels},) or "
+                f"({self.num_runs}, {num_levels}); "
+                f"got {rates.shape}"
+            )
+        rates = np.broadcast_to(rates, (self.num_runs, num_levels))
+        per_level = [check_learning_rate(rates[:, level], self.num_runs)
+                     for level in range(num_levels)]
+        error = check_targets(target, self.num_runs)
+        # Level 0 checks x and output before changing anything; the others then accept them.
+        for level, rate in zip(self.levels, per_level):
+            error = level.update(x, error, rate, output)
+        return error
+
+    def to_dict(self) -> dict:
+        return {"kind": "MultiresolutionCMAC", "config": self.config.to_dict(),
+                "num_runs": self.num_runs, "num_outputs": self.num_outputs}
+
+    def save(self, path):
+        """Writes `<path>.json` (configuration) and `<path>.npz` (each level's weights)."""
+        stem = _stem(path)
+        arrays = {f"level_{index}": level.weights for index, level in enumerate(self.levels)}
+        return (write_json_atomic(stem.with_suffix(".json"), self.to_dict()),
+                save_npz_atomic(stem.with_suffix(".npz"), **arrays))
+
+    @classmethod
+    def load(cls, path) -> "MultiresolutionCMAC":
+        """Reads a multiresolution CMAC written by `save`, validating it."""
+        data, arrays = _read(path, "MultiresolutionCMAC")
+        model = cls(MultiresolutionConfig.from_dict(data["config"]), data["num_runs"],
+                    data["num_outputs"])
+        _expect_arrays(path, arrays, [f"level_{index}" for index in range(len(model.levels))])
+        for index, level in enumerate(model.levels):
+            level.weights = arrays[f"level_{index}"]
+        return model

@@ -1,0 +1,158 @@
+"""Multiresolution CMAC: configuration, residual learning, schedules, drift, persistence."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rl.cmac import CMAC, CMACConfig
+from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
+
+
+def stack(num_levels=4, **fields):
+    return MultiresolutionConfig.geometric((0.0,), (1.0,), 2, num_levels, num_partitions=4,
+                                           num_storage=128, **fields)
+
+
+def test_geometric_levels_go_coarse_to_fine():
+    config = MultiresolutionConfig.geometric((0.0, -1.0), (1.0, 1.0), (2, 3), 3, factor=2,
+                                             num_storage=64, hash_seed=5)
+    assert [level.resolution for level in config.levels] == [(2, 3), (4, 6), (8, 12)]
+    assert [level.hash_seed for level in config.levels] == [5, 6, 7]
+    assert all(level.num_storage == 64 for level in config.levels)
+
+
+@pytest.mark.parametrize("levels, message", [
+    ((), "non-empty"),
+    ((CMACConfig((0.0,), (1.0,), 4), CMACConfig((0.0,), (1.0,), 2)), "coarse to fine"),
+    ((CMACConfig((0.0,), (1.0,), 2), CMACConfig((0.0,), (2.0,), 4)), "same box"),
+])
+def test_config_rejects_bad_stacks(levels, message):
+    with pytest.raises(ValueError, match=message):
+        MultiresolutionConfig(levels)
+    with pytest.raises(TypeError):
+        MultiresolutionConfig(("not a config",))
+
+
+def test_config_round_trips_through_json():
+    config = stack(hash_per_run=True)
+    assert MultiresolutionConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+
+
+def test_prediction_is_the_sum_of_the_levels():
+    model = MultiresolutionCMAC(stack(), num_runs=3, num_outputs=2)
+    rng = np.random.default_rng(0)
+    for level in model.levels:
+        level.weights = rng.normal(size=level.weights.shape)
+    x = rng.random((3, 10, 1))
+    np.testing.assert_allclose(model.predict(x), sum(level.predict(x) for level in model.levels))
+
+
+def test_each_level_learns_the_residual_of_the_coarser_ones():
+    model = MultiresolutionCMAC(stack(3), num_runs=2)
+    rng = np.random.default_rng(1)
+    for level in model.levels:
+        level.weights = rng.normal(size=level.weights.shape)
+    x, target = rng.random((2, 1)), np.array([1.5, -0.5])
+    values = [level.predict(x) for level in model.levels]
+    copies = [CMAC(level.config, 2) for level in model.levels]
+    for copy, level in zip(copies, model.levels):
+        copy.weights = level.weights
+    rates = np.array([0.5, 0.25, 0.125])
+    error = model.update(x, target, rates)
+    np.testing.assert_allclose(error, target - sum(values))
+    # Level l's own update: toward y − Σ_{j<l} f_j(x), with its rate.
+    for index, (copy, level) in enumerate(zip(copies, model.levels)):
+        copy.update(x, target - sum(values[:index]), rates[index])
+        np.testing.assert_array_equal(level.weights, copy.weights)
+
+
+def test_per_run_rates_and_outputs():
+    model = MultiresolutionCMAC(stack(2), num_runs=2, num_outputs=3)
+    x = np.array([[0.2], [0.7]])
+    model.update(x, np.array([1.0, 1.0]), np.array([[0.5, 0.5], [0.0, 0.0]]),
+                 output=np.array([2, 0]))
+    values = model.predict(x)
+    assert values[0, 2] > 0 and np.all(values[0, :2] == 0) and np.all(values[1] == 0)
+
+
+def test_staged_schedule():
+    schedule = Staged(steps_per_level=10, initial_rate=0.4)
+    np.testing.assert_allclose(schedule.rates(0, 3), [0.4, 0, 0])
+    np.testing.assert_allclose(schedule.rates(5, 3), [0.2, 0, 0])
+    np.testing.assert_allclose(schedule.rates(9, 3), [0.04, 0, 0])
+    np.testing.assert_allclose(schedule.rates(10, 3), [0, 0.4, 0])
+    np.testing.assert_allclose(schedule.rates(29, 3), [0, 0, 0.04])
+    np.testing.assert_array_equal(schedule.rates(30, 3), 0)
+    np.testing.assert_array_equal(schedule.rates(10**6, 3), 0)
+
+
+def test_parallel_schedule():
+    schedule = Parallel(initial_rate=0.4, ratio=0.5)
+    np.testing.assert_allclose(schedule.rates(0, 3), [0.4, 0.2, 0.1])
+    np.testing.assert_array_equal(schedule.rates(12345, 3), schedule.rates(0, 3))
+
+
+@pytest.mark.parametrize("make", [
+    lambda: Staged(steps_per_level=0), lambda: Staged(initial_rate=0.0),
+    lambda: Staged(initial_rate=1.5), lambda: Parallel(ratio=0.0), lambda: Parallel(ratio=2.0),
+    lambda: Parallel(initial_rate=-1.0),
+])
+def test_schedules_reject_bad_settings(make):
+    with pytest.raises(ValueError):
+        make()
+
+
+def test_update_rejects_bad_rates_and_changes_nothing():
+    model = MultiresolutionCMAC(stack(2), num_runs=2)
+    x, target = np.array([[0.2], [0.7]]), np.ones(2)
+    for rates in (np.ones(3), np.array([0.1, -0.1]), np.array([0.1, np.nan]), np.ones((3, 2))):
+        with pytest.raises(ValueError):
+            model.update(x, target, rates)
+    with pytest.raises(ValueError):
+        model.update(np.array([[np.nan], [0.1]]), target, np.ones(2))
+    assert all(np.all(level.weights == 0) for level in model.levels)
+
+
+def _drift_errors(schedule, steps=16_000, runs=3):
+    """RMSE against the current target of y = sin(2π(x − t/100000)) at the end."""
+    model = MultiresolutionCMAC(stack(), num_runs=runs)
+    grid = np.repeat(np.linspace(0, 1, 101)[None, :, None], runs, axis=0)
+    rng = np.random.default_rng(2)
+    rmse = {}
+    for t in range(steps):
+        x = rng.random((runs, 1))
+        model.update(x, np.sin(2 * np.pi * (x[:, 0] - t / 100_000)), schedule.rates(t, 4))
+        if t + 1 in (6000, steps):
+            now = np.sin(2 * np.pi * (grid[..., 0] - t / 100_000))
+            rmse[t + 1] = np.sqrt(np.mean((model.predict(grid) - now) ** 2, axis=1))
+    return rmse
+
+
+def test_parallel_keeps_adapting_to_a_drifting_target_and_staged_does_not():
+    staged = _drift_errors(Staged(steps_per_level=1500, initial_rate=0.5))
+    parallel = _drift_errors(Parallel(initial_rate=0.2, ratio=0.5))
+    # When its stages end (6000 steps) the staged stack fits the target well...
+    assert np.all(staged[6000] < 0.1)
+    # ...then it is frozen while the target moves on; the parallel one follows.
+    assert np.all(staged[16_000] > 0.3)
+    assert np.all(parallel[16_000] < 0.15)
+    assert np.all(parallel[16_000] < staged[16_000] / 3)
+
+
+def test_save_and_load_round_trip(tmp_path):
+    model = MultiresolutionCMAC(stack(3, hash_per_run=True), num_runs=2, num_outputs=2)
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        model.update(rng.random((2, 1)), rng.normal(size=2), np.array([0.3, 0.2, 0.1]),
+                     output=rng.integers(0, 2, 2))
+    model.save(tmp_path / "stack")
+    loaded = MultiresolutionCMAC.load(tmp_path / "stack")
+    assert loaded.config == model.config
+    x = rng.random((2, 30, 1))
+    np.testing.assert_array_equal(loaded.predict(x), model.predict(x))
+    np.savez(tmp_path / "stack.npz", level_0=model.levels[0].weights)
+    with pytest.raises(ValueError, match="level_1"):
+        MultiresolutionCMAC.load(tmp_path / "stack")
+    with pytest.raises(ValueError, match="MultiresolutionCMAC"):
+        CMAC.load(tmp_path / "stack")
