@@ -89,6 +89,7 @@ def plot(config, checkpoints, curves, path):
                    label=label)
     loss.set_xscale("log")
     loss.set_yscale("symlog", linthresh=1e-2)
+    loss.set_ylim(bottom=0)
     loss.set_xlabel("experience (transitions per run)")
     loss.set_ylabel("value loss, mean over states of V* − V^η")
     loss.legend(fontsize=8)

@@ -107,6 +107,7 @@ def plot(config, summary, path):
                     alpha=0.25, color="C0", label="interquartile range")
     ax.plot(x, [r["median"] for r in summary], "o-", color="C0", label="median")
     ax.set_yscale("symlog", linthresh=10)
+    ax.set_ylim(bottom=0)
     ax.set_xlabel("exploration 1 − ξ (%)")
     ax.set_ylabel("policy stabilization time (iterations)")
     share = ax.twinx()
