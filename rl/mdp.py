@@ -7,6 +7,8 @@ may be taken in state x.
 
 import numpy as np
 
+from rl import checks
+
 SUM_TOLERANCE = 1e-9
 
 
@@ -74,6 +76,8 @@ def validate(transitions, rewards, available=None):
 
 def check_discount(discount, allow_one=False):
     """Returns γ as a float after checking 0 <= γ < 1 (or <= 1 with `allow_one`)."""
+    if not checks.is_real(discount):
+        raise TypeError(f"discount γ must be a real number, got {discount!r}")
     value = float(discount)
     upper_ok = value <= 1.0 if allow_one else value < 1.0
     if not (np.isfinite(value) and value >= 0.0 and upper_ok):

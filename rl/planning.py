@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 
-from rl import mdp
+from rl import checks, mdp
 
 
 @dataclasses.dataclass(frozen=True)
@@ -22,9 +22,18 @@ class Plan:
     iterations: int
 
 
-def action_values(transitions, rewards, values, discount):
-    """W(x, u) = Σ_x' ρ_{x,x'}(u) [R(x, u, x') + γ V(x')]."""
+def _backup(transitions, rewards, values, discount):
     return mdp.expected_rewards(transitions, rewards) + discount * transitions @ values
+
+
+def action_values(transitions, rewards, values, discount, available=None):
+    """W(x, u) = Σ_x' ρ_{x,x'}(u) [R(x, u, x') + γ V(x')], -inf where u is unavailable."""
+    transitions, rewards, available = mdp.validate(transitions, rewards, available)
+    discount = mdp.check_discount(discount, allow_one=True)
+    values = np.asarray(values, dtype=np.float64)
+    if values.shape != (transitions.shape[0],) or not np.all(np.isfinite(values)):
+        raise ValueError(f"values must be {transitions.shape[0]} finite numbers, got {values!r}")
+    return np.where(available, _backup(transitions, rewards, values, discount), -np.inf)
 
 
 def lookahead(transitions, rewards, horizon, discount=1.0, available=None):
@@ -40,13 +49,12 @@ def lookahead(transitions, rewards, horizon, discount=1.0, available=None):
     """
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount, allow_one=True)
-    if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
-        raise ValueError(f"lookahead horizon n must be an integer >= 1, got {horizon!r}")
+    horizon = checks.check_count("lookahead horizon n", horizon)
     values = np.zeros((horizon, transitions.shape[0]))
     policies = np.zeros((horizon, transitions.shape[0]), dtype=np.int64)
     previous = np.zeros(transitions.shape[0])
     for i in range(horizon):
-        w = action_values(transitions, rewards, previous, discount)
+        w = _backup(transitions, rewards, previous, discount)
         values[i] = previous = mdp.masked_max(w, available)
         policies[i] = mdp.greedy_policy(w, available)
     return values, policies
@@ -57,15 +65,9 @@ def _stopping_threshold(tolerance, discount):
 
     For a γ-contraction, ||V_{k+1} - V*|| <= γ/(1 - γ) ||V_{k+1} - V_k||.
     """
-    if not (np.isfinite(tolerance) and tolerance > 0):
+    if not (checks.is_real(tolerance) and np.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"tolerance must be a positive number, got {tolerance!r}")
     return np.inf if discount == 0 else tolerance * (1 - discount) / discount
-
-
-def _check_max_iterations(max_iterations):
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
-            or max_iterations < 1:
-        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
 
 
 def value_iteration(transitions, rewards, discount, available=None, tolerance=1e-10,
@@ -81,10 +83,10 @@ def value_iteration(transitions, rewards, discount, available=None, tolerance=1e
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
     threshold = _stopping_threshold(tolerance, discount)
-    _check_max_iterations(max_iterations)
+    checks.check_count("max_iterations", max_iterations)
     values = np.zeros(transitions.shape[0])
     for iteration in range(1, max_iterations + 1):
-        w = action_values(transitions, rewards, values, discount)
+        w = _backup(transitions, rewards, values, discount)
         new_values = mdp.masked_max(w, available)
         change = np.max(np.abs(new_values - values))
         values = new_values
@@ -110,7 +112,7 @@ def asynchronous_value_iteration(transitions, rewards, discount, available=None,
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
     threshold = _stopping_threshold(tolerance, discount)
-    _check_max_iterations(max_iterations)
+    checks.check_count("max_iterations", max_iterations)
     num_states = transitions.shape[0]
     if order is not None:
         order = np.asarray(order)
@@ -188,7 +190,7 @@ def policy_iteration(transitions, rewards, discount, available=None, initial_pol
     """
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
-    _check_max_iterations(max_iterations)
+    checks.check_count("max_iterations", max_iterations)
     if initial_policy is None:
         policy = mdp.greedy_policy(mdp.expected_rewards(transitions, rewards), available)
     else:
@@ -196,7 +198,7 @@ def policy_iteration(transitions, rewards, discount, available=None, initial_pol
     states = np.arange(transitions.shape[0])
     for iteration in range(1, max_iterations + 1):
         values = value_determination(transitions, rewards, policy, discount, available)
-        w = np.where(available, action_values(transitions, rewards, values, discount), -np.inf)
+        w = np.where(available, _backup(transitions, rewards, values, discount), -np.inf)
         best = w.argmax(axis=1)
         current = w[states, policy]
         margin = 1e-12 * np.maximum(1.0, np.abs(current))
@@ -208,5 +210,5 @@ def policy_iteration(transitions, rewards, discount, available=None, initial_pol
 
 
 def _plan(transitions, rewards, values, discount, available, iterations):
-    w = np.where(available, action_values(transitions, rewards, values, discount), -np.inf)
+    w = np.where(available, _backup(transitions, rewards, values, discount), -np.inf)
     return Plan(values, mdp.greedy_policy(w, available), w, iterations)

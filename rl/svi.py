@@ -10,7 +10,9 @@ and its own random stream, and all advance together:
 
 Section 4's options: n-step returns with Watkins' λ_t (0 after an exploratory
 action, `trace` after a greedy one), and an exploration schedule that takes 1 - ξ
-to zero. A run's result depends only on its seed and settings: not on the batch
+to zero. Read literally, the chapter's nested n-step formula drops everything
+after a cut, the bootstrap max_u W(x, u) included; here a cut falls back on that
+bootstrap (Watkins' Q(λ)), the sensible reading, on purpose. A run's result depends only on its seed and settings: not on the batch
 it is in, nor on how its steps are split between calls.
 
 The inner loop is one compiled kernel (numba) over runs and steps. A numpy
@@ -26,6 +28,7 @@ import numba
 import numpy as np
 
 from rl import mdp
+from rl.checks import check_count, is_real
 
 _BLOCK = 1024  # steps of random draws fetched from each run's stream at a time
 _DRAWS = 4  # per step: explore?, greedy tie, random action, next state
@@ -52,29 +55,18 @@ class SVIConfig:
     exploration_decay: float | None = None
 
     def __post_init__(self):
-        mdp.check_discount(self.discount)
+        object.__setattr__(self, "discount", mdp.check_discount(self.discount))
         if self.learning_rate is not None and not (
-                _is_real(self.learning_rate) and 0 < self.learning_rate <= 1):
+                is_real(self.learning_rate) and 0 < self.learning_rate <= 1):
             raise ValueError(
                 f"learning_rate β must be None (1/n) or in (0, 1], got {self.learning_rate!r}")
         check_count("return_steps", self.return_steps)
-        if not (_is_real(self.trace) and 0 <= self.trace <= 1):
+        if not (is_real(self.trace) and 0 <= self.trace <= 1):
             raise ValueError(f"trace λ must lie in [0, 1], got {self.trace!r}")
         if self.exploration_decay is not None and not (
-                _is_real(self.exploration_decay) and 0 < self.exploration_decay < np.inf):
+                is_real(self.exploration_decay) and 0 < self.exploration_decay < np.inf):
             raise ValueError(
                 f"exploration_decay τ must be None or positive, got {self.exploration_decay!r}")
-
-
-def _is_real(value):
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
-def check_count(name, value, minimum=1):
-    """Returns `value` as an int after checking it is an integer >= `minimum`."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def run_generators(seed, num_runs):
@@ -82,6 +74,8 @@ def run_generators(seed, num_runs):
     if isinstance(seed, numbers.Integral) and not isinstance(seed, bool):
         children = np.random.SeedSequence(int(seed)).spawn(num_runs)
         return [np.random.default_rng(child) for child in children]
+    if isinstance(seed, (str, bytes)) or not hasattr(seed, "__len__"):
+        raise TypeError(f"seed must be an integer or a sequence of integers, got {seed!r}")
     seeds = list(seed)
     if len(seeds) != num_runs:
         raise ValueError(f"need one seed per run ({num_runs}), got {len(seeds)}")
@@ -126,13 +120,16 @@ class SVI:
         if not isinstance(config, SVIConfig):
             raise TypeError(f"config must be an SVIConfig, got {type(config).__name__}")
         transitions, rewards, available = mdp.validate(transitions, rewards, available)
+        if np.asarray(greedy_probability).dtype.kind not in "iuf":
+            raise TypeError(f"greedy_probability ξ must be numbers, got {greedy_probability!r}")
         xi = np.asarray(greedy_probability, dtype=np.float64)
         if xi.ndim > 1 or not np.all(np.isfinite(xi) & (xi >= 0) & (xi <= 1)):
             raise ValueError(f"greedy_probability ξ must be a scalar or a 1-D array in [0, 1], "
                              f"got {greedy_probability!r}")
         if num_runs is None:
             num_runs = xi.size if xi.ndim == 1 else (
-                1 if isinstance(seed, numbers.Integral) else len(seed))
+                len(seed) if hasattr(seed, "__len__") and not isinstance(seed, (str, bytes))
+                else 1)
         num_runs = check_count("num_runs", num_runs)
         if xi.size not in (1, num_runs):
             raise ValueError(f"greedy_probability must be a scalar or have {num_runs} entries, "

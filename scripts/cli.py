@@ -9,7 +9,8 @@ from rl import io
 
 def parse_config(config_type, doc, default_out, argv=None):
     """Parses `argv` into a `config_type` (a dataclass of int/float fields) and a run
-    directory; creates the directory and writes config.json into it.
+    directory; creates the directory and writes config.json into it. An invalid
+    setting exits with the config's message, as argparse does for bad flags.
 
     Returns:
       (config, run directory).
@@ -23,5 +24,9 @@ def parse_config(config_type, doc, default_out, argv=None):
                             default=getattr(defaults, field.name),
                             help=f"default: {getattr(defaults, field.name)}")
     args = parser.parse_args(argv)
-    config = config_type(**{f.name: getattr(args, f.name) for f in dataclasses.fields(config_type)})
+    try:
+        config = config_type(**{f.name: getattr(args, f.name)
+                                for f in dataclasses.fields(config_type)})
+    except (TypeError, ValueError) as error:
+        parser.error(str(error))
     return config, io.prepare_run_dir(args.out, config)

@@ -18,7 +18,8 @@ import tasks
 from rl import io, planning
 from rl.explicit_model import ModelEstimate
 from rl.metrics import policy_matches
-from rl.svi import SVI, SVIConfig, check_count
+from rl.checks import check_count
+from rl.svi import SVI, SVIConfig
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,7 +17,8 @@ import cli
 import tasks
 from rl import io, planning
 from rl.metrics import PolicyStabilization, policy_matches
-from rl.svi import SVI, SVIConfig, check_count
+from rl.checks import check_count
+from rl.svi import SVI, SVIConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,23 +77,32 @@ def run(config):
 
 
 def summarize(config, results):
-    """Per grid point: median and quartiles of stabilization time, optimal shares."""
+    """Per grid point: median and quartiles of stabilization time, with runs that
+    never stabilized counted at the horizon (so they are not dropped), and the
+    shares of runs that stabilized and whose earliest stable policy is optimal."""
+    time = np.where(results["stabilized"], results["time"], config.steps)
     rows = []
     for point in config.exploration:
         at = np.isclose(results["exploration"], point)
-        times = results["time"][at & results["stabilized"]]
         optimal_times = results["time"][at & results["stable_optimal"]]
         rows.append({
             "exploration": point,
             "stabilized": results["stabilized"][at].mean(),
-            "median": np.median(times) if times.size else np.nan,
-            "q25": np.percentile(times, 25) if times.size else np.nan,
-            "q75": np.percentile(times, 75) if times.size else np.nan,
+            "median": np.median(time[at]),
+            "q25": np.percentile(time[at], 25),
+            "q75": np.percentile(time[at], 75),
             "median_optimal": np.median(optimal_times) if optimal_times.size else np.nan,
             "stable_optimal": results["stable_optimal"][at].mean(),
             "final_optimal": results["final_optimal"][at].mean(),
         })
     return rows
+
+
+def average_ranks(values):
+    """Ranks 1..n of `values`, ties sharing the mean of their ranks (for Spearman's ρ)."""
+    _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
+    upper = np.cumsum(counts)
+    return ((upper - counts + 1 + upper) / 2)[inverse]
 
 
 def plot(config, summary, path):
@@ -138,12 +148,13 @@ def report(config, results, summary):
     high = ~low
     never = int((~results["stabilized"]).sum())
     time = np.where(results["stabilized"], results["time"], config.steps)
-    rank = np.corrcoef(np.argsort(np.argsort(explore)), np.argsort(np.argsort(time)))[0, 1]
+    rank = np.corrcoef(average_ranks(explore), average_ranks(time))[0, 1]
     low_points = [r["stable_optimal"] for r in summary if 1 - r["exploration"] < 0.7 - 1e-9]
     first, middle, last = summary[0], summary[len(summary) // 2], summary[-1]
     table = "\n".join(
         f"| {100 * r['exploration']:.0f}% | {r['median']:.0f} | {r['q25']:.0f}–{r['q75']:.0f} "
-        f"| {100 * r['stable_optimal']:.0f}% | {100 * r['final_optimal']:.0f}% |"
+        f"| {100 * r['stabilized']:.0f}% | {100 * r['stable_optimal']:.0f}% "
+        f"| {100 * r['final_optimal']:.0f}% |"
         for r in summary)
     return f"""## Figure 1-2: policy stabilization on the taxicab
 
@@ -152,12 +163,12 @@ SVI with γ = {config.discount}, β = {config.learning_rate}, {config.points} ex
 {config.steps} iterations, stabilization window {config.window}, seed {config.seed}. The
 optimal policy (policy iteration) is ({" ".join(names[results["optimal"]])}) in states
 (1, 2, 3). {never} runs never held a policy for {config.window} iterations within the horizon;
-they count as not optimal and as stabilizing at the horizon.
+they count as not optimal, and at the horizon in the times (the "stabilized" column).
 
 ![Figure 1-2](figure_1_2.png)
 
-| exploration 1 − ξ | median stabilization time | interquartile range | earliest stable policy optimal | greedy policy optimal at the end |
-|---|---|---|---|---|
+| exploration 1 − ξ | median stabilization time | interquartile range | stabilized | earliest stable policy optimal | greedy policy optimal at the end |
+|---|---|---|---|---|---|
 {table}
 
 The chapter's claims, measured:

@@ -12,7 +12,7 @@ import numpy as np
 import cli
 import tasks
 from rl import io, planning
-from rl.svi import check_count
+from rl.checks import check_count
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,6 +54,13 @@ def policy_changes(env, config):
     return stretches
 
 
+def planners_at(env, discount):
+    """Policy iteration, value iteration and in-place value iteration at one γ."""
+    args = (env.transitions, env.rewards, discount, env.available)
+    return [planning.policy_iteration(*args), planning.value_iteration(*args),
+            planning.asynchronous_value_iteration(*args, random=0)]
+
+
 def main(argv=None):
     config, out = cli.parse_config(PlanningTableConfig, __doc__, "out/planning", argv)
     sections, rows = [], []
@@ -63,13 +70,15 @@ def main(argv=None):
         table = []
         for low, high, policy in policy_changes(env, config):
             shown = ", ".join(f"{env.state_names[x]}: {names[u]}" for x, u in enumerate(policy))
-            values = planning.policy_iteration(env.transitions, env.rewards, (low + high) / 2,
-                                               env.available).values
+            plans = planners_at(env, (low + high) / 2)
+            agree = all(np.array_equal(plan.policy, policy) for plan in plans)
             table.append(f"| {low:.6f} | {high:.6f} | {shown} | "
-                         f"{', '.join(f'{v:.3f}' for v in values)} |")
+                         f"{', '.join(f'{v:.3f}' for v in plans[0].values)} | "
+                         f"{'yes' if agree else 'NO'} |")
             rows.append([task, f"{low:.9f}", f"{high:.9f}", " ".join(names[u] for u in policy)])
-        sections.append(f"### `{task}`\n\n| γ from | γ to | optimal policy | V at the midpoint |\n"
-                        f"|---|---|---|---|\n" + "\n".join(table))
+        sections.append(f"### `{task}`\n\n| γ from | γ to | optimal policy | V at the midpoint "
+                        f"| all planners agree there |\n|---|---|---|---|---|\n"
+                        + "\n".join(table))
     io.write_csv_atomic(out / "planning.csv", ["task", "discount_from", "discount_to", "policy"],
                         rows)
     taxicab = tasks.load("howard", "taxicab")
@@ -77,8 +86,8 @@ def main(argv=None):
     report = f"""## Exact planning: the optimal policy against γ
 
 Policy iteration on a grid of {config.grid} discounts in [0, {config.max_discount}], each change
-located by bisection to {config.tolerance:g}. Value iteration, in-place value iteration and
-policy iteration agree on every policy (tests/test_planning.py). At the chapter's γ = 0.4 the
+located by bisection to {config.tolerance:g}; at each stretch's midpoint value iteration and
+in-place value iteration are checked against policy iteration. At the chapter's γ = 0.4 the
 taxicab's optimal policy is ({", ".join(taxicab.action_names[u] for u in optimal_policy(taxicab, 0.4))}).
 
 {sections[0]}

@@ -18,7 +18,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-from rl import mdp
+from rl import checks, mdp
 
 
 def _names(names, count, kind):
@@ -177,13 +177,13 @@ def load_file(path, **kwargs):
       ValueError: naming the file and the field at fault.
     """
     path = pathlib.Path(path)
+    if path.suffix not in (".json", ".toml"):
+        raise ValueError(f"{path}: an MDP file must end in .json or .toml")
     try:
-        if path.suffix == ".json":
-            data = json.loads(path.read_text())
-        elif path.suffix == ".toml":
-            data = tomllib.loads(path.read_text())
-        else:
-            raise ValueError(f"{path}: an MDP file must end in .json or .toml")
+        text = path.read_text(encoding="utf-8")
+        data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not UTF-8 text: {error}") from None
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as error:
         raise ValueError(f"{path}: not valid {path.suffix[1:].upper()}: {error}") from None
     if not isinstance(data, dict):
@@ -201,10 +201,11 @@ def load_file(path, **kwargs):
             raise ValueError(f"{path}: missing field {field!r}")
         try:
             array = np.array(data[field], dtype=object)
-            if array.ndim != rank or any(isinstance(v, (str, bytes)) or v is None
-                                         for v in array.flat):
+            if array.ndim != rank:
                 raise ValueError
             if dtype is bool and not all(isinstance(v, bool) for v in array.flat):
+                raise ValueError
+            if dtype is not bool and not all(checks.is_real(v) for v in array.flat):
                 raise ValueError
             arrays[field] = array.astype(dtype)
         except (ValueError, TypeError):

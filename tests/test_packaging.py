@@ -1,5 +1,6 @@
-"""The project installs as a wheel that carries its models."""
+"""The project installs as a wheel that carries its models and works on its own."""
 
+import os
 import pathlib
 import subprocess
 import sys
@@ -8,15 +9,26 @@ import zipfile
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def test_wheel_ships_packages_and_models(tmp_path):
+def test_wheel_works_outside_the_checkout(tmp_path):
+    wheels, target, elsewhere = tmp_path / "wheels", tmp_path / "site", tmp_path / "elsewhere"
+    elsewhere.mkdir()
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
-                    "--wheel-dir", str(tmp_path), str(ROOT)],
+                    "--wheel-dir", str(wheels), str(ROOT)],
                    check=True, capture_output=True, timeout=300, cwd=tmp_path)
-    (wheel,) = tmp_path.glob("*.whl")
+    (wheel,) = wheels.glob("*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
-    for module in ("rl/svi.py", "rl/planning.py", "tasks/__init__.py", "tasks/howard.py"):
-        assert module in names
-    models = sorted(p.name for p in (ROOT / "models").glob("*.xml"))
-    assert models, "models/ holds no MJCF file"
-    for model in models:
+    for model in sorted(p.name for p in (ROOT / "models").glob("*.xml")):
         assert f"tasks/models/{model}" in names
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                    "--target", str(target), str(wheel)],
+                   check=True, capture_output=True, timeout=300)
+    probe = ("import pathlib, tasks, rl.svi; "
+             "assert pathlib.Path(tasks.__file__).is_relative_to(pathlib.Path(r'%s')); "
+             "env = tasks.load('cartpole', 'balance', task_kwargs={'random': 0}); "
+             "env.reset(); env.step(0); tasks.load('howard', 'taxicab').reset(); print('ok')"
+             % target)
+    result = subprocess.run([sys.executable, "-c", probe], cwd=elsewhere, capture_output=True,
+                            text=True, timeout=300,
+                            env={**os.environ, "PYTHONPATH": str(target)})
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "ok"

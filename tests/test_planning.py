@@ -111,3 +111,21 @@ def test_bad_arguments_are_named():
         planning.value_iteration(P, R, 0.4, A, tolerance=0)
     with pytest.raises(RuntimeError, match="did not reach"):
         planning.value_iteration(P, R, 0.99, A, tolerance=1e-12, max_iterations=3)
+
+
+def test_action_values_honour_the_mask():
+    values = planning.policy_iteration(P, R, 0.4, A).values
+    w = planning.action_values(P, R, values, 0.4, A)
+    assert w[1, 2] == -np.inf and np.all(np.isfinite(w[A]))
+    np.testing.assert_allclose(w.max(axis=1), values)
+
+
+@pytest.mark.parametrize("bad", ["0.4", True, None])
+def test_discount_must_be_a_number(bad):
+    with pytest.raises(TypeError, match="discount"):
+        planning.value_iteration(P, R, bad, A)
+
+
+def test_tolerance_must_be_a_number():
+    with pytest.raises(ValueError, match="tolerance"):
+        planning.value_iteration(P, R, 0.4, A, tolerance="1e-3")

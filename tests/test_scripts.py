@@ -46,9 +46,11 @@ def test_figure_1_2_is_deterministic(tmp_path):
     assert (first / "runs.csv").read_text() == (second / "runs.csv").read_text()
 
 
-def test_figure_1_2_rejects_a_short_grid(tmp_path):
-    with pytest.raises(ValueError, match="points"):
-        figure_1_2.main(["--out", str(tmp_path), "--points", "1"])
+def test_figure_1_2_rejects_a_short_grid(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        figure_1_2.main(["--out", str(tmp_path / "f"), "--points", "1"])
+    assert "points must be an integer >= 2" in capsys.readouterr().err
+    assert not (tmp_path / "f").exists()
 
 
 def test_planning_table_finds_the_two_state_threshold(tmp_path):
@@ -56,7 +58,8 @@ def test_planning_table_finds_the_two_state_threshold(tmp_path):
     with open(out / "planning.csv") as f:
         rows = [row for row in csv.DictReader(f) if row["task"] == "two_state"]
     assert float(rows[1]["discount_from"]) == pytest.approx(0.9, abs=1e-8)
-    assert "γ = 0.4" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "γ = 0.4" in report and "| yes |" in report and "| NO |" not in report
 
 
 def test_explicit_model_comparison(tmp_path):

@@ -147,3 +147,14 @@ def test_arguments_are_checked():
         SVI(P, R, A, config={"discount": 0.4})
     with pytest.raises(ValueError, match="steps"):
         SVI(P, R, A).run(-1)
+
+
+def test_strings_and_missing_seeds_are_refused():
+    with pytest.raises(TypeError, match="discount"):
+        SVIConfig(discount="0.4")
+    with pytest.raises(TypeError, match="greedy_probability"):
+        SVI(P, R, A, greedy_probability="0.5")
+    with pytest.raises(TypeError, match="seed"):
+        SVI(P, R, A, seed=None)
+    with pytest.raises(TypeError, match="seed"):
+        SVI(P, R, A, seed=1.5)

@@ -201,6 +201,7 @@ rewards = [[[0.0, -1.0], [-0.1, 0.0]], [[0.0, 0.0], [0.0, 0.0]]]
     ('{"transitions": [[[1]]], "rewards": [[[0]]], "available": [[1]]}', "field 'available'"),
     ('{"transitions": [[[0.5]]], "rewards": [[[0]]]}', r"transitions\[0, 0, :\] sums"),
     ('{"transitions": [[[1]]], "rewards": [[[0]]], "states": "abc"}', "field 'states'"),
+    ('{"transitions": [[[true]]], "rewards": [[[0]]]}', "field 'transitions'"),
     ("{not json", "not valid JSON"),
 ])
 def test_malformed_file_names_the_field(tmp_path, text, message):
@@ -211,3 +212,10 @@ def test_malformed_file_names_the_field(tmp_path, text, message):
 def test_file_suffix_is_checked(tmp_path):
     with pytest.raises(ValueError, match=".json or .toml"):
         load_file(_write(tmp_path, "mdp.yaml", "a: 1"))
+
+
+def test_non_utf8_file_names_the_path(tmp_path):
+    path = tmp_path / "latin.json"
+    path.write_bytes(b'{"states": ["\xe9"]}')
+    with pytest.raises(ValueError, match="latin.json: not UTF-8"):
+        load_file(path)
