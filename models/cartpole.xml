@@ -11,13 +11,28 @@ that can solve difficult learning control problems".
              mu_p = 0.000002 N m s viscous friction of the pole (hinge damping)
   force      F along +x on the cart, actuator `force`, ctrl in newtons
 
-Contacts are off: the floor, the rail, the posts at Barto's track ends (+-2.4 m,
+Contacts are off: the floor, the rails, the posts at Barto's track ends (+-2.4 m,
 a failure condition of the tasks, not a stop) and the goal pad at x = 1 m are
-only for watching. RK4 with two 0.01 s substeps per 0.02 s control period: one
-period agrees with the published equations of motion (Florian's corrected sign
-of g) to 2e-9 m, 2e-8 rad, 2e-8 m/s and 2e-7 rad/s while the cart slides;
-from rest, the dry friction, a constraint here, acts as static friction where
-mu_c sgn(xdot) chatters, within 3e-5 m/s (tests/test_cartpole_physics.py).
+only for watching. The floor is an infinite plane drawn around the camera
+(tasks.cartpole.Physics.render re-centres it in dm_control's renders); the
+rails, featureless, ride with the cart, so they look endless wherever it goes.
+MuJoCo renders in single precision: geoms sit within 1 cm of their places out to
+|x| = 1e5 m and 3 cm out to 5e5 m, past the 3.8e5 m that a balanced cart
+(|theta| < 12 deg: mean acceleration below g tan 12 deg = 2.1 m/s^2) can reach
+in 600 s; a cart pushed much farther renders coarsely (25 cm at 3e6 m).
+
+RK4 with two 0.01 s substeps per 0.02 s control period. Measured against the
+published equations of motion (Florian's corrected sign of g), integrated by
+fine-step RK4, over one control period from 300 random states, the largest
+errors are 1.1e-9 m, 6.6e-9 rad, 1.0e-8 m/s and 7.7e-8 rad/s with the dry
+friction off or the cart sliding. From rest they are 1.3e-7 m, 6.2e-8 rad,
+8.1e-6 m/s and 4.2e-6 rad/s: the dry friction, a constraint here, acts as
+static friction where mu_c sgn(xdot) chatters. Over 3 s of noisy bang-bang
+balancing, period by period, they are 1.1e-9 rad and 5.3e-8 rad/s without
+friction, 9.8e-8 rad and 1.6e-5 rad/s with it. tests/test_cartpole_physics.py
+enforces 2e-9 m, 2e-8 rad, 2e-8 m/s and 2e-7 rad/s, and where the cart may be at
+rest with friction on, the bound that any friction force in [-mu_c, mu_c]
+allows (5.9e-7 m, 9.0e-7 rad, 2.9e-5 m/s, 4.4e-5 rad/s).
 -->
 <mujoco model="cartpole">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
@@ -67,8 +82,6 @@ mu_c sgn(xdot) chatters, within 3e-5 m/s (tests/test_cartpole_physics.py).
     <light name="sun" directional="true" pos="0 0 5" dir="0 .3 -1" diffuse=".4 .4 .4"/>
     <camera name="fixed" pos="0 -5 1.2" xyaxes="1 0 0 0 0 1"/>
     <geom name="floor" type="plane" size="0 0 .05" material="grid"/>
-    <geom name="rail_front" type="capsule" fromto="-1000 -.07 .5 1000 -.07 .5" size=".02" material="decoration"/>
-    <geom name="rail_back" type="capsule" fromto="-1000 .07 .5 1000 .07 .5" size=".02" material="decoration"/>
     <geom name="track_end_left" type="box" pos="-2.4 0 .25" size=".02 .15 .25" material="decoration"/>
     <geom name="track_end_right" type="box" pos="2.4 0 .25" size=".02 .15 .25" material="decoration"/>
     <geom name="goal" type="box" pos="1 0 .001" size=".1 .3 .001" material="target"/>
@@ -77,6 +90,9 @@ mu_c sgn(xdot) chatters, within 3e-5 m/s (tests/test_cartpole_physics.py).
       <joint name="slider" type="slide" axis="1 0 0" frictionloss="0.0005"/>
       <inertial pos="0 0 0" mass="1.0" diaginertia=".01 .01 .01"/>
       <geom name="cart" type="box" size=".2 .15 .1" material="self"/>
+      <!-- beyond the far plane (50 extents = 100 m) of any camera that sees the cart -->
+      <geom name="rail_front" type="capsule" fromto="-1000 -.07 0 1000 -.07 0" size=".02" material="decoration"/>
+      <geom name="rail_back" type="capsule" fromto="-1000 .07 0 1000 .07 0" size=".02" material="decoration"/>
       <camera name="tracking" mode="track" pos="0 -3 .8" xyaxes="1 0 0 0 .25 1"/>
       <light name="spot" mode="track" pos="0 -1 3" dir="0 .3 -1" cutoff="40"/>
 

@@ -20,10 +20,12 @@ import functools
 import importlib.resources
 
 from dm_control import mujoco
+from dm_control.mujoco.wrapper.mjbindings import enums
 from dm_control.rl import control
 from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
+import numpy as np
 
 from tasks import cartpole_logic as logic
 
@@ -74,6 +76,14 @@ def _environment_kwargs(environment_kwargs):
     if not isinstance(environment_kwargs, dict):
         raise TypeError(f"environment_kwargs must be a dict or None, got {environment_kwargs!r}")
     environment_kwargs = dict(environment_kwargs)
+    # dm_control checks that control_timestep is a multiple of the physics'
+    # timestep, but takes a bool, a NaN or a negative n_sub_steps
+    if "control_timestep" in environment_kwargs:
+        environment_kwargs["control_timestep"] = logic.positive_number(
+            "control_timestep", environment_kwargs["control_timestep"])
+    if "n_sub_steps" in environment_kwargs:
+        environment_kwargs["n_sub_steps"] = logic.integer_at_least(
+            "n_sub_steps", environment_kwargs["n_sub_steps"], 1)
     if "control_timestep" not in environment_kwargs and "n_sub_steps" not in environment_kwargs:
         environment_kwargs["control_timestep"] = logic.CONTROL_TIMESTEP
     return environment_kwargs
@@ -130,6 +140,34 @@ class Physics(mujoco.Physics):
     def reset(self, keyframe_id=None):
         self._diverged = False
         super().reset(keyframe_id)
+
+    def render(self, *args, scene_callback=None, **kwargs):
+        """dm_control's `render`, with the infinite floor drawn around the camera.
+
+        MuJoCo centres an infinite plane on the camera of the scene's previous
+        frame; dm_control draws each frame in a new scene, whose floor would
+        end 100 m (the far plane) from x = 0. This moves it, as MuJoCo would,
+        by whole texture periods, so that the checkers stay put.
+        """
+        def callback(physics, scene):
+            _centre_floor(physics, scene)
+            if scene_callback is not None:
+                scene_callback(physics, scene)
+
+        return super().render(*args, scene_callback=callback, **kwargs)
+
+
+def _centre_floor(physics, scene):
+    """Puts the floor's scene geom under the scene's camera, as MuJoCo's
+    `mjv_updateScene` does with the camera of the previous frame."""
+    floor = physics.model.geom("floor")
+    origin = physics.data.geom_xpos[floor.id, :2]
+    head = (scene.camera[0].pos[:2] + scene.camera[1].pos[:2]) / 2
+    # MuJoCo's increment for a textured infinite plane: 4 / texrepeat
+    period = 4 / physics.model.mat_texrepeat[floor.matid[0]]
+    for geom in scene.geoms[:scene.ngeom]:
+        if geom.objtype == enums.mjtObj.mjOBJ_GEOM and geom.objid == floor.id:
+            geom.pos[:2] = origin + period * np.round((head - origin) / period)
 
 
 class CartPoleTask(base.Task):

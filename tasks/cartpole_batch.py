@@ -59,6 +59,8 @@ class BatchTimeStep(typing.NamedTuple):
 def _member_randoms(random, batch_size):
     """One RandomState per member, and its integer seed (None where not known)."""
     if random is None or (isinstance(random, numbers.Integral) and not isinstance(random, bool)):
+        if random is not None and random < 0:
+            raise ValueError(f"random must be a non-negative seed, got {random!r}")
         seeds = tuple(int(seed) for seed in
                       np.random.SeedSequence(random).generate_state(batch_size))
         return [np.random.RandomState(seed) for seed in seeds], seeds
@@ -101,27 +103,19 @@ class CartPoleBatch:
         self.config = logic.TaskConfig(task=task, time_limit=time_limit,
                                        failure_angle_degrees=failure_angle_degrees,
                                        track_limit=track_limit, force=force)
-        for name, value, least in (("batch_size", batch_size, 1), ("nthread", nthread, 0)):
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise TypeError(f"{name} must be an integer, got {value!r}")
-            if value < least:
-                raise ValueError(f"{name} must be at least {least}, got {value!r}")
-        self.batch_size = int(batch_size)
+        self.batch_size = logic.integer_at_least("batch_size", batch_size, 1)
+        nthread = logic.integer_at_least("nthread", nthread, 0)
+        control_timestep = logic.positive_number("control_timestep", control_timestep)
         self._randoms, self.seeds = _member_randoms(random, self.batch_size)
 
         self.model = mujoco.MjModel.from_xml_string(*cartpole.get_model_and_assets())
         timestep = self.model.opt.timestep
-        if isinstance(control_timestep, bool) or not isinstance(control_timestep, numbers.Real):
-            raise TypeError(f"control_timestep must be a number, got {control_timestep!r}")
-        if not (control_timestep > 0 and math.isfinite(control_timestep)):
-            raise ValueError(
-                f"control_timestep must be positive and finite, got {control_timestep!r}")
         self._n_sub_steps = control.compute_n_steps(control_timestep, timestep)
         # the step count at which dm_control's Environment truncates an episode
         self._step_limit = (math.inf if math.isinf(self.config.time_limit)
                             else self.config.time_limit / (timestep * self._n_sub_steps))
 
-        self._batch = mujoco.batch.Batch(self.model, self.batch_size, int(nthread))
+        self._batch = mujoco.batch.Batch(self.model, self.batch_size, nthread)
         # a simulation of a non-persistent batch is its integration-state row:
         # a member resets by taking the row that mj_resetData gives
         self._batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
@@ -134,9 +128,8 @@ class CartPoleBatch:
         self._steps = np.zeros(self.batch_size, np.int64)
         self._needs_reset = np.ones(self.batch_size, bool)
 
-    @property
     def control_timestep(self):
-        """Seconds between actions."""
+        """Seconds between actions, as dm_control's `Environment.control_timestep()`."""
         return self.model.opt.timestep * self._n_sub_steps
 
     @property

@@ -56,14 +56,29 @@ ACTION_DIRECTIONS = np.array([1.0, -1.0, 0.0])
 ACTION_DIRECTIONS.flags.writeable = False
 
 
-def _positive(name, value, allow_inf=False):
+def positive_number(name, value, allow_inf=False):
+    """`value` as a float, checked to be a positive real number, finite unless
+    `allow_inf`; TypeError or ValueError naming `name` otherwise."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not (value > 0 and (allow_inf or math.isfinite(value))):
+    try:
+        number = float(value)
+    except OverflowError:       # an integer beyond the floats
+        number = math.inf if value > 0 else -math.inf
+    if not (number > 0 and (allow_inf or math.isfinite(number))):
         allowed = "positive (inf allowed)" if allow_inf else "positive and finite"
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return value
+    return number
+
+
+def integer_at_least(name, value, least):
+    """`value` as an int, checked to be an integer of at least `least`; TypeError
+    or ValueError naming `name` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    if value < least:
+        raise ValueError(f"{name} must be at least {least}, got {value!r}")
+    return int(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,16 +103,17 @@ class TaskConfig:
     def __post_init__(self):
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
-        angle = _positive("failure_angle_degrees", self.failure_angle_degrees)
+        angle = positive_number("failure_angle_degrees", self.failure_angle_degrees)
         if angle > 180:
             raise ValueError(f"failure_angle_degrees must be in (0, 180], got {angle!r}")
         track_limit = self.track_limit
         if track_limit is not None:
-            track_limit = _positive("track_limit", track_limit)
+            track_limit = positive_number("track_limit", track_limit)
+        time_limit = positive_number("time_limit", self.time_limit, allow_inf=True)
+        force = positive_number("force", self.force)
         # frozen: numbers are normalized to float through object.__setattr__
-        for name, value in (("time_limit", _positive("time_limit", self.time_limit, True)),
-                            ("failure_angle_degrees", angle), ("track_limit", track_limit),
-                            ("force", _positive("force", self.force))):
+        for name, value in (("time_limit", time_limit), ("failure_angle_degrees", angle),
+                            ("track_limit", track_limit), ("force", force)):
             object.__setattr__(self, name, value)
         if self.task == "goal":
             if angle <= GOAL_ANGLE_DEGREES:
@@ -125,6 +141,8 @@ def random_state(random):
         raise TypeError(
             f"random must be None, an integer seed or a numpy.random.RandomState, "
             f"got {random!r}")
+    if random is not None and not 0 <= random < 2**32:
+        raise ValueError(f"random must be a seed in [0, 2**32), got {random!r}")
     return np.random.RandomState(random)
 
 

@@ -169,9 +169,18 @@ def test_invalid_actions_raise_and_move_nothing(actions):
     ({"nthread": -1}, ValueError, "nthread"),
     ({"task": "swingup"}, ValueError, "task"),
     ({"force": 0}, ValueError, "force"),
+    ({"nthread": True}, TypeError, "nthread"),
+    ({"time_limit": -1}, ValueError, "time_limit"),
+    ({"force": math.nan}, ValueError, "force"),
+    ({"track_limit": "2.4"}, TypeError, "track_limit"),
     ({"control_timestep": 0.015}, ValueError, "multiple"),
     ({"control_timestep": "0.02"}, TypeError, "control_timestep"),
+    ({"control_timestep": True}, TypeError, "control_timestep"),
+    ({"control_timestep": math.nan}, ValueError, "control_timestep"),
+    ({"control_timestep": -0.02}, ValueError, "control_timestep"),
     ({"random": 1.5}, TypeError, "random"),
+    ({"random": -1}, ValueError, "random"),
+    ({"random": [1, 2**32, 3]}, ValueError, "random"),
     ({"random": [1, 2]}, ValueError, "random"),
     ({"random": [np.random.RandomState(0)] * 3}, ValueError, "random"),
     ({"random": [1, "2", 3]}, TypeError, "random"),
@@ -184,6 +193,6 @@ def test_constructor_validates(kwargs, error, match):
 
 def test_control_timestep_and_threads():
     sim = CartPoleBatch("balance", 2, control_timestep=0.04, nthread=1)
-    assert sim.control_timestep == pytest.approx(0.04) and sim.nthread == 1
+    assert sim.control_timestep() == pytest.approx(0.04) and sim.nthread == 1
     env = tasks.load("cartpole", "balance", environment_kwargs={"control_timestep": 0.04})
-    assert env.control_timestep() == pytest.approx(sim.control_timestep)
+    assert env.control_timestep() == sim.control_timestep()

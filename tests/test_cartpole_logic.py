@@ -97,8 +97,15 @@ def test_config_defaults_are_the_chapters():
     ({"failure_angle_degrees": 181}, ValueError, "failure_angle_degrees"),
     ({"track_limit": -2.4}, ValueError, "track_limit"),
     ({"track_limit": True}, TypeError, "track_limit"),
+    ({"time_limit": -math.inf}, ValueError, "time_limit"),
+    ({"time_limit": True}, TypeError, "time_limit"),
+    ({"failure_angle_degrees": "12"}, TypeError, "failure_angle_degrees"),
+    ({"track_limit": math.nan}, ValueError, "track_limit"),
     ({"force": 0}, ValueError, "force"),
     ({"force": math.inf}, ValueError, "force"),
+    ({"force": math.nan}, ValueError, "force"),
+    ({"force": 10**400}, ValueError, "force"),
+    ({"force": np.True_}, TypeError, "force"),
     ({"task": "goal", "failure_angle_degrees": 3}, ValueError, "failure_angle_degrees"),
     ({"task": "goal", "track_limit": 1.05}, ValueError, "track_limit"),
 ])
@@ -107,12 +114,24 @@ def test_config_rejects_bad_options(kwargs, error, match):
         logic.TaskConfig(**kwargs)
 
 
+def test_config_normalizes_numbers_to_float():
+    config = logic.TaskConfig(time_limit=10**400, failure_angle_degrees=np.float32(6),
+                              track_limit=3, force=np.int64(5))
+    assert (config.time_limit, config.failure_angle_degrees, config.track_limit,
+            config.force) == (math.inf, 6.0, 3.0, 5.0)
+    assert all(type(value) is float for value in (config.time_limit, config.force))
+
+
 def test_random_state_accepts_seeds_and_random_states():
     random = np.random.RandomState(1)
     assert logic.random_state(random) is random
     assert logic.random_state(5).uniform() == np.random.RandomState(5).uniform()
+    assert logic.random_state(2**32 - 1).uniform() == np.random.RandomState(2**32 - 1).uniform()
     for bad in (1.5, "5", np.random.default_rng(0), True):
         with pytest.raises(TypeError, match="random"):
+            logic.random_state(bad)
+    for bad in (-1, 2**32):
+        with pytest.raises(ValueError, match="random"):
             logic.random_state(bad)
 
 

@@ -26,7 +26,8 @@ M, m, l, g = 1.0, 0.1, 0.5, 9.8      # cart, pole, half-length, gravity
 MU_C, MU_P = 0.0005, 0.000002        # cart dry, pole viscous friction
 T = 0.02                             # control period
 
-# RK4's error over one period at MuJoCo's 0.01 s substeps: (x, θ, ẋ, θ̇)
+# tolerances over one period for (x, θ, ẋ, θ̇): about two to three times the largest
+# errors of RK4 at MuJoCo's 0.01 s substeps (measured values in models/cartpole.xml)
 ATOL = np.array([2e-9, 2e-8, 2e-8, 2e-7])
 
 

@@ -251,20 +251,33 @@ def test_divergent_velocity_ends_the_episode_as_a_failure():
     assert step.observation["state"][1] == 1e11
 
 
-@pytest.mark.parametrize("kwargs, error", [
-    ({"time_limit": -1}, ValueError),
-    ({"failure_angle_degrees": 0}, ValueError),
-    ({"track_limit": 0}, ValueError),
-    ({"force": -20}, ValueError),
-    ({"random": "seed"}, TypeError),
-    ({"random": 0.5}, TypeError),
-    ({"environment_kwargs": ["control_timestep", 0.02]}, TypeError),
-    ({"environment_kwargs": {"control_timestep": 0.015}}, ValueError),
-    ({"swing_up": True}, TypeError),
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"time_limit": -1}, ValueError, "time_limit"),
+    ({"time_limit": True}, TypeError, "time_limit"),
+    ({"time_limit": "600"}, TypeError, "time_limit"),
+    ({"failure_angle_degrees": 0}, ValueError, "failure_angle_degrees"),
+    ({"failure_angle_degrees": "12"}, TypeError, "failure_angle_degrees"),
+    ({"track_limit": 0}, ValueError, "track_limit"),
+    ({"track_limit": math.nan}, ValueError, "track_limit"),
+    ({"force": -20}, ValueError, "force"),
+    ({"force": math.nan}, ValueError, "force"),
+    ({"force": True}, TypeError, "force"),
+    ({"random": "seed"}, TypeError, "random"),
+    ({"random": 0.5}, TypeError, "random"),
+    ({"random": -1}, ValueError, "random"),
+    ({"random": 2**32}, ValueError, "random"),
+    ({"environment_kwargs": ["control_timestep", 0.02]}, TypeError, "environment_kwargs"),
+    ({"environment_kwargs": {"control_timestep": 0.015}}, ValueError, "multiple"),
+    ({"environment_kwargs": {"control_timestep": True}}, TypeError, "control_timestep"),
+    ({"environment_kwargs": {"control_timestep": math.nan}}, ValueError, "control_timestep"),
+    ({"environment_kwargs": {"control_timestep": -0.02}}, ValueError, "control_timestep"),
+    ({"environment_kwargs": {"n_sub_steps": -1}}, ValueError, "n_sub_steps"),
+    ({"environment_kwargs": {"n_sub_steps": 1.5}}, TypeError, "n_sub_steps"),
+    ({"swing_up": True}, TypeError, "swing_up"),
 ])
-def test_task_kwargs_are_validated(kwargs, error):
+def test_task_kwargs_are_validated(kwargs, error, match):
     environment_kwargs = kwargs.pop("environment_kwargs", None)
-    with pytest.raises(error):
+    with pytest.raises(error, match=match):
         tasks.load("cartpole", "balance", task_kwargs=kwargs,
                    environment_kwargs=environment_kwargs)
 
@@ -289,9 +302,10 @@ def test_same_seed_same_episodes():
 
 
 @pytest.mark.filterwarnings("ignore:.*Box observation space m.* value is .*infinity")
-def test_gymnasium_through_shimmy():
+@pytest.mark.parametrize("task_name", TASK_NAMES)
+def test_gymnasium_through_shimmy(task_name):
     env = shimmy.DmControlCompatibilityV0(
-        tasks.load("cartpole", "balance", task_kwargs={"random": 0, "time_limit": 1.0}))
+        tasks.load("cartpole", task_name, task_kwargs={"random": 0, "time_limit": 1.0}))
     assert env.action_space == gymnasium.spaces.Discrete(3)
     assert env.observation_space["state"].shape == (3,)
     assert env.observation_space["cart_position"].shape == ()
@@ -320,15 +334,25 @@ def test_tracking_camera_follows_the_cart_and_renders_640x480():
         env = tasks.load("cartpole", "balance", task_kwargs={"random": 0})
         env.reset()
         physics = env.physics
-        cart = physics.model.geom("cart").id
-        for x in (0.0, 50.0, -300.0):
+        cart, floor, front, back = (physics.model.geom(name).id
+                                    for name in ("cart", "floor", "rail_front", "rail_back"))
+        # beyond the far plane (100 m) from x = 0, and as far as a balanced cart
+        # gets in 600 s
+        for x in (0.0, 50.0, -300.0, 4e5 + 0.37):
             physics.data.qpos[0] = x
             physics.forward()
             np.testing.assert_allclose(physics.named.data.cam_xpos["tracking", "x"], x)
-            ids = physics.render(480, 640, camera_id="tracking", segmentation=True)[..., 0]
-            assert ids.shape == (480, 640)
+            geoms = []                                              # the caller's callback runs
+            ids = physics.render(480, 640, camera_id="tracking", segmentation=True,
+                                 scene_callback=lambda physics, scene: geoms.append(scene.ngeom))
+            ids = ids[..., 0]
+            assert ids.shape == (480, 640) and geoms == [physics.model.ngeom], geoms
             rows, cols = np.nonzero(ids == cart)
             assert 200 < cols.mean() < 440 and rows.size > 1000, (x, rows.size)
+            assert (ids[240:] == floor).mean() > 0.9, x             # the floor below
+            for rail in (front, back):                              # rails edge to edge
+                cols = np.nonzero(ids == rail)[1]
+                assert cols.min() == 0 and cols.max() == 639, (x, rail)
     """)
     environment = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     result = subprocess.run([sys.executable, "-c", script], env=environment,
