@@ -3,10 +3,12 @@
 import math
 import numbers
 
+import numpy as np
+
 
 def is_real(value):
-    """Whether `value` is a real number (an int or float, numpy's too), not a bool."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+    """Whether `value` is one real number (int or float, numpy's too), not a bool or a string."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
 def check_count(name, value, minimum=1):

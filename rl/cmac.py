@@ -36,6 +36,7 @@ and hash functions); inputs carry the run axis first.
     config = CMACConfig(lower=(-1, -1), upper=(1, 1), resolution=8, num_storage=64)
     cmac = CMAC(config, num_runs=16)
     error = cmac.update(x, y, learning_rate=0.1)    # x (16, 2), y (16,) -> ε (16,)
+    errors = cmac.update(xs, ys, 0.1)               # xs (16, N, 2), ys (16, N): N steps a run
     values = cmac.predict(grid)                     # grid (16, N, 2) -> (16, N)
 
     q = CMAC(config, num_runs=16, num_outputs=3)   # one CMAC per action
@@ -51,6 +52,7 @@ import pathlib
 import numba
 import numpy as np
 
+from rl.checks import is_real
 from rl.io import load_npz, save_npz_atomic, write_json_atomic
 from rl.lms import check_learning_rate, check_targets
 
@@ -124,6 +126,15 @@ class CMACConfig:
             raise ValueError(f"offsets must be one of {OFFSETS}, got {self.offsets!r}")
         if not isinstance(self.hash_per_run, (bool, np.bool_)):
             raise TypeError(f"hash_per_run must be a bool, got {self.hash_per_run!r}")
+        spans = [hi - lo for lo, hi in zip(lower, upper)]
+        bad = [i for i, (span, r) in enumerate(zip(spans, resolution))
+               if not (math.isfinite(span) and math.isfinite(self.num_partitions * r / span))]
+        if bad:
+            raise ValueError(
+                "upper − lower must be finite, and not so small that num_partitions · "
+                f"resolution / (upper − lower) overflows; not so in dimensions {bad} "
+                f"(lower {lower}, upper {upper})"
+            )
         for name, value in (("lower", lower), ("upper", upper), ("resolution", resolution),
                             ("num_partitions", int(self.num_partitions)),
                             ("num_storage", int(self.num_storage)),
@@ -227,8 +238,10 @@ class CMAC:
             raise ValueError(f"num_runs must be an int >= 1, got {num_runs!r}")
         if num_outputs is not None and (not _is_int(num_outputs) or num_outputs < 1):
             raise ValueError(f"num_outputs must be None or an int >= 1, got {num_outputs!r}")
-        if not isinstance(initial_value, (int, float, np.number)) or not np.isfinite(initial_value):
-            raise ValueError(f"initial_value must be a finite number, got {initial_value!r}")
+        if not is_real(initial_value):
+            raise TypeError(f"initial_value must be a real number, got {initial_value!r}")
+        if not math.isfinite(initial_value):
+            raise ValueError(f"initial_value must be finite, got {initial_value!r}")
         self.config = config
         self.num_runs = int(num_runs)
         self.num_outputs = None if num_outputs is None else int(num_outputs)
@@ -337,54 +350,63 @@ class CMAC:
         return out if self.num_outputs else out[..., 0]
 
     def update(self, x, target, learning_rate, output=None) -> np.ndarray:
-        """One LMS step per run toward `target` at `x`; returns ε = target − prediction.
+        """LMS steps toward `target` at `x`, one per sample; returns ε = target − prediction.
 
-        Each of the P elements x addresses moves by β·ε (an element addressed by
-        two of x's partitions moves twice, as two sequential updates would). If
-        no two of x's partitions share an element, the prediction at x moves by
-        exactly β·ε, so β = 1 fits the sample in one step. This is tiles3's
-        rule with step size α/P, α = β, and the chapter's w ← w + β ε φ(x).
-        The step is `rl.lms.sparse_lms` on `addresses(x)`, fused in one
-        compiled pass over the runs.
+        Each of the P elements a sample addresses moves by β·ε (an element
+        addressed by two of its partitions moves twice, as two sequential
+        updates would). If no two of x's partitions share an element, the
+        prediction at x moves by exactly β·ε, so β = 1 fits the sample in one
+        step. This is tiles3's rule with step size α/P, α = β, and the chapter's
+        w ← w + β ε φ(x). The step is `rl.lms.sparse_lms` on `addresses(x)`,
+        fused in one compiled pass over the runs.
+
+        With N samples per run, x (B, N, d), each run takes them in order, each
+        sample's ε computed just before its own step: exactly N successive calls
+        with x[:, n] and target[:, n] (samples that address one element
+        accumulate there as those calls would), without their per-call overhead.
 
         Args:
-          x: one input per run, (B, d).
-          target: (B,).
-          learning_rate: β ≥ 0, a scalar or one per run (B,); 0 leaves a run as is.
-          output: with outputs, the output to update in each run, int (B,).
+          x: one input per run, (B, d), or N per run, (B, N, d).
+          target: (B,), or (B, N) with N inputs per run.
+          learning_rate: β ≥ 0 for every sample, a scalar or one per run (B,);
+            0 leaves a run as is.
+          output: with outputs, the output each sample updates, int (B,) or (B, N).
 
         Returns:
-          ε, float64 (B,), computed before the step.
+          ε, float64 (B,) or (B, N): each sample's error before its step.
 
         Raises:
           ValueError, TypeError: for bad shapes or values; nothing is changed then.
         """
         x = self._check(x)
-        if x.ndim != 2:
+        if x.ndim > 3:
             raise ValueError(
-                f"x must hold one input per run, shape ({self.num_runs}, {self.config.num_dims}); "
-                f"got {x.shape}"
+                f"x must have shape (B={self.num_runs}, d={self.config.num_dims}) or "
+                f"(B, N, d); got {x.shape}"
             )
-        target = check_targets(target, self.num_runs)
+        samples = x.shape[:-1]
+        target = check_targets(target, samples)
         rate = check_learning_rate(learning_rate, self.num_runs)
-        output = self._output(output)
-        error = np.empty(self.num_runs)
-        _lms_kernel(np.ascontiguousarray(x, dtype=float), *self._addressing, output,
-                    self._flat, self._base, np.ascontiguousarray(target), rate, error)
+        output = self._output(output, samples)
+        error = np.empty(samples)
+        _lms_kernel(np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1]),
+                    *self._addressing, output.reshape(-1), self._flat, self._base,
+                    np.ascontiguousarray(target).reshape(-1), rate, error.reshape(-1))
         return error
 
-    def _output(self, output):
+    def _output(self, output, shape):
+        """The output each sample updates, int64 of `shape` (zeros without outputs)."""
         if self.num_outputs is None:
             if output is not None:
                 raise ValueError("this CMAC has no outputs; leave output=None")
-            return self._no_output
+            return self._no_output if len(shape) == 1 else np.zeros(shape, dtype=np.int64)
         if output is None:
-            raise ValueError(f"this CMAC has {self.num_outputs} outputs; pass output, int (B,)")
+            raise ValueError(f"this CMAC has {self.num_outputs} outputs; pass output, int {shape}")
         output = np.asarray(output)
         if output.dtype.kind not in "iu":
             raise TypeError(f"output must be integers, got dtype {output.dtype}")
-        if output.shape != (self.num_runs,):
-            raise ValueError(f"output must have shape ({self.num_runs},), got {output.shape}")
+        if output.shape != shape:
+            raise ValueError(f"output must have shape {shape}, got {output.shape}")
         if output.min() < 0 or output.max() >= self.num_outputs:
             raise ValueError(f"output must lie in [0, {self.num_outputs}), got {output}")
         return output.astype(np.int64)
@@ -426,10 +448,14 @@ class CMAC:
                 "num_runs": self.num_runs, "num_outputs": self.num_outputs}
 
     def save(self, path):
-        """Writes `<path>.json` (configuration) and `<path>.npz` (weights); returns both paths."""
-        stem = _stem(path)
-        return (write_json_atomic(stem.with_suffix(".json"), self.to_dict()),
-                save_npz_atomic(stem.with_suffix(".npz"), weights=self.weights))
+        """Writes `<path>.json` (configuration) and `<path>.npz` (weights); returns both paths.
+
+        A trailing .json or .npz on `path` is dropped; other dots belong to the
+        name ("run_beta0.1" writes run_beta0.1.json and run_beta0.1.npz).
+        """
+        json_path, npz_path = _paths(path)
+        return (write_json_atomic(json_path, self.to_dict()),
+                save_npz_atomic(npz_path, weights=self.weights))
 
     @classmethod
     def load(cls, path) -> "CMAC":
@@ -534,50 +560,54 @@ def _predict_kernel(x, runs, lower, scale, top, table, columns, mode, shift, sto
 @numba.njit(cache=True)
 def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
                 weights, base, target, rate, error):
-    """`CMAC.update`: per run b, ε_b = target_b − prediction, then each element += β_b ε_b.
+    """`CMAC.update` on N samples of each of B runs, x (B·N, d) run by run: per run b,
+    sample after sample, ε = target − prediction, then each addressed element += β_b ε.
 
     The elements are moved one partition after another, as `rl.lms.sparse_lms` does.
     """
-    num_runs, num_dims = x.shape
+    num_dims = x.shape[1]
+    num_samples = x.shape[0] // rate.shape[0]
     num_partitions = table.shape[0]
     column = np.empty(num_dims, np.int64)
     element = np.empty(num_partitions, np.int64)
     inverse = 1.0 / num_partitions
     per_run = columns.shape[1] > 1
-    for b in range(num_runs):
-        k = output[b]
-        _locate(x[b], lower, scale, top, columns, b if per_run else 0, k, column)
+    for n in range(x.shape[0]):
+        b = n // num_samples
+        k = output[n]
+        _locate(x[n], lower, scale, top, columns, b if per_run else 0, k, column)
         start = base[b, k]
         total = 0.0
         for t in range(num_partitions):
             element[t] = start + _element(table, column, t, mode, shift, storage)
             total += weights[element[t]]
-        e = target[b] - total * inverse
-        error[b] = e
+        e = target[n] - total * inverse
+        error[n] = e
         step = rate[b] * e
         for t in range(num_partitions):
             weights[element[t]] += step
 
 
-def _stem(path):
+def _paths(path):
+    """`<path>.json` and `<path>.npz`; a trailing .json or .npz on `path` is dropped."""
     path = pathlib.Path(path)
-    return path.with_suffix("") if path.suffix in (".json", ".npz") else path
+    if path.suffix in (".json", ".npz"):
+        path = path.with_name(path.stem)
+    return path.with_name(path.name + ".json"), path.with_name(path.name + ".npz")
 
 
 def _read(path, kind):
     """Loads `<path>.json` and `<path>.npz`, checking that the JSON describes a `kind`."""
-    stem = _stem(path)
-    data = json.loads(stem.with_suffix(".json").read_text())
+    json_path, npz_path = _paths(path)
+    data = json.loads(json_path.read_text())
     found = data.get("kind") if isinstance(data, dict) else None
     if found != kind or not {"config", "num_runs", "num_outputs"} <= set(data):
-        raise ValueError(
-            f"{stem.with_suffix('.json')} must describe a {kind}; it describes {found!r}")
-    return data, load_npz(stem.with_suffix(".npz"))
+        raise ValueError(f"{json_path} must describe a {kind}; it describes {found!r}")
+    return data, load_npz(npz_path)
 
 
 def _expect_arrays(path, arrays, names):
     if sorted(arrays) != sorted(names):
         raise ValueError(
-            f"{_stem(path).with_suffix('.npz')} must hold arrays {sorted(names)}, "
-            f"got {sorted(arrays)}"
+            f"{_paths(path)[1]} must hold arrays {sorted(names)}, got {sorted(arrays)}"
         )

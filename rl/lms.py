@@ -18,6 +18,8 @@ by β ε, so the prediction at x moves by β ε when the P elements are distinct
 
 import numpy as np
 
+from rl.checks import is_real
+
 
 def lms(estimate, target, learning_rate):
     """One LMS step on estimates themselves: returns (h_{t+1}, ε_t).
@@ -101,13 +103,15 @@ def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
     return out
 
 
-def check_targets(value, num_runs, name="target"):
-    """One finite real per run as float64 (B,); raises ValueError or TypeError naming `name`."""
+def check_targets(value, shape, name="target"):
+    """Finite reals of `shape`, a tuple (or an int B: one per run), as float64; raises
+    ValueError or TypeError naming `name`."""
+    shape = shape if isinstance(shape, tuple) else (shape,)
     value = np.asarray(value)
     if value.dtype.kind not in "iuf":
         raise TypeError(f"{name} must be real numbers, got dtype {value.dtype}")
-    if value.shape != (num_runs,):
-        raise ValueError(f"{name} must have shape ({num_runs},), got {value.shape}")
+    if value.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {value.shape}")
     if not np.isfinite(value).all():
         raise ValueError(f"{name} holds NaN or infinite values: {value}")
     return value.astype(float, copy=False)
@@ -115,7 +119,7 @@ def check_targets(value, num_runs, name="target"):
 
 def check_learning_rate(value, num_runs):
     """β, a scalar or one per run, as float64 (B,) after checking it is finite and >= 0."""
-    if isinstance(value, (float, int)) and not isinstance(value, bool):
+    if is_real(value):
         if not 0 <= value < np.inf:
             raise ValueError(f"learning_rate must be finite and >= 0, got {value!r}")
         return np.full(num_runs, float(value))

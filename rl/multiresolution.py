@@ -20,9 +20,10 @@ import dataclasses
 
 import numpy as np
 
-from rl.cmac import CMAC, CMACConfig, _expect_arrays, _is_int, _known_fields, _read, _stem
+from rl.cmac import CMAC, CMACConfig, _expect_arrays, _is_int, _known_fields, _paths, _read
+from rl.checks import is_real
 from rl.io import save_npz_atomic, write_json_atomic
-from rl.lms import check_learning_rate, check_targets
+from rl.lms import check_learning_rate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,7 +60,8 @@ class MultiresolutionConfig:
 
     @classmethod
     def geometric(cls, lower, upper, coarsest, num_levels, factor=2, **level_fields):
-        """Levels whose resolution grows by `factor` from `coarsest`.
+        """Levels whose resolution grows by `factor` from `coarsest` (an int, or one per
+        dimension).
 
         `level_fields` (num_partitions, num_storage, offsets, hash_seed,
         hash_per_run) apply to every level; level l hashes with hash_seed + l.
@@ -68,7 +70,10 @@ class MultiresolutionConfig:
             raise ValueError(f"num_levels must be an int >= 1, got {num_levels!r}")
         if not _is_int(factor) or factor < 1:
             raise ValueError(f"factor must be an int >= 1, got {factor!r}")
-        coarsest = np.broadcast_to(np.asarray(coarsest), (len(np.atleast_1d(lower)),))
+        if _is_int(coarsest):
+            coarsest = (coarsest,) * len(np.atleast_1d(lower))
+        if not isinstance(coarsest, (tuple, list)) or not all(_is_int(r) for r in coarsest):
+            raise TypeError(f"coarsest must be an int or a sequence of ints, got {coarsest!r}")
         seed = level_fields.pop("hash_seed", 0)
         return cls(tuple(
             CMACConfig(lower, upper, tuple(int(r) * factor**level for r in coarsest),
@@ -84,49 +89,79 @@ class MultiresolutionConfig:
         return cls(**_known_fields(cls, data))
 
 
+def _check_rate(name, value, upper_open=False):
+    """Raises TypeError unless `value` is a real number, ValueError unless it lies in
+    (0, 1], or in (0, 1) if `upper_open`."""
+    if not is_real(value):
+        raise TypeError(f"{name} must be a real number, got {value!r}")
+    if not (0 < value < 1 if upper_open else 0 < value <= 1):
+        raise ValueError(f"{name} must lie in (0, 1{')' if upper_open else ']'}, got {value!r}")
+
+
+def _check_step(step, num_levels):
+    """Raises TypeError or ValueError unless step is an int >= 0 and num_levels an int >= 1."""
+    if not _is_int(step):
+        raise TypeError(f"step must be an int, got {step!r}")
+    if step < 0:
+        raise ValueError(f"step must be >= 0, got {step}")
+    if not _is_int(num_levels):
+        raise TypeError(f"num_levels must be an int, got {num_levels!r}")
+    if num_levels < 1:
+        raise ValueError(f"num_levels must be >= 1, got {num_levels}")
+
+
 @dataclasses.dataclass(frozen=True)
 class Staged:
     """Staged training: level l learns during steps [l·T, (l+1)·T) only.
 
     Within its stage the rate falls linearly to zero, β_τ = β_0 (1 − τ/T) for
     τ = 0, …, T−1; after the last stage every rate is zero.
+
+    Attributes:
+      steps_per_level: T.
+      initial_learning_rate: β_0 in (0, 1].
     """
 
     steps_per_level: int = 2000
-    initial_rate: float = 0.5
+    initial_learning_rate: float = 0.5
 
     def __post_init__(self):
-        if not _is_int(self.steps_per_level) or self.steps_per_level < 1:
-            raise ValueError(f"steps_per_level must be an int >= 1, got {self.steps_per_level!r}")
-        if not 0 < self.initial_rate <= 1:
-            raise ValueError(f"initial_rate β_0 must lie in (0, 1], got {self.initial_rate!r}")
+        if not _is_int(self.steps_per_level):
+            raise TypeError(f"steps_per_level must be an int, got {self.steps_per_level!r}")
+        if self.steps_per_level < 1:
+            raise ValueError(f"steps_per_level must be >= 1, got {self.steps_per_level}")
+        _check_rate("initial_learning_rate β_0", self.initial_learning_rate)
 
     def rates(self, step: int, num_levels: int) -> np.ndarray:
-        """β for each level at `step` (0-based), float64 (L,)."""
+        """β for each level at `step` (an int >= 0), float64 (L,)."""
+        _check_step(step, num_levels)
         rates = np.zeros(num_levels)
         level, into = divmod(int(step), self.steps_per_level)
         if level < num_levels:
-            rates[level] = self.initial_rate * (1 - into / self.steps_per_level)
+            rates[level] = self.initial_learning_rate * (1 - into / self.steps_per_level)
         return rates
 
 
 @dataclasses.dataclass(frozen=True)
 class Parallel:
-    """Parallel training: every level at every step with fixed β_l = β_0 · ratio^l."""
+    """Parallel training: every level at every step with fixed β_l = β_0 · ratio^l.
 
-    initial_rate: float = 0.5
+    Attributes:
+      initial_learning_rate: β_0 in (0, 1], the coarsest level's.
+      ratio: in (0, 1), so that finer levels learn slower.
+    """
+
+    initial_learning_rate: float = 0.5
     ratio: float = 0.5
 
     def __post_init__(self):
-        if not 0 < self.initial_rate <= 1:
-            raise ValueError(f"initial_rate β_0 must lie in (0, 1], got {self.initial_rate!r}")
-        if not 0 < self.ratio <= 1:
-            raise ValueError(
-                f"ratio must lie in (0, 1] (finer levels no faster), got {self.ratio!r}")
+        _check_rate("initial_learning_rate β_0", self.initial_learning_rate)
+        _check_rate("ratio (finer levels learn slower)", self.ratio, upper_open=True)
 
     def rates(self, step: int, num_levels: int) -> np.ndarray:
-        """β for each level (the same at every step), float64 (L,)."""
-        return self.initial_rate * self.ratio ** np.arange(num_levels)
+        """β for each level, the same at every `step` (an int >= 0), float64 (L,)."""
+        _check_step(step, num_levels)
+        return self.initial_learning_rate * self.ratio ** np.arange(num_levels)
 
 
 class MultiresolutionCMAC:
@@ -150,20 +185,26 @@ class MultiresolutionCMAC:
         return sum(level.predict(x) for level in self.levels)
 
     def update(self, x, target, learning_rates, output=None) -> np.ndarray:
-        """One LMS step of every level toward its residual; returns ε = y − Σ_l f_l(x).
+        """LMS steps of every level toward its residual; returns ε = y − Σ_l f_l(x).
 
         Level l moves by β_l ε_l with ε_l = y − Σ_{j≤l} f_j(x), all computed
-        before the step: level l's target is level l−1's error.
+        before the step: level l's target is level l−1's error. With N samples
+        per run, x (B, N, d), the result is exactly that of N successive calls
+        with x[:, n] and target[:, n] (and the same rates): a level's state never
+        depends on finer levels, so each level in turn can take all N samples.
 
         Args:
-          x: one input per run, (B, d).
-          target: y, (B,).
-          learning_rates: β_l ≥ 0, (L,) for all runs or (B, L); a level with
-            β_l = 0 is left as is (see `Staged.rates`, `Parallel.rates`).
-          output: with outputs, the output to update in each run, int (B,).
+          x: one input per run, (B, d), or N per run, (B, N, d).
+          target: y, (B,), or (B, N) with N inputs per run.
+          learning_rates: β_l ≥ 0 for every sample, (L,) for all runs or (B, L);
+            a level with β_l = 0 is left as is (see `Staged.rates`, `Parallel.rates`).
+          output: with outputs, the output each sample updates, int (B,) or (B, N).
 
         Returns:
-          ε, float64 (B,), the stack's error before the step.
+          ε, float64 (B,) or (B, N): each sample's error before its step.
+
+        Raises:
+          ValueError, TypeError: for bad shapes or values; nothing is changed then.
         """
         num_levels = len(self.levels)
         rates = np.asarray(learning_rates)
@@ -176,8 +217,9 @@ class MultiresolutionCMAC:
         rates = np.broadcast_to(rates, (self.num_runs, num_levels))
         per_level = [check_learning_rate(rates[:, level], self.num_runs)
                      for level in range(num_levels)]
-        error = check_targets(target, self.num_runs)
-        # Level 0 checks x and output before changing anything; the others then accept them.
+        # Level 0 checks x, target and output before changing anything; the
+        # others then accept them, and its errors as their targets.
+        error = target
         for level, rate in zip(self.levels, per_level):
             error = level.update(x, error, rate, output)
         return error
@@ -187,11 +229,12 @@ class MultiresolutionCMAC:
                 "num_runs": self.num_runs, "num_outputs": self.num_outputs}
 
     def save(self, path):
-        """Writes `<path>.json` (configuration) and `<path>.npz` (each level's weights)."""
-        stem = _stem(path)
+        """Writes `<path>.json` (configuration) and `<path>.npz` (each level's weights);
+        returns both paths. Paths as in `rl.cmac.CMAC.save`."""
+        json_path, npz_path = _paths(path)
         arrays = {f"level_{index}": level.weights for index, level in enumerate(self.levels)}
-        return (write_json_atomic(stem.with_suffix(".json"), self.to_dict()),
-                save_npz_atomic(stem.with_suffix(".npz"), **arrays))
+        return (write_json_atomic(json_path, self.to_dict()),
+                save_npz_atomic(npz_path, **arrays))
 
     @classmethod
     def load(cls, path) -> "MultiresolutionCMAC":

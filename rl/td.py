@@ -17,6 +17,7 @@ import numbers
 import numpy as np
 from tqdm import tqdm
 
+from rl.checks import is_real
 from rl.lms import check_learning_rate, check_targets, sparse_lms
 
 
@@ -42,6 +43,8 @@ class TabularValues:
         for name, value in (("num_states", num_states), ("num_runs", num_runs)):
             if not _is_count(value):
                 raise ValueError(f"{name} must be an int >= 1, got {value!r}")
+        if not is_real(initial_value):
+            raise TypeError(f"initial_value must be a real number, got {initial_value!r}")
         if not np.isfinite(initial_value):
             raise ValueError(f"initial_value must be finite, got {initial_value!r}")
         self.num_states = int(num_states)
@@ -79,10 +82,13 @@ class TabularValues:
 def td0_step(approximator, x_tm1, r_t, discount, x_t, learning_rate) -> np.ndarray:
     """One TD(0) step per run on `approximator`; returns ε_t (B,).
 
-    The target r(t+1) + γ V_t(x(t+1)) is formed with the values before the step.
+    ε_t is `td_error` on the values before the step; the approximator moves
+    toward V_t(x(t)) + ε_t = r(t+1) + γ V_t(x(t+1)).
     """
-    target = np.asarray(r_t, dtype=float) + discount * approximator.predict(x_t)
-    return approximator.update(x_tm1, target, learning_rate)
+    value = approximator.predict(x_tm1)
+    error = td_error(value, r_t, discount, approximator.predict(x_t))
+    approximator.update(x_tm1, value + error, learning_rate)
+    return error
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,6 +109,9 @@ class TD0Config:
     steps: int = 20_000
 
     def __post_init__(self):
+        for name in ("discount", "learning_rate") + (("decay",) if self.decay is not None else ()):
+            if not is_real(getattr(self, name)):
+                raise TypeError(f"{name} must be a real number, got {getattr(self, name)!r}")
         if not 0 <= self.discount < 1:
             raise ValueError(f"discount γ must lie in [0, 1), got {self.discount!r}")
         if not 0 < self.learning_rate <= 1:

@@ -5,13 +5,15 @@
 
 Writes into the run directory: config.json, one CSV of metrics per
 demonstration, PNG figures and report.md (a section for out/REPORT.md).
-Each demonstration runs B seeds in lockstep, one CMAC weight set per seed,
-each seed with its own hash functions; targets are observed with white
-Gaussian noise, y'(x) = y(x) + v, and errors are RMSE against y on a grid.
+Each demonstration runs B seeds in lockstep, one CMAC weight set per seed;
+where storage is hashed (fewer elements than regions), each seed has its own
+hash functions, and the report says which demonstrations hash (with the
+defaults only the storage sweep). Targets are observed with white Gaussian
+noise, y'(x) = y(x) + v, and errors are RMSE against y on a grid.
 """
 
-import csv
 import dataclasses
+import math
 import time
 
 import matplotlib
@@ -50,7 +52,7 @@ class DemoConfig:
     # Offsets: asymmetric against uniform, collision-free, on plane waves
     # sin 2π(k·x) in many directions (the offsets' geometry favours some), 2-D and 3-D.
     offset_samples: int = 3000
-    offset_rate: float = 0.5
+    offset_learning_rate: float = 0.5
     offset_directions: int = 8
     resolution_3d: int = 8
     # Vanilla against multiresolution, 2-D; levels 2, 4, 8, 16 regions per dimension.
@@ -58,8 +60,8 @@ class DemoConfig:
     coarsest: int = 2
     num_levels: int = 4
     level_storage: int = 4096
-    staged_rate: float = 0.5
-    parallel_rate: float = 0.2
+    staged_learning_rate: float = 0.5
+    parallel_learning_rate: float = 0.2
     parallel_ratio: float = 0.5
     # Drift: y = sin(2π(x − t/period)) in 1-D; staged stages end at a third of the run.
     drift_steps: int = 30_000
@@ -80,6 +82,18 @@ class DemoConfig:
         if self.storage_max < self.storage_min:
             raise ValueError(f"storage_max ({self.storage_max}) must be >= storage_min "
                              f"({self.storage_min})")
+        for name in ("staged_learning_rate", "parallel_learning_rate"):
+            if getattr(self, name) == 0:
+                raise ValueError(f"{name} must lie in (0, 1], got 0.0")
+        if not 0 < self.parallel_ratio < 1:
+            raise ValueError(f"parallel_ratio must lie in (0, 1) (finer levels learn slower), "
+                             f"got {self.parallel_ratio!r}")
+        # A staged level learns for samples // num_levels steps (drift: in a third of the steps).
+        for name, least in (("multiresolution_samples", self.num_levels),
+                            ("drift_steps", 3 * self.num_levels)):
+            if getattr(self, name) < least:
+                raise ValueError(f"{name} must be >= {least} (num_levels = {self.num_levels}), "
+                                 f"got {getattr(self, name)}")
 
     @property
     def storage(self) -> tuple:
@@ -88,6 +102,9 @@ class DemoConfig:
         while sizes[-1] * 2 <= self.storage_max:
             sizes.append(sizes[-1] * 2)
         return tuple(sizes)
+
+
+SIGNIFICANCE = 0.05  # of the offsets' sign tests
 
 
 def target_1d(x):
@@ -136,13 +153,6 @@ def learn(model, target, samples, rates, noise, rng, test, at, bar):
     return curve
 
 
-def write_csv(path, header, rows):
-    with open(path, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(header)
-        writer.writerows(rows)
-
-
 def box(dims, resolution, **fields):
     return CMACConfig((0.0,) * dims, (1.0,) * dims, resolution, **fields)
 
@@ -168,8 +178,8 @@ def storage_sweep(config, out, bar):
                      for seed, (e, c) in enumerate(zip(error, collided))]
             if dims == 1:
                 fits[storage] = cmac.predict(test)[0]
-    write_csv(out / "storage.csv",
-              ["dims", "storage", "seed", "regions", "rmse", "colliding_fraction"], rows)
+    io.write_csv_atomic(out / "storage.csv",
+                        ["dims", "storage", "seed", "regions", "rmse", "colliding_fraction"], rows)
 
     figure, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     for dims, marker in ((1, "o"), (2, "s")):
@@ -219,13 +229,15 @@ def offsets_comparison(config, out, bar):
                              num_storage=regions, offsets=offsets)
                 rng = np.random.default_rng([dims, direction])  # the same samples for both
                 curve = learn(CMAC(layout, config.seeds), target, config.offset_samples,
-                              lambda t: config.offset_rate, config.noise, rng, test, set(at), bar)
+                              lambda t: config.offset_learning_rate, config.noise, rng, test,
+                              set(at), bar)
                 curves[dims, direction, offsets] = curve
                 wave = " ".join(f"{v:.4f}" for v in k)
                 rows += [(dims, direction, wave, offsets, n, seed, e)
                          for n in at for seed, e in enumerate(curve[n])]
-    write_csv(out / "offsets.csv",
-              ["dims", "direction", "wave_vector", "offsets", "samples", "seed", "rmse"], rows)
+    io.write_csv_atomic(out / "offsets.csv",
+                        ["dims", "direction", "wave_vector", "offsets", "samples", "seed", "rmse"],
+                        rows)
     figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for axis, (dims, *_) in zip(axes, cases):
         for n in at:
@@ -237,8 +249,8 @@ def offsets_comparison(config, out, bar):
         axis.set_xlabel(f"wave direction j (angle π·j/{config.offset_directions})" if dims == 2
                         else "wave direction j (random)")
         axis.set_ylabel("error of uniform − asymmetric, % of uniform's")
-        axis.set_title(
-            f"{dims}-D plane waves, P = {config.num_partitions}, β = {config.offset_rate}")
+        axis.set_title(f"{dims}-D plane waves, P = {config.num_partitions}, "
+                       f"β = {config.offset_learning_rate}")
         axis.legend()
         axis.grid(alpha=0.3)
     figure.tight_layout()
@@ -254,8 +266,8 @@ def multiresolution_comparison(config, out, bar):
         (0.0, 0.0), (1.0, 1.0), config.coarsest, config.num_levels,
         num_partitions=config.num_partitions, num_storage=config.level_storage, hash_per_run=True)
     finest = stack.levels[-1]
-    staged = Staged(samples // config.num_levels, config.staged_rate)
-    parallel = Parallel(config.parallel_rate, config.parallel_ratio)
+    staged = Staged(samples // config.num_levels, config.staged_learning_rate)
+    parallel = Parallel(config.parallel_learning_rate, config.parallel_ratio)
     methods = {
         f"vanilla ({finest.resolution[0]}², β = {config.learning_rate})":
             (CMAC(finest, config.seeds), lambda t: config.learning_rate),
@@ -272,7 +284,7 @@ def multiresolution_comparison(config, out, bar):
         curves[name] = learn(model, target_2d, samples, rates, config.noise, rng, test, set(at),
                              bar)
         rows += [(name, n, seed, e) for n in at for seed, e in enumerate(curves[name][n])]
-    write_csv(out / "multiresolution.csv", ["method", "samples", "seed", "rmse"], rows)
+    io.write_csv_atomic(out / "multiresolution.csv", ["method", "samples", "seed", "rmse"], rows)
     figure, axis = plt.subplots(figsize=(6.5, 4.2))
     for name, curve in curves.items():
         axis.plot(at, [curve[n].mean() for n in at], marker=".", label=name)
@@ -295,9 +307,9 @@ def drift_comparison(config, out, bar):
     """A slowly drifting 1-D target: staged stacks freeze, parallel stacks follow."""
     steps, period = config.drift_steps, config.drift_period
     stack = MultiresolutionConfig.geometric((0.0,), (1.0,), config.coarsest, config.num_levels,
-                                            num_partitions=4, num_storage=1024)
-    staged = Staged(steps // (3 * config.num_levels), config.staged_rate)
-    parallel = Parallel(config.parallel_rate, config.parallel_ratio)
+                                            num_partitions=4, num_storage=1024, hash_per_run=True)
+    staged = Staged(steps // (3 * config.num_levels), config.staged_learning_rate)
+    parallel = Parallel(config.parallel_learning_rate, config.parallel_ratio)
     methods = {"staged": (MultiresolutionCMAC(stack, config.seeds), staged),
                "parallel": (MultiresolutionCMAC(stack, config.seeds), parallel)}
     test = grid(1, 101, config.seeds)
@@ -315,7 +327,7 @@ def drift_comparison(config, out, bar):
                 curves[name][t + 1] = rmse(model, target, test)
                 rows += [(name, t + 1, seed, e) for seed, e in enumerate(curves[name][t + 1])]
             bar.update()
-    write_csv(out / "drift.csv", ["method", "step", "seed", "rmse"], rows)
+    io.write_csv_atomic(out / "drift.csv", ["method", "step", "seed", "rmse"], rows)
     end_of_stages = staged.steps_per_level * config.num_levels
     figure, axis = plt.subplots(figsize=(6.5, 4.2))
     for name, curve in curves.items():
@@ -330,7 +342,7 @@ def drift_comparison(config, out, bar):
     figure.tight_layout()
     io.write_figure_atomic(out / "drift.png", figure)
     plt.close(figure)
-    return curves, end_of_stages
+    return curves, end_of_stages, stack
 
 
 def td_on_taxicab(config, out, bar):
@@ -356,14 +368,78 @@ def td_on_taxicab(config, out, bar):
         rows += [(name, state, plan.values[state], values[:, state].mean(), values[:, state].std())
                  for state in range(env.num_states)]
         bar.update(td.steps)
-    write_csv(out / "td.csv",
-              ["approximator", "state", "exact", "learned_mean", "learned_std"], rows)
+    io.write_csv_atomic(out / "td.csv",
+                        ["approximator", "state", "exact", "learned_mean", "learned_std"], rows)
     return plan, results, td
 
 
+def sign_test(wins, losses):
+    """Two-sided p-value of the sign test of `wins` against `losses` (ties left out): the
+    chance of a split at least this uneven if each pair went either way with probability 1/2."""
+    pairs = wins + losses
+    tail = sum(math.comb(pairs, k) for k in range(min(wins, losses) + 1))
+    return min(1.0, 2 * tail / 2**pairs)
+
+
+def offsets_cells(curves, at, directions):
+    """Per target dimension and sample count: both offsets' mean RMSE, the mean paired gain
+    (uniform − asymmetric) / uniform, wins and losses of asymmetric over the (direction,
+    seed) pairs, and the sign test's p."""
+    cells = []
+    for dims in sorted({key[0] for key in curves}):
+        for n in at:
+            a, u = (np.stack([curves[dims, j, offsets][n] for j in range(directions)])
+                    for offsets in ("asymmetric", "uniform"))
+            wins, losses = int((a < u).sum()), int((a > u).sum())
+            cells.append({"dims": dims, "samples": n, "asymmetric": a.mean(),
+                          "uniform": u.mean(), "gain": np.mean(1 - a / u), "wins": wins,
+                          "losses": losses, "pairs": a.size, "p": sign_test(wins, losses)})
+    return cells
+
+
+def offsets_verdict(cells):
+    """The offsets' conclusion from the measured cells, significance level `SIGNIFICANCE`."""
+    def where(group):
+        return ", ".join(f"{c['dims']}-D at {c['samples']} samples" for c in group)
+
+    better = [c for c in cells if c["p"] < SIGNIFICANCE and c["wins"] > c["losses"]]
+    worse = [c for c in cells if c["p"] < SIGNIFICANCE and c["wins"] < c["losses"]]
+    noise = [c for c in cells if c["p"] >= SIGNIFICANCE]
+    gains = [c["gain"] for c in cells]
+    text = [f"Asymmetric offsets have the lower RMSE in {len(better)} of {len(cells)} rows "
+            f"and uniform offsets in {len(worse)}" + (f" ({where(worse)})" if worse else "")
+            + f" (sign test, p < {SIGNIFICANCE}); the effect size, the mean gain, lies between "
+            f"{min(gains):+.2%} and {max(gains):+.2%} of uniform's RMSE."]
+    if noise:
+        text.append(f"The difference is within noise (p ≥ {SIGNIFICANCE}) for {where(noise)}.")
+    geometry = ("uniform offsets displace every partition along the diagonal, which stretches "
+                "their generalization along it (tests/test_cmac.py), and tiles3 uses asymmetric "
+                "ones")
+    if worse or not better:
+        text.append(f"Asymmetric offsets stay the default on geometry, not on these numbers: "
+                    f"{geometry}.")
+    else:
+        text.append("Asymmetric offsets are the default: they are lower wherever the difference "
+                    "is measurable" + ("; where it is within noise the choice rests on "
+                                       f"geometry: {geometry}." if noise else "."))
+    return " ".join(text)
+
+
+def hashed_demonstrations(storage, multiresolution_stack, drift_stack):
+    """The demonstrations whose storage has fewer elements than regions."""
+    hashed = {"the storage sweep": [m < regions for (_, m), (*_, regions) in storage.items()],
+              "vanilla against multiresolution":
+                  [not c.collision_free for c in multiresolution_stack.levels],
+              "the drifting target": [not c.collision_free for c in drift_stack.levels]}
+    return [name for name, layouts in hashed.items() if any(layouts)]
+
+
 def report(config, storage, offsets, multires, drift, td, seconds):
+    hashed = ", ".join(hashed_demonstrations(storage, multires[-1], drift[-1])) or "none"
     lines = ["## CMAC approximators", "",
-             f"{config.seeds} seeds in lockstep, each with its own hash functions; samples "
+             f"{config.seeds} seeds in lockstep, one weight set each; where storage is hashed "
+             f"(fewer elements than regions: {hashed}) each seed has its own hash functions, "
+             "elsewhere every region has an element of its own. Samples "
              f"y(x) + N(0, {config.noise}²); RMSE against y on a grid (mean ± std over seeds); "
              f"P = {config.num_partitions} partitions; β = {config.learning_rate} unless stated.", "",
              "### What hashing collisions cost", "",
@@ -379,35 +455,31 @@ def report(config, storage, offsets, multires, drift, td, seconds):
     lines += ["", f"Regions: {storage[1, config.storage[0]][2]} (1-D), "
               f"{storage[2, config.storage[0]][2]} (2-D); at M ≥ regions each has an element "
               "of its own and nothing collides.", "", "![storage sweep](storage.png)", ""]
-    curves, at = offsets
+    cells = offsets_cells(*offsets, config.offset_directions)
     lines += ["### Offsets: asymmetric against uniform", "",
               f"Plane waves y = sin 2π(k·x) in {config.offset_directions} directions, "
-              f"|k| = 1.5; collision-free storage; β = {config.offset_rate}; the same samples "
-              "for both offsets. Gain = (uniform − asymmetric RMSE) / uniform, averaged over "
-              "directions and seeds; wins count paired (direction, seed) comparisons.", "",
-              "| target | samples | asymmetric RMSE | uniform RMSE | gain | asymmetric lower |",
-              "| --- | ---: | ---: | ---: | ---: | ---: |"]
-    for dims in sorted({key[0] for key in curves}):
-        for n in at:
-            a, u = (np.stack([curves[dims, j, offsets][n]
-                              for j in range(config.offset_directions)])
-                    for offsets in ("asymmetric", "uniform"))
-            lines.append(f"| {dims}-D | {n} | {a.mean():.4f} | {u.mean():.4f} "
-                         f"| {np.mean(1 - a / u):+.2%} | {(a < u).sum()}/{a.size} |")
-    lines += ["", "Asymmetric offsets (tiles3's) are the default: uniform offsets stretch "
-              "every partition's generalization along the diagonal.", "",
-              "![offsets](offsets.png)", ""]
+              f"|k| = 1.5; collision-free storage; β = {config.offset_learning_rate}; the same "
+              "samples for both offsets. Gain = (uniform − asymmetric RMSE) / uniform, averaged "
+              "over the paired (direction, seed) comparisons; asymmetric lower counts them, and "
+              "p is the two-sided sign test of its wins against its losses.", "",
+              "| target | samples | asymmetric RMSE | uniform RMSE | gain | asymmetric lower "
+              "| p |", "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for c in cells:
+        lines.append(f"| {c['dims']}-D | {c['samples']} | {c['asymmetric']:.4f} "
+                     f"| {c['uniform']:.4f} | {c['gain']:+.2%} | {c['wins']}/{c['pairs']} "
+                     f"| {c['p']:.2g} |")
+    lines += ["", offsets_verdict(cells), "", "![offsets](offsets.png)", ""]
     curves, at, staged, parallel, stack = multires
     lines += ["### Vanilla against multiresolution (2-D)", "",
               f"Levels {', '.join(str(level.resolution[0]) + '²' for level in stack.levels)}; "
               f"staged: {staged.steps_per_level} samples per level, β from "
-              f"{staged.initial_rate} to 0; parallel: β_l = {parallel.initial_rate}·"
-              f"{parallel.ratio}^l.", "",
+              f"{staged.initial_learning_rate} to 0; parallel: β_l = "
+              f"{parallel.initial_learning_rate}·{parallel.ratio}^l.", "",
               "| method | " + " | ".join(f"{n} samples" for n in at[::3]) + " |",
               "| --- |" + " ---: |" * len(at[::3])]
     for name, curve in curves.items():
         lines.append(f"| {name} | " + " | ".join(f"{curve[n].mean():.3f}" for n in at[::3]) + " |")
-    curves, end = drift
+    curves, end, _ = drift
     final = max(curves["staged"])
     lines += ["", "![multiresolution](multiresolution.png)", "", "### A drifting target", "",
               f"y = sin 2π(x − t/{config.drift_period}), 1-D; the staged schedule ends at "

@@ -71,14 +71,13 @@ def test_calls_leave_their_arguments_alone(shape):
     config = CMACConfig((0.0,) * d, (1.0,) * d, 4, num_storage=32)
     cmac = CMAC(config, shape[0])
     x = np.full(shape, 0.3)
-    target = np.ones(shape[0])
+    target = np.ones(shape[:-1])
     for call in (cmac.addresses, cmac.predict):
         call(x)
         np.testing.assert_array_equal(x, 0.3)
-    if len(shape) == 2:
-        cmac.update(x, target, 0.5)
-        np.testing.assert_array_equal(x, 0.3)
-        np.testing.assert_array_equal(target, 1.0)
+    cmac.update(x, target, 0.5)
+    np.testing.assert_array_equal(x, 0.3)
+    np.testing.assert_array_equal(target, 1.0)
 
 
 def test_inputs_outside_the_box_clip_to_it():
@@ -251,6 +250,27 @@ def test_batched_updates_equal_sequential_ones():
     np.testing.assert_array_equal(batched.weights, one_at_a_time.weights)
 
 
+@pytest.mark.parametrize("name", CONFIGS)
+def test_n_samples_per_call_equal_n_successive_calls(name):
+    config, outputs = CONFIGS[name]
+    num_runs, num_samples = 3, 40
+    rng = np.random.default_rng(12)
+    x = uniform_inputs(config, (num_runs, num_samples), seed=13, margin=0.2)
+    x[:, 1::4] = x[:, ::4]  # repeated samples: they address the same elements
+    target = rng.normal(size=(num_runs, num_samples))
+    beta = np.array([0.7, 0.3, 0.0])
+    output = rng.integers(0, outputs, size=(num_runs, num_samples)) if outputs else None
+    at_once, successive = (CMAC(config, num_runs, num_outputs=outputs) for _ in range(2))
+    at_once.weights = successive.weights = rng.normal(size=at_once.weights.shape)
+    errors = at_once.update(x, target, beta, output=output)
+    assert errors.shape == (num_runs, num_samples)
+    for n in range(num_samples):
+        error = successive.update(x[:, n], target[:, n], beta,
+                                  output=None if output is None else output[:, n])
+        np.testing.assert_array_equal(errors[:, n], error)
+    np.testing.assert_array_equal(at_once.weights, successive.weights)
+
+
 def test_updates_hitting_one_element_accumulate():
     config = CMACConfig((0.0,), (1.0,), 4, num_partitions=8, num_storage=1)
     cmac = CMAC(config, 2)
@@ -337,6 +357,8 @@ def test_with_enough_storage_there_are_no_collisions():
     ({"offsets": "random"}, ValueError),
     ({"hash_seed": -1}, ValueError),
     ({"hash_per_run": 1}, TypeError),
+    ({"lower": (-1e308,), "upper": (1e308,)}, ValueError),  # upper − lower overflows
+    ({"lower": (0.0,), "upper": (5e-324,)}, ValueError),  # too narrow to quantize
 ])
 def test_config_rejects_bad_fields(fields, error):
     with pytest.raises(error):
@@ -362,7 +384,9 @@ def test_bad_inputs_raise_and_change_nothing():
         ({"x": np.full((2, 3), np.inf)}, ValueError),
         ({"x": np.zeros((3, 3))}, ValueError),
         ({"x": np.zeros((2, 2))}, ValueError),
-        ({"x": np.zeros((2, 4, 3))}, ValueError),
+        ({"x": np.zeros((2, 4, 1, 3))}, ValueError),
+        ({"x": np.zeros((2, 4, 3))}, ValueError),  # N samples a run need (2, 4) targets
+        ({"x": np.zeros((2, 4, 3)), "target": np.zeros((2, 4))}, ValueError),  # and outputs
         ({"x": np.array([["a"] * 3] * 2)}, TypeError),
         ({"target": np.zeros(3)}, ValueError),
         ({"target": np.array([0.0, np.nan])}, ValueError),
@@ -386,6 +410,9 @@ def test_bad_inputs_raise_and_change_nothing():
         CMAC({"lower": (0,)})
     with pytest.raises(ValueError):
         CMAC(config, num_runs=0)
+    for initial_value, error in ((True, TypeError), ("0.5", TypeError), (np.nan, ValueError)):
+        with pytest.raises(error, match="initial_value"):
+            CMAC(config, initial_value=initial_value)
 
 
 def test_save_and_load_round_trip(tmp_path):
@@ -411,3 +438,43 @@ def test_save_and_load_round_trip(tmp_path):
     json_path.write_text(json.dumps({"kind": "Something"}))
     with pytest.raises(ValueError, match="CMAC"):
         CMAC.load(tmp_path / "q")
+
+
+def test_names_with_dots_keep_them(tmp_path):
+    config = hashed()
+    runs = {}
+    for name, value in (("run_beta0.1", 1.0), ("run_beta0.2", 2.0)):
+        runs[name] = CMAC(config, initial_value=value)
+        paths = runs[name].save(tmp_path / name)
+        assert [path.name for path in paths] == [f"{name}.json", f"{name}.npz"]
+    for name, cmac in runs.items():
+        for given in (name, f"{name}.json", f"{name}.npz"):
+            np.testing.assert_array_equal(CMAC.load(tmp_path / given).weights, cmac.weights)
+
+
+def test_asymmetric_offsets_fit_3d_plane_waves_slightly_better_early():
+    # What the demo measures, small: noisy samples of sin 2π(k·x) in random
+    # directions, 1000 per run, collision-free. The gain is small (about 0.5%
+    # of the RMSE) but consistent: with seeds 0 to 49 instead of 14, asymmetric
+    # offsets were lower in at least 83% of the pairs. (In 2-D, or trained
+    # longer, the two are within noise; see the demo's report.)
+    runs, samples, rng = 8, 1000, np.random.default_rng(14)
+    grid = np.stack(np.meshgrid(*[np.linspace(0, 1, 21)] * 3, indexing="ij"), -1)
+    grid = np.repeat(grid.reshape(1, -1, 3), runs, axis=0)
+    rmse = {"asymmetric": [], "uniform": []}
+    for _ in range(8):
+        k = rng.standard_normal(3)
+        k *= 1.5 / np.linalg.norm(k)
+        x = rng.random((runs, samples, 3))
+        y = np.sin(2 * np.pi * x @ k) + 0.1 * rng.standard_normal((runs, samples))
+        for offsets, errors in rmse.items():
+            config = CMACConfig((0.0,) * 3, (1.0,) * 3, 8, num_partitions=8,
+                                num_storage=8 * 9**3, offsets=offsets)
+            assert config.collision_free
+            cmac = CMAC(config, runs)
+            cmac.update(x, y, 0.5)
+            errors.append(np.sqrt(np.mean((cmac.predict(grid) - np.sin(2 * np.pi * grid @ k)) ** 2,
+                                          axis=1)))
+    asymmetric, uniform = np.array(rmse["asymmetric"]), np.array(rmse["uniform"])
+    assert (asymmetric < uniform).mean() >= 0.75
+    assert np.mean(1 - asymmetric / uniform) > 0

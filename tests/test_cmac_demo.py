@@ -6,6 +6,7 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
@@ -31,6 +32,7 @@ def test_small_run_writes_its_run_directory(tmp_path):
     assert config["seeds"] == 2 and config["storage_max"] == 256
     for figure in ("storage", "offsets", "multiresolution", "drift"):
         assert (tmp_path / f"{figure}.png").read_bytes()[:4] == b"\x89PNG"
+    assert b"\r" not in (tmp_path / "storage.csv").read_bytes()
     with open(tmp_path / "storage.csv") as f:
         rows = list(csv.DictReader(f))
     assert {int(row["storage"]) for row in rows} == {16, 32, 64, 128, 256}
@@ -48,11 +50,15 @@ def test_small_run_writes_its_run_directory(tmp_path):
                     "### Offsets", "### Vanilla against multiresolution", "### A drifting target",
                     "### TD(0) on the taxicab"):
         assert heading in report
+    # Only the storage sweep has fewer elements than regions, so only it hashes.
+    assert "fewer elements than regions: the storage sweep)" in report
+    assert "sign test" in report
 
 
 @pytest.mark.parametrize("fields, error", [
     ({"seeds": 0}, ValueError), ({"noise": 2.0}, ValueError), ({"seeds": 2.5}, TypeError),
-    ({"storage_min": 64, "storage_max": 32}, ValueError),
+    ({"storage_min": 64, "storage_max": 32}, ValueError), ({"parallel_ratio": 1.0}, ValueError),
+    ({"staged_learning_rate": 0.0}, ValueError), ({"drift_steps": 11}, ValueError),
 ])
 def test_config_is_validated(fields, error):
     with pytest.raises(error):
@@ -62,3 +68,32 @@ def test_config_is_validated(fields, error):
 def test_storage_doubles_from_min_to_max():
     assert cmac_demo.DemoConfig().storage == (16, 32, 64, 128, 256, 512, 1024, 2048, 4096)
     assert cmac_demo.DemoConfig(storage_min=3, storage_max=20).storage == (3, 6, 12)
+
+
+def test_sign_test():
+    assert cmac_demo.sign_test(0, 0) == 1.0
+    assert cmac_demo.sign_test(5, 5) == 1.0
+    assert cmac_demo.sign_test(5, 0) == cmac_demo.sign_test(0, 5) == 2 / 32
+    assert cmac_demo.sign_test(8, 2) == pytest.approx(2 * (1 + 10 + 45) / 1024)
+    assert cmac_demo.sign_test(55, 9) < 1e-8
+
+
+def test_offsets_verdict_follows_the_numbers():
+    rng = np.random.default_rng(0)
+    uniform = 1 + rng.random((4, 8))  # 4 directions, 8 seeds
+    curves = {}
+    for j in range(4):
+        curves[2, j, "uniform"] = {100: uniform[j], 1000: uniform[j]}
+        # 100 samples: asymmetric lower in 28 of 32 pairs; 1000: in half of them.
+        curves[2, j, "asymmetric"] = {100: uniform[j] * np.where(np.arange(8) < 7, 0.99, 1.01),
+                                      1000: uniform[j] * np.where(np.arange(8) < 4, 0.99, 1.01)}
+    cells = cmac_demo.offsets_cells(curves, [100, 1000], 4)
+    assert [(c["wins"], c["losses"]) for c in cells] == [(28, 4), (16, 16)]
+    verdict = cmac_demo.offsets_verdict(cells)
+    assert "lower RMSE in 1 of 2 rows and uniform offsets in 0" in verdict
+    assert "within noise (p ≥ 0.05) for 2-D at 1000 samples" in verdict
+    assert "where it is within noise the choice rests on geometry" in verdict
+    cells[0]["wins"], cells[0]["losses"] = 4, 28
+    cells[0]["p"] = cmac_demo.sign_test(4, 28)
+    assert "uniform offsets in 1 (2-D at 100 samples)" in cmac_demo.offsets_verdict(cells)
+    assert "not on these numbers" in cmac_demo.offsets_verdict(cells)

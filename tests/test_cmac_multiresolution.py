@@ -10,8 +10,8 @@ from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Paral
 
 
 def stack(num_levels=4, **fields):
-    return MultiresolutionConfig.geometric((0.0,), (1.0,), 2, num_levels, num_partitions=4,
-                                           num_storage=128, **fields)
+    return MultiresolutionConfig.geometric((0.0,), (1.0,), 2, num_levels,
+                                           **{"num_partitions": 4, "num_storage": 128, **fields})
 
 
 def test_geometric_levels_go_coarse_to_fine():
@@ -32,6 +32,12 @@ def test_config_rejects_bad_stacks(levels, message):
         MultiresolutionConfig(levels)
     with pytest.raises(TypeError):
         MultiresolutionConfig(("not a config",))
+
+
+def test_geometric_requires_integer_resolutions():
+    for coarsest in (2.7, (2, 2.5), "2"):
+        with pytest.raises(TypeError, match="coarsest"):
+            MultiresolutionConfig.geometric((0.0, 0.0), (1.0, 1.0), coarsest, 2)
 
 
 def test_config_round_trips_through_json():
@@ -76,8 +82,25 @@ def test_per_run_rates_and_outputs():
     assert values[0, 2] > 0 and np.all(values[0, :2] == 0) and np.all(values[1] == 0)
 
 
+def test_n_samples_per_call_equal_n_successive_calls():
+    config = stack(3, hash_per_run=True, num_storage=8)  # hashed: samples share elements
+    at_once, successive = (MultiresolutionCMAC(config, num_runs=2, num_outputs=2)
+                           for _ in range(2))
+    rng = np.random.default_rng(4)
+    x = rng.random((2, 30, 1))
+    target = rng.normal(size=(2, 30))
+    output = rng.integers(0, 2, size=(2, 30))
+    rates = np.array([[0.5, 0.25, 0.125], [0.3, 0.0, 0.2]])
+    errors = at_once.update(x, target, rates, output=output)
+    for n in range(30):
+        error = successive.update(x[:, n], target[:, n], rates, output=output[:, n])
+        np.testing.assert_array_equal(errors[:, n], error)
+    for a, b in zip(at_once.levels, successive.levels):
+        np.testing.assert_array_equal(a.weights, b.weights)
+
+
 def test_staged_schedule():
-    schedule = Staged(steps_per_level=10, initial_rate=0.4)
+    schedule = Staged(steps_per_level=10, initial_learning_rate=0.4)
     np.testing.assert_allclose(schedule.rates(0, 3), [0.4, 0, 0])
     np.testing.assert_allclose(schedule.rates(5, 3), [0.2, 0, 0])
     np.testing.assert_allclose(schedule.rates(9, 3), [0.04, 0, 0])
@@ -88,19 +111,37 @@ def test_staged_schedule():
 
 
 def test_parallel_schedule():
-    schedule = Parallel(initial_rate=0.4, ratio=0.5)
+    schedule = Parallel(initial_learning_rate=0.4, ratio=0.5)
     np.testing.assert_allclose(schedule.rates(0, 3), [0.4, 0.2, 0.1])
     np.testing.assert_array_equal(schedule.rates(12345, 3), schedule.rates(0, 3))
 
 
-@pytest.mark.parametrize("make", [
-    lambda: Staged(steps_per_level=0), lambda: Staged(initial_rate=0.0),
-    lambda: Staged(initial_rate=1.5), lambda: Parallel(ratio=0.0), lambda: Parallel(ratio=2.0),
-    lambda: Parallel(initial_rate=-1.0),
+@pytest.mark.parametrize("make, error", [
+    (lambda: Staged(steps_per_level=0), ValueError),
+    (lambda: Staged(steps_per_level=2.5), TypeError),
+    (lambda: Staged(initial_learning_rate=0.0), ValueError),
+    (lambda: Staged(initial_learning_rate=1.5), ValueError),
+    (lambda: Staged(initial_learning_rate=True), TypeError),
+    (lambda: Parallel(ratio=0.0), ValueError),
+    (lambda: Parallel(ratio=1.0), ValueError),  # finer levels must learn slower
+    (lambda: Parallel(ratio=2.0), ValueError),
+    (lambda: Parallel(ratio=True), TypeError),
+    (lambda: Parallel(initial_learning_rate=-1.0), ValueError),
+    (lambda: Parallel(initial_learning_rate="0.5"), TypeError),
 ])
-def test_schedules_reject_bad_settings(make):
-    with pytest.raises(ValueError):
+def test_schedules_reject_bad_settings(make, error):
+    with pytest.raises(error):
         make()
+
+
+@pytest.mark.parametrize("schedule", [Staged(10), Parallel()])
+@pytest.mark.parametrize("step, num_levels, error", [
+    (-1, 3, ValueError), (1.5, 3, TypeError), (True, 3, TypeError),
+    (0, 0, ValueError), (0, 2.0, TypeError),
+])
+def test_schedules_reject_bad_steps(schedule, step, num_levels, error):
+    with pytest.raises(error):
+        schedule.rates(step, num_levels)
 
 
 def test_update_rejects_bad_rates_and_changes_nothing():
@@ -130,8 +171,8 @@ def _drift_errors(schedule, steps=16_000, runs=3):
 
 
 def test_parallel_keeps_adapting_to_a_drifting_target_and_staged_does_not():
-    staged = _drift_errors(Staged(steps_per_level=1500, initial_rate=0.5))
-    parallel = _drift_errors(Parallel(initial_rate=0.2, ratio=0.5))
+    staged = _drift_errors(Staged(steps_per_level=1500, initial_learning_rate=0.5))
+    parallel = _drift_errors(Parallel(initial_learning_rate=0.2, ratio=0.5))
     # When its stages end (6000 steps) the staged stack fits the target well...
     assert np.all(staged[6000] < 0.1)
     # ...then it is frozen while the target moves on; the parallel one follows.
@@ -156,3 +197,16 @@ def test_save_and_load_round_trip(tmp_path):
         MultiresolutionCMAC.load(tmp_path / "stack")
     with pytest.raises(ValueError, match="MultiresolutionCMAC"):
         CMAC.load(tmp_path / "stack")
+
+
+def test_names_with_dots_keep_them(tmp_path):
+    models = {}
+    for name, target in (("stack_beta0.1", 1.0), ("stack_beta0.2", 2.0)):
+        models[name] = MultiresolutionCMAC(stack(2), num_runs=1)
+        models[name].update(np.array([[0.3]]), np.array([target]), np.ones(2) / 2)
+        paths = models[name].save(tmp_path / name)
+        assert [path.name for path in paths] == [f"{name}.json", f"{name}.npz"]
+    x = np.linspace(0, 1, 11).reshape(1, -1, 1)
+    for name, model in models.items():
+        np.testing.assert_array_equal(MultiresolutionCMAC.load(tmp_path / name).predict(x),
+                                      model.predict(x))

@@ -34,6 +34,17 @@ def test_td0_step_moves_the_value_by_beta_times_the_error():
     np.testing.assert_allclose(values.values, [[1.15, 2.0, 3.0], [0.0, 0.45, 5.0]])
 
 
+def test_td0_step_on_a_cmac_returns_the_td_error():
+    cmac = CMAC(CMACConfig((0.0,), (2.0,), 2, num_partitions=4, num_storage=64), 2)
+    cmac.weights = np.random.default_rng(0).normal(size=cmac.weights.shape)
+    x, x_next, reward = np.array([[0.0], [1.0]]), np.array([[1.0], [2.0]]), np.array([1.0, -1.0])
+    value, next_value = cmac.predict(x), cmac.predict(x_next)
+    error = td0_step(cmac, x, reward, 0.4, x_next, 0.5)
+    np.testing.assert_array_equal(error, td_error(value, reward, 0.4, next_value))
+    # Collision-free with β = 0.5: the value moves halfway to r + γ V(x').
+    np.testing.assert_allclose(cmac.predict(x), value + 0.5 * error, atol=1e-12)
+
+
 def _max_error(approximator, exact, states):
     return np.abs(approximator.predict(states) - exact).max()
 
@@ -78,12 +89,15 @@ def test_learning_is_seeded():
     assert not np.array_equal(first.values[0], first.values[1])
 
 
-@pytest.mark.parametrize("fields", [
-    {"discount": 1.0}, {"discount": -0.1}, {"learning_rate": 0.0}, {"learning_rate": 1.5},
-    {"decay": 0.0}, {"steps": 0}, {"steps": 2.5},
+@pytest.mark.parametrize("fields, error", [
+    ({"discount": 1.0}, ValueError), ({"discount": -0.1}, ValueError),
+    ({"discount": "0.4"}, TypeError), ({"learning_rate": 0.0}, ValueError),
+    ({"learning_rate": 1.5}, ValueError), ({"learning_rate": True}, TypeError),
+    ({"decay": 0.0}, ValueError), ({"decay": True}, TypeError),
+    ({"steps": 0}, ValueError), ({"steps": 2.5}, ValueError),
 ])
-def test_config_rejects_bad_fields(fields):
-    with pytest.raises(ValueError):
+def test_config_rejects_bad_fields(fields, error):
+    with pytest.raises(error, match=next(iter(fields))):
         TD0Config(**fields)
 
 
@@ -105,4 +119,7 @@ def test_bad_arguments_raise():
         values.update(np.array([0, 3]), np.zeros(2), 0.1)
     with pytest.raises(ValueError):
         values.predict(np.array([0.5, 1.0]))
+    for initial_value, error in ((True, TypeError), ("1", TypeError), (np.inf, ValueError)):
+        with pytest.raises(error, match="initial_value"):
+            TabularValues(3, 2, initial_value=initial_value)
     np.testing.assert_array_equal(values.values, 0.0)
