@@ -21,25 +21,27 @@ MuJoCo renders in single precision: geoms sit within 1 cm of their places out to
 (|theta| < 12 deg: mean acceleration below g tan 12 deg = 2.1 m/s^2) can reach
 in 600 s; a cart pushed much farther renders coarsely (25 cm at 3e6 m).
 
-RK4 with two 0.01 s substeps per 0.02 s control period. Measured against the
-published equations of motion (Florian's corrected sign of g), integrated by
-fine-step RK4, over one control period from 300 random states, the largest
-errors are 1.1e-9 m, 6.6e-9 rad, 1.0e-8 m/s and 7.7e-8 rad/s with the dry
-friction off or the cart sliding. From rest they are 1.3e-7 m, 6.2e-8 rad,
-8.1e-6 m/s and 4.2e-6 rad/s: the dry friction, a constraint here, acts as
-static friction where mu_c sgn(xdot) chatters. Over 3 s of noisy bang-bang
-balancing, period by period, they are 1.1e-9 rad and 5.3e-8 rad/s without
-friction, 9.8e-8 rad and 1.6e-5 rad/s with it. tests/test_cartpole_physics.py
-enforces 2e-9 m, 2e-8 rad, 2e-8 m/s and 2e-7 rad/s, and where the cart may be at
-rest with friction on, the bound that any friction force in [-mu_c, mu_c]
-allows (5.9e-7 m, 9.0e-7 rad, 2.9e-5 m/s, 4.4e-5 rad/s).
+RK4, one 0.02 s step per control period: the chapter's sample period, and twice
+the speed of two 0.01 s substeps, whose errors are 16 times smaller still.
+Measured against the published equations of motion (Florian's corrected sign
+of g), integrated by fine-step RK4, over one control period from 300 random
+states (theta anywhere, |theta dot| <= 4 rad/s), the largest errors are
+1.7e-8 m, 1.0e-7 rad, 1.6e-7 m/s and 1.2e-6 rad/s with the dry friction off or
+the cart sliding. From rest they are 1.3e-7 m, 1.2e-7 rad, 8.1e-6 m/s and
+6.6e-6 rad/s: the dry friction, a constraint here, acts as static friction
+where mu_c sgn(xdot) chatters. Over 3 s of noisy bang-bang balancing, period by
+period, they are 1.5e-8 rad and 8.6e-7 rad/s without friction, 3.0e-7 rad and
+2.9e-5 rad/s with it. tests/test_cartpole_physics.py enforces 4e-8 m, 3e-7 rad,
+4e-7 m/s and 3e-6 rad/s, and where the cart may be at rest with friction on, the
+bound that any friction force in [-mu_c, mu_c] allows (6.3e-7 m, 1.2e-6 rad,
+3.0e-5 m/s, 4.7e-5 rad/s).
 -->
 <mujoco model="cartpole">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
 
   <!-- PGS solves the one constraint row (the cart's dry friction) exactly, and
        faster than Newton; a single kinematic tree needs no island discovery -->
-  <option timestep="0.01" integrator="RK4" gravity="0 0 -9.8" solver="PGS">
+  <option timestep="0.02" integrator="RK4" gravity="0 0 -9.8" solver="PGS">
     <flag contact="disable" island="disable"/>
   </option>
 

@@ -92,7 +92,7 @@ class CartPoleBatch:
       time_limit, failure_angle_degrees, track_limit, force: the task options, as
         for `tasks.load("cartpole", task, task_kwargs=...)`.
       control_timestep: seconds each action is held, a multiple of the model's
-        0.01 s timestep.
+        0.02 s timestep.
       nthread: threads stepping the physics; 0 for one per CPU.
     """
 

@@ -173,7 +173,7 @@ def test_invalid_actions_raise_and_move_nothing(actions):
     ({"time_limit": -1}, ValueError, "time_limit"),
     ({"force": math.nan}, ValueError, "force"),
     ({"track_limit": "2.4"}, TypeError, "track_limit"),
-    ({"control_timestep": 0.015}, ValueError, "multiple"),
+    ({"control_timestep": 0.03}, ValueError, "multiple"),
     ({"control_timestep": "0.02"}, TypeError, "control_timestep"),
     ({"control_timestep": True}, TypeError, "control_timestep"),
     ({"control_timestep": math.nan}, ValueError, "control_timestep"),

@@ -3,7 +3,7 @@
 The reference integrates Barto, Sutton & Anderson's (1983) equations with
 gravity's sign as Florian (2007) corrected it, by RK4 with 500 steps per 0.02 s
 control period, independently of MuJoCo. MuJoCo runs the model as the tasks do:
-RK4, two 0.01 s substeps per period.
+RK4, one 0.02 s step per period.
 
 MuJoCo's `frictionloss` is a constraint: a dry friction whose force stays within
 ±μc and is exactly ∓μc once the cart slides, but which near ẋ = 0 holds the cart
@@ -27,8 +27,8 @@ MU_C, MU_P = 0.0005, 0.000002        # cart dry, pole viscous friction
 T = 0.02                             # control period
 
 # tolerances over one period for (x, θ, ẋ, θ̇): about two to three times the largest
-# errors of RK4 at MuJoCo's 0.01 s substeps (measured values in models/cartpole.xml)
-ATOL = np.array([2e-9, 2e-8, 2e-8, 2e-7])
+# errors of RK4 in one 0.02 s step (measured values in models/cartpole.xml)
+ATOL = np.array([4e-8, 3e-7, 4e-7, 3e-6])
 
 
 def _derivative(s, force, mu_c):
@@ -73,7 +73,7 @@ def _model(friction=True):
     return model
 
 
-def _mujoco(model, states, forces, n_sub_steps=2):
+def _mujoco(model, states, forces, n_sub_steps=1):
     """MuJoCo's state after one control period from each column of `states`."""
     data = mujoco.MjData(model)
     out = np.empty_like(states)
@@ -99,7 +99,7 @@ def _assert_within(actual, expected, atol):
 
 def test_model_has_barto_parameters():
     model = _model()
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and model.opt.timestep == 0.01
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and model.opt.timestep == 0.02
     np.testing.assert_array_equal(model.opt.gravity, [0, 0, -9.8])
     assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
     slider, hinge = model.joint("slider"), model.joint("hinge")

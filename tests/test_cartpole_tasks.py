@@ -267,7 +267,7 @@ def test_divergent_velocity_ends_the_episode_as_a_failure():
     ({"random": -1}, ValueError, "random"),
     ({"random": 2**32}, ValueError, "random"),
     ({"environment_kwargs": ["control_timestep", 0.02]}, TypeError, "environment_kwargs"),
-    ({"environment_kwargs": {"control_timestep": 0.015}}, ValueError, "multiple"),
+    ({"environment_kwargs": {"control_timestep": 0.03}}, ValueError, "multiple"),
     ({"environment_kwargs": {"control_timestep": True}}, TypeError, "control_timestep"),
     ({"environment_kwargs": {"control_timestep": math.nan}}, ValueError, "control_timestep"),
     ({"environment_kwargs": {"control_timestep": -0.02}}, ValueError, "control_timestep"),
@@ -284,7 +284,7 @@ def test_task_kwargs_are_validated(kwargs, error, match):
 
 def test_environment_kwargs_set_the_control_period():
     env = tasks.load("cartpole", "balance", environment_kwargs={"n_sub_steps": 4})
-    assert env.control_timestep() == pytest.approx(0.04)
+    assert env.control_timestep() == pytest.approx(0.08)
     env = tasks.load("cartpole", "balance", environment_kwargs={"flat_observation": True})
     assert env.control_timestep() == pytest.approx(0.02)
     assert env.reset().observation["observations"].shape == (4,)
