@@ -52,17 +52,13 @@ import pathlib
 import numba
 import numpy as np
 
-from rl.checks import is_real
+from rl.checks import is_integer, is_real
 from rl.io import load_npz, save_npz_atomic, write_json_atomic
 from rl.lms import check_learning_rate, check_targets
 
 OFFSETS = ("asymmetric", "uniform")
 _MAX_TABLE_BYTES = 1 << 28
 _MAX_STORAGE = 1 << 31
-
-
-def _is_int(value):
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,9 +99,9 @@ class CMACConfig:
         if bad:
             raise ValueError(f"need lower < upper in every dimension; not so in dimensions {bad}")
         resolution = self.resolution
-        if _is_int(resolution):
+        if is_integer(resolution):
             resolution = (resolution,) * len(lower)
-        if not isinstance(resolution, (tuple, list)) or not all(_is_int(r) for r in resolution):
+        if not isinstance(resolution, (tuple, list)) or not all(is_integer(r) for r in resolution):
             raise TypeError(f"resolution must be an int or a sequence of ints, got {resolution!r}")
         resolution = tuple(int(r) for r in resolution)
         if len(resolution) != len(lower) or min(resolution) < 1:
@@ -114,7 +110,7 @@ class CMACConfig:
                 f"got {resolution}"
             )
         for name in ("num_partitions", "num_storage", "hash_seed"):
-            if not _is_int(getattr(self, name)):
+            if not is_integer(getattr(self, name)):
                 raise TypeError(f"{name} must be an int, got {getattr(self, name)!r}")
         if self.num_partitions < 1:
             raise ValueError(f"num_partitions must be >= 1, got {self.num_partitions}")
@@ -234,9 +230,9 @@ class CMAC:
                  initial_value: float = 0.0):
         if not isinstance(config, CMACConfig):
             raise TypeError(f"config must be a CMACConfig, got {type(config).__name__}")
-        if not _is_int(num_runs) or num_runs < 1:
+        if not is_integer(num_runs) or num_runs < 1:
             raise ValueError(f"num_runs must be an int >= 1, got {num_runs!r}")
-        if num_outputs is not None and (not _is_int(num_outputs) or num_outputs < 1):
+        if num_outputs is not None and (not is_integer(num_outputs) or num_outputs < 1):
             raise ValueError(f"num_outputs must be None or an int >= 1, got {num_outputs!r}")
         if not is_real(initial_value):
             raise TypeError(f"initial_value must be a real number, got {initial_value!r}")

@@ -20,8 +20,8 @@ import dataclasses
 
 import numpy as np
 
-from rl.cmac import CMAC, CMACConfig, _expect_arrays, _is_int, _known_fields, _paths, _read
-from rl.checks import is_real
+from rl.checks import is_integer, is_real
+from rl.cmac import CMAC, CMACConfig, _expect_arrays, _known_fields, _paths, _read
 from rl.io import save_npz_atomic, write_json_atomic
 from rl.lms import check_learning_rate
 
@@ -66,13 +66,13 @@ class MultiresolutionConfig:
         `level_fields` (num_partitions, num_storage, offsets, hash_seed,
         hash_per_run) apply to every level; level l hashes with hash_seed + l.
         """
-        if not _is_int(num_levels) or num_levels < 1:
+        if not is_integer(num_levels) or num_levels < 1:
             raise ValueError(f"num_levels must be an int >= 1, got {num_levels!r}")
-        if not _is_int(factor) or factor < 1:
+        if not is_integer(factor) or factor < 1:
             raise ValueError(f"factor must be an int >= 1, got {factor!r}")
-        if _is_int(coarsest):
+        if is_integer(coarsest):
             coarsest = (coarsest,) * len(np.atleast_1d(lower))
-        if not isinstance(coarsest, (tuple, list)) or not all(_is_int(r) for r in coarsest):
+        if not isinstance(coarsest, (tuple, list)) or not all(is_integer(r) for r in coarsest):
             raise TypeError(f"coarsest must be an int or a sequence of ints, got {coarsest!r}")
         seed = level_fields.pop("hash_seed", 0)
         return cls(tuple(
@@ -100,11 +100,11 @@ def _check_rate(name, value, upper_open=False):
 
 def _check_step(step, num_levels):
     """Raises TypeError or ValueError unless step is an int >= 0 and num_levels an int >= 1."""
-    if not _is_int(step):
+    if not is_integer(step):
         raise TypeError(f"step must be an int, got {step!r}")
     if step < 0:
         raise ValueError(f"step must be >= 0, got {step}")
-    if not _is_int(num_levels):
+    if not is_integer(num_levels):
         raise TypeError(f"num_levels must be an int, got {num_levels!r}")
     if num_levels < 1:
         raise ValueError(f"num_levels must be >= 1, got {num_levels}")
@@ -126,7 +126,7 @@ class Staged:
     initial_learning_rate: float = 0.5
 
     def __post_init__(self):
-        if not _is_int(self.steps_per_level):
+        if not is_integer(self.steps_per_level):
             raise TypeError(f"steps_per_level must be an int, got {self.steps_per_level!r}")
         if self.steps_per_level < 1:
             raise ValueError(f"steps_per_level must be >= 1, got {self.steps_per_level}")

@@ -12,17 +12,12 @@ generative model `simulate(x, u) -> (x', r)`, such as the taxicab.
 """
 
 import dataclasses
-import numbers
 
 import numpy as np
 from tqdm import tqdm
 
-from rl.checks import is_real
+from rl.checks import is_integer, is_real
 from rl.lms import check_learning_rate, check_targets, sparse_lms
-
-
-def _is_count(value):
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= 1
 
 
 def td_error(v_tm1, r_t, discount_t, v_t):
@@ -41,7 +36,7 @@ class TabularValues:
 
     def __init__(self, num_states: int, num_runs: int = 1, initial_value: float = 0.0):
         for name, value in (("num_states", num_states), ("num_runs", num_runs)):
-            if not _is_count(value):
+            if not (is_integer(value) and value >= 1):
                 raise ValueError(f"{name} must be an int >= 1, got {value!r}")
         if not is_real(initial_value):
             raise TypeError(f"initial_value must be a real number, got {initial_value!r}")
@@ -118,7 +113,7 @@ class TD0Config:
             raise ValueError(f"learning_rate β_0 must lie in (0, 1], got {self.learning_rate!r}")
         if self.decay is not None and not 0 < self.decay < np.inf:
             raise ValueError(f"decay τ must be None or positive, got {self.decay!r}")
-        if not _is_count(self.steps):
+        if not (is_integer(self.steps) and self.steps >= 1):
             raise ValueError(f"steps must be an int >= 1, got {self.steps!r}")
 
     def rate(self, step: int) -> float:
