@@ -52,7 +52,7 @@ import pathlib
 import numba
 import numpy as np
 
-from rl.checks import is_integer, is_real
+from tasks.checks import is_integer, is_real
 from rl.io import load_npz, save_npz_atomic, write_json_atomic
 from rl.lms import check_learning_rate, check_targets
 

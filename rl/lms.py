@@ -18,7 +18,7 @@ by β ε, so the prediction at x moves by β ε when the P elements are distinct
 
 import numpy as np
 
-from rl.checks import is_real
+from tasks.checks import is_real
 
 
 def lms(estimate, target, learning_rate):

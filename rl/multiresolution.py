@@ -20,7 +20,7 @@ import dataclasses
 
 import numpy as np
 
-from rl.checks import is_integer, is_real
+from tasks.checks import is_integer, is_real
 from rl.cmac import CMAC, CMACConfig, _expect_arrays, _known_fields, _paths, _read
 from rl.io import save_npz_atomic, write_json_atomic
 from rl.lms import check_learning_rate

@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 
-from rl import checks, mdp
+from tasks import checks, mdp
 
 
 @dataclasses.dataclass(frozen=True)

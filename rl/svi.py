@@ -27,8 +27,8 @@ import numbers
 import numba
 import numpy as np
 
-from rl import mdp
-from rl.checks import check_count, is_real
+from tasks import mdp
+from tasks.checks import check_count, is_real
 
 _BLOCK = 1024  # steps of random draws fetched from each run's stream at a time
 _DRAWS = 4  # per step: explore?, greedy tie, random action, next state
@@ -266,7 +266,7 @@ def _svi_kernel(w, counts, policy, state, draws, cursor, count, first_step, xi, 
             else:
                 u = _pick(w_x, np.nan, available[x], d[2])
             # Simulate(x, u): the first next state whose cumulative probability
-            # exceeds the draw (as rl.mdp.Simulator).
+            # exceeds the draw (as tasks.mdp.Simulator).
             y = 0
             while cumulative[x, u, y] <= d[3]:
                 y += 1

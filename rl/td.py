@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 from tqdm import tqdm
 
-from rl.checks import is_integer, is_real
+from tasks.checks import is_integer, is_real
 from rl.lms import check_learning_rate, check_targets, sparse_lms
 
 

@@ -18,7 +18,7 @@ import tasks
 from rl import io, planning
 from rl.explicit_model import ModelEstimate
 from rl.metrics import policy_matches
-from rl.checks import check_count
+from tasks.checks import check_count
 from rl.svi import SVI, SVIConfig
 
 

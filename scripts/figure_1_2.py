@@ -17,7 +17,7 @@ import cli
 import tasks
 from rl import io, planning
 from rl.metrics import PolicyStabilization, policy_matches
-from rl.checks import check_count
+from tasks.checks import check_count
 from rl.svi import SVI, SVIConfig
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import cli
 import tasks
 from rl import io, planning
-from rl.checks import check_count
+from tasks.checks import check_count
 
 
 @dataclasses.dataclass(frozen=True)

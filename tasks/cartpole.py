@@ -28,6 +28,7 @@ from dm_env import specs
 import numpy as np
 
 from tasks import cartpole_logic as logic
+from tasks import checks
 
 SUITE = containers.TaggedTasks()
 
@@ -79,10 +80,10 @@ def _environment_kwargs(environment_kwargs):
     # dm_control checks that control_timestep is a multiple of the physics'
     # timestep, but takes a bool, a NaN or a negative n_sub_steps
     if "control_timestep" in environment_kwargs:
-        environment_kwargs["control_timestep"] = logic.positive_number(
+        environment_kwargs["control_timestep"] = checks.positive_number(
             "control_timestep", environment_kwargs["control_timestep"])
     if "n_sub_steps" in environment_kwargs:
-        environment_kwargs["n_sub_steps"] = logic.integer_at_least(
+        environment_kwargs["n_sub_steps"] = checks.check_count(
             "n_sub_steps", environment_kwargs["n_sub_steps"], 1)
     if "control_timestep" not in environment_kwargs and "n_sub_steps" not in environment_kwargs:
         environment_kwargs["control_timestep"] = logic.CONTROL_TIMESTEP

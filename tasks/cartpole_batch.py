@@ -25,7 +25,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from tasks import cartpole
+from tasks import cartpole, checks
 from tasks import cartpole_logic as logic
 
 _FIRST, _MID, _LAST = (np.int8(t.value) for t in dm_env.StepType)
@@ -103,9 +103,9 @@ class CartPoleBatch:
         self.config = logic.TaskConfig(task=task, time_limit=time_limit,
                                        failure_angle_degrees=failure_angle_degrees,
                                        track_limit=track_limit, force=force)
-        self.batch_size = logic.integer_at_least("batch_size", batch_size, 1)
-        nthread = logic.integer_at_least("nthread", nthread, 0)
-        control_timestep = logic.positive_number("control_timestep", control_timestep)
+        self.batch_size = checks.check_count("batch_size", batch_size, 1)
+        nthread = checks.check_count("nthread", nthread, 0)
+        control_timestep = checks.positive_number("control_timestep", control_timestep)
         self._randoms, self.seeds = _member_randoms(random, self.batch_size)
 
         self.model = mujoco.MjModel.from_xml_string(*cartpole.get_model_and_assets())

@@ -32,6 +32,8 @@ import numbers
 
 import numpy as np
 
+from tasks import checks
+
 TASKS = ("balance", "balance_continuous", "goal")
 
 CONTROL_TIMESTEP = 0.02     # s between decisions
@@ -56,31 +58,6 @@ ACTION_DIRECTIONS = np.array([1.0, -1.0, 0.0])
 ACTION_DIRECTIONS.flags.writeable = False
 
 
-def positive_number(name, value, allow_inf=False):
-    """`value` as a float, checked to be a positive real number, finite unless
-    `allow_inf`; TypeError or ValueError naming `name` otherwise."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    try:
-        number = float(value)
-    except OverflowError:       # an integer beyond the floats
-        number = math.inf if value > 0 else -math.inf
-    if not (number > 0 and (allow_inf or math.isfinite(number))):
-        allowed = "positive (inf allowed)" if allow_inf else "positive and finite"
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return number
-
-
-def integer_at_least(name, value, least):
-    """`value` as an int, checked to be an integer of at least `least`; TypeError
-    or ValueError naming `name` otherwise."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
-    if value < least:
-        raise ValueError(f"{name} must be at least {least}, got {value!r}")
-    return int(value)
-
-
 @dataclasses.dataclass(frozen=True)
 class TaskConfig:
     """One cart-pole task: its reward and its options, the chapter's by default.
@@ -103,14 +80,14 @@ class TaskConfig:
     def __post_init__(self):
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
-        angle = positive_number("failure_angle_degrees", self.failure_angle_degrees)
+        angle = checks.positive_number("failure_angle_degrees", self.failure_angle_degrees)
         if angle > 180:
             raise ValueError(f"failure_angle_degrees must be in (0, 180], got {angle!r}")
         track_limit = self.track_limit
         if track_limit is not None:
-            track_limit = positive_number("track_limit", track_limit)
-        time_limit = positive_number("time_limit", self.time_limit, allow_inf=True)
-        force = positive_number("force", self.force)
+            track_limit = checks.positive_number("track_limit", track_limit)
+        time_limit = checks.positive_number("time_limit", self.time_limit, allow_inf=True)
+        force = checks.positive_number("force", self.force)
         # frozen: numbers are normalized to float through object.__setattr__
         for name, value in (("time_limit", time_limit), ("failure_angle_degrees", angle),
                             ("track_limit", track_limit), ("force", force)):

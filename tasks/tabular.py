@@ -18,7 +18,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
-from rl import checks, mdp
+from tasks import checks, mdp
 
 
 def _names(names, count, kind):

@@ -5,7 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
-from rl import mdp, planning
+from rl import planning
+from tasks import mdp
 from tasks import howard
 
 P, R, A = howard.TAXICAB_TRANSITIONS, howard.TAXICAB_REWARDS, howard.TAXICAB_AVAILABLE

@@ -7,7 +7,7 @@ may be taken in state x.
 
 import numpy as np
 
-from rl import checks
+from tasks import checks
 
 SUM_TOLERANCE = 1e-9
 

@@ -1,0 +1,41 @@
+"""Checks of scalar arguments shared by configs and entry points, tasks and learners alike."""
+
+import math
+import numbers
+
+import numpy as np
+
+
+def is_real(value):
+    """Whether `value` is one real number (int or float, numpy's too), not a bool or a string."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def is_integer(value):
+    """Whether `value` is one integer (Python's or numpy's), not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def check_count(name, value, minimum=1):
+    """Returns `value` as an int after checking it is an integer >= `minimum`."""
+    if not is_integer(value):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+
+def positive_number(name, value, allow_inf=False):
+    """`value` as a float, checked to be a positive real number, finite unless
+    `allow_inf`; TypeError or ValueError naming `name` otherwise."""
+    if not is_real(value):
+        raise TypeError(f"{name} must be a real number, got {value!r}")
+    try:
+        number = float(value)
+    except OverflowError:       # an integer beyond the floats
+        number = math.inf if value > 0 else -math.inf
+    if not (number > 0 and (allow_inf or math.isfinite(number))):
+        allowed = "positive (inf allowed)" if allow_inf else "positive and finite"
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return number
