@@ -1,19 +1,27 @@
-# Two commands do all set-up on a fresh machine with Python 3.11 and make:
+# Two commands do all set-up on a fresh machine with CPython 3.11 and make:
 #   make reproduce   every experiment with its defaults -> out/ (figures, REPORT.md)
 #   make test        the test suite
+# Both install exactly requirements.lock (hash-checked) into .venv, then the project, editable.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+LOCK   := requirements.lock
 OUT    ?= out
+UV     := uv==0.13.15
 export MUJOCO_GL ?= egl
 
-.PHONY: test reproduce benchmark clean
+# The one Python the lock is resolved for and the suite runs on (pyproject's requires-python).
+CHECK_PYTHON = $(1) -c 'import sys; v = sys.version_info; sys.exit(0 if v[:2] == (3, 11) else f"rl-control-lab needs Python 3.11; $(1) is {v[0]}.{v[1]}.{v[2]} (make PYTHON=python3.11 ...)")'
 
-$(STAMP): pyproject.toml
+.PHONY: test reproduce benchmark lock test-latest clean
+
+$(STAMP): pyproject.toml $(LOCK)
+	@$(call CHECK_PYTHON,$(PYTHON))
+	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(BIN)/python -m pip install --quiet --no-deps --require-hashes -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation --no-index -e .
 	touch $@
 
 test: $(STAMP)
@@ -25,5 +33,24 @@ reproduce: $(STAMP)
 benchmark: $(STAMP)
 	$(BIN)/python scripts/benchmark.py --out $(OUT)
 
+# Re-resolves the lock from pyproject.toml (dependencies, every extra, the build system) with
+# the newest releases the index serves; run `make test reproduce` on it before committing it.
+lock:
+	@$(call CHECK_PYTHON,$(PYTHON))
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet $(UV)
+	.venv-lock/bin/python scripts/lock.py --uv .venv-lock/bin/uv --out $(LOCK)
+
+# The suite on the newest releases pyproject.toml allows, in a separate environment, so that an
+# upstream break shows as a failing command rather than a broken fresh clone. Needs the index.
+test-latest:
+	@$(call CHECK_PYTHON,$(PYTHON))
+	rm -rf .venv-latest
+	$(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/python -m pip install --quiet --upgrade pip
+	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[test,bench]'
+	.venv-latest/bin/python -m pip freeze --exclude-editable
+	RL_LAB_LATEST=1 .venv-latest/bin/python -m pytest -q
+
 clean:
-	rm -rf $(VENV) $(OUT)
+	rm -rf $(VENV) .venv-lock .venv-latest $(OUT)

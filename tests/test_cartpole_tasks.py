@@ -306,7 +306,13 @@ def test_same_seed_same_episodes():
 def test_gymnasium_through_shimmy(task_name):
     env = shimmy.DmControlCompatibilityV0(
         tasks.load("cartpole", task_name, task_kwargs={"random": 0, "time_limit": 1.0}))
-    assert env.action_space == gymnasium.spaces.Discrete(3)
+    # What users rely on: three integer actions 0, 1, 2 (gymnasium 1.4 made the dtype part
+    # of Discrete's equality, and shimmy builds the space with the spec's int32).
+    space = env.action_space
+    assert isinstance(space, gymnasium.spaces.Discrete)
+    assert (space.n, space.start) == (3, 0)
+    assert np.issubdtype(space.dtype, np.integer)
+    assert all(space.contains(a) for a in (0, 1, 2)) and not space.contains(3)
     assert env.observation_space["state"].shape == (3,)
     assert env.observation_space["cart_position"].shape == ()
     check_env(env, skip_render_check=True)

@@ -1,0 +1,40 @@
+"""Regenerates requirements.lock from pyproject.toml with uv (what `make lock` runs).
+
+The lock pins every transitive dependency of the project, of all its extras and of its
+build system at one version with the hashes of every file of that version, resolved
+for the one Python that pyproject.toml's requires-python admits, on every platform.
+"""
+
+import argparse
+import pathlib
+import subprocess
+import sys
+import tempfile
+import tomllib
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BUILD_SOURCE = "pyproject.toml [build-system]"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--uv", default="uv", help="the uv executable (default: uv on PATH)")
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "requirements.lock",
+                        help="the lock file to write (default: requirements.lock)")
+    args = parser.parse_args(argv)
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    with tempfile.TemporaryDirectory() as tmp:
+        build = pathlib.Path(tmp) / "build-system.in"
+        build.write_text("\n".join(project["build-system"]["requires"]) + "\n")
+        staged = pathlib.Path(tmp) / "requirements.lock"
+        subprocess.run([args.uv, "pip", "compile", "--quiet", str(ROOT / "pyproject.toml"),
+                        str(build), "--all-extras", "--universal", "--generate-hashes",
+                        "--custom-compile-command", "make lock",
+                        "--output-file", str(staged)], check=True, cwd=ROOT)
+        text = staged.read_text().replace(f"-r {build}", BUILD_SOURCE)
+    args.out.write_text(text)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,94 @@
+"""requirements.lock pins exactly what pyproject.toml asks for, and is what is installed."""
+
+import collections
+import importlib.metadata
+import os
+import pathlib
+import re
+import tomllib
+
+import pytest
+from packaging.markers import Marker
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+LOCK_TEXT = (ROOT / "requirements.lock").read_text()
+# The sources that name a direct requirement in uv's "# via" annotations.
+DIRECT_SOURCES = {"rl-control-lab (pyproject.toml)", "pyproject.toml [build-system]"}
+
+Entry = collections.namedtuple("Entry", "name version marker hashes sources")
+
+
+def parse_lock(text):
+    """The lock's entries: name, version, marker, hashes and the "via" sources of each."""
+    entries = []
+    for block in re.split(r"\n(?=\S)", text.strip()):
+        if block.startswith("#"):
+            continue
+        head = re.match(r"([A-Za-z0-9._-]+)==(\S+)(?: ; ([^\\]+))? \\", block)
+        assert head, f"unpinned or malformed lock entry: {block.splitlines()[0]!r}"
+        via = re.findall(r"^\s+#\s+(?:via )?(\S.*)$", block, re.M)
+        entries.append(Entry(canonicalize_name(head[1]), head[2],
+                             Marker(head[3]) if head[3] else None,
+                             re.findall(r"--hash=sha256:([0-9a-f]{64})", block),
+                             {v.strip() for v in via if v.strip() != "via"}))
+    return entries
+
+
+LOCK = parse_lock(LOCK_TEXT)
+
+
+def applies(entry):
+    return entry.marker is None or entry.marker.evaluate()
+
+
+def project_requirements():
+    """Every requirement pyproject.toml states: runtime, every extra, the build system."""
+    lines = [*PROJECT["project"]["dependencies"], *PROJECT["build-system"]["requires"]]
+    for extra in PROJECT["project"]["optional-dependencies"].values():
+        lines += extra
+    return [Requirement(line) for line in lines]
+
+
+def test_every_entry_is_pinned_with_hashes():
+    assert len(LOCK) > 10
+    for entry in LOCK:
+        assert entry.hashes, f"{entry.name} has no hashes"
+
+
+def test_lock_and_pyproject_name_the_same_direct_dependencies():
+    stated = {canonicalize_name(r.name) for r in project_requirements()}
+    locked_direct = {e.name for e in LOCK if e.sources & DIRECT_SOURCES}
+    assert stated - {e.name for e in LOCK} == set(), "in pyproject.toml, not locked: make lock"
+    assert locked_direct == stated, (
+        f"only in pyproject.toml: {sorted(stated - locked_direct)}; "
+        f"only in the lock: {sorted(locked_direct - stated)}; run make lock")
+
+
+def test_locked_versions_satisfy_pyproject():
+    for requirement in project_requirements():
+        for entry in LOCK:
+            if entry.name == canonicalize_name(requirement.name) and applies(entry):
+                assert requirement.specifier.contains(entry.version, prereleases=True), (
+                    f"{entry.name}=={entry.version} does not satisfy {requirement}: make lock")
+
+
+def test_one_version_of_each_package_applies_here():
+    names = [e.name for e in LOCK if applies(e)]
+    assert len(names) == len(set(names))
+
+
+@pytest.mark.skipif(os.environ.get("RL_LAB_LATEST") == "1",
+                    reason="make test-latest installs the newest releases, not the lock")
+def test_installed_environment_is_the_lock():
+    wrong = {}
+    for entry in filter(applies, LOCK):
+        try:
+            installed = importlib.metadata.version(entry.name)
+        except importlib.metadata.PackageNotFoundError:
+            installed = None
+        if installed is None or canonicalize_name(installed) != canonicalize_name(entry.version):
+            wrong[entry.name] = (entry.version, installed)
+    assert not wrong, f"locked vs installed: {wrong}; run make test to reinstall the lock"
