@@ -44,16 +44,16 @@ and hash functions); inputs carry the run axis first.
     q.update(x, target, 0.1, output=w.argmax(axis=1))
 """
 
+import contextlib
 import dataclasses
-import json
 import math
 import pathlib
 
 import numba
 import numpy as np
 
-from tasks.checks import is_integer, is_real
-from rl.io import load_npz, save_npz_atomic, write_json_atomic
+from tasks.checks import check_real_array, is_integer, is_real
+from rl.io import load_bundle, save_bundle
 from rl.lms import check_learning_rate, check_targets
 
 OFFSETS = ("asymmetric", "uniform")
@@ -280,7 +280,7 @@ class CMAC:
 
     @weights.setter
     def weights(self, value):
-        value = np.asarray(value, dtype=float)
+        value = check_real_array("weights", value)
         if value.shape != self.weights.shape or not np.isfinite(value).all():
             raise ValueError(
                 f"weights must be finite with shape {self.weights.shape}, got shape {value.shape}"
@@ -444,22 +444,26 @@ class CMAC:
                 "num_runs": self.num_runs, "num_outputs": self.num_outputs}
 
     def save(self, path):
-        """Writes `<path>.json` (configuration) and `<path>.npz` (weights); returns both paths.
+        """Writes the configuration and weights as one bundle (`rl.io.save_bundle`):
+        `<path>.json`, naming `<path>.<digest>.npz`; returns both paths.
 
-        A trailing .json or .npz on `path` is dropped; other dots belong to the
-        name ("run_beta0.1" writes run_beta0.1.json and run_beta0.1.npz).
+        A failed save leaves the previous one loadable. A trailing .json or .npz on
+        `path` is dropped; other dots belong to the name ("run_beta0.1" writes
+        run_beta0.1.json).
         """
-        json_path, npz_path = _paths(path)
-        return (write_json_atomic(json_path, self.to_dict()),
-                save_npz_atomic(npz_path, weights=self.weights))
+        return save_bundle(_bundle_path(path), self.to_dict(), {"weights": self.weights})
 
     @classmethod
     def load(cls, path) -> "CMAC":
-        """Reads a CMAC written by `save`, validating configuration and weights."""
-        data, arrays = _read(path, "CMAC")
-        _expect_arrays(path, arrays, ["weights"])
-        cmac = cls(CMACConfig.from_dict(data["config"]), data["num_runs"], data["num_outputs"])
-        cmac.weights = arrays["weights"]
+        """Reads a CMAC written by `save`; any fault is a ValueError naming the file."""
+        data, arrays, json_path = _read(path, "CMAC")
+        with _blame(json_path):
+            _expect_names(arrays, ["weights"])
+            config = CMACConfig.from_dict(data["config"])
+            _expect_shape("weights", arrays["weights"],
+                          _weights_shape(config, data["num_runs"], data["num_outputs"]))
+            cmac = cls(config, data["num_runs"], data["num_outputs"])
+            cmac.weights = arrays["weights"]
         return cmac
 
 
@@ -584,26 +588,49 @@ def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, outp
             weights[element[t]] += step
 
 
-def _paths(path):
-    """`<path>.json` and `<path>.npz`; a trailing .json or .npz on `path` is dropped."""
+def _bundle_path(path):
+    """`path` without a trailing .json or .npz: the name of its bundle."""
     path = pathlib.Path(path)
-    if path.suffix in (".json", ".npz"):
-        path = path.with_name(path.stem)
-    return path.with_name(path.name + ".json"), path.with_name(path.name + ".npz")
+    return path.with_name(path.stem) if path.suffix in (".json", ".npz") else path
 
 
 def _read(path, kind):
-    """Loads `<path>.json` and `<path>.npz`, checking that the JSON describes a `kind`."""
-    json_path, npz_path = _paths(path)
-    data = json.loads(json_path.read_text())
-    found = data.get("kind") if isinstance(data, dict) else None
+    """Loads the bundle at `path`, checking that it describes a `kind`; returns
+    (metadata, arrays, the JSON's path)."""
+    path = _bundle_path(path)
+    json_path = path.with_name(path.name + ".json")
+    data, arrays = load_bundle(json_path)
+    found = data.get("kind")
     if found != kind or not {"config", "num_runs", "num_outputs"} <= set(data):
         raise ValueError(f"{json_path} must describe a {kind}; it describes {found!r}")
-    return data, load_npz(npz_path)
+    return data, arrays, json_path
 
 
-def _expect_arrays(path, arrays, names):
+@contextlib.contextmanager
+def _blame(json_path):
+    """Re-raises a TypeError, ValueError or OverflowError as a ValueError naming the file."""
+    try:
+        yield
+    except (TypeError, ValueError, OverflowError) as error:
+        raise ValueError(f"{json_path} does not describe a valid model: {error}") from None
+
+
+def _weights_shape(config, num_runs, num_outputs):
+    """The weights' shape for these settings (checked first, so nothing big is allocated
+    for a file that does not fit)."""
+    for name, value in (("num_runs", num_runs), ("num_outputs", num_outputs)):
+        if value is not None and not (is_integer(value) and value >= 1):
+            raise ValueError(f"{name} must be an int >= 1, got {value!r}")
+    if num_runs is None:
+        raise ValueError("num_runs must be an int >= 1, got None")
+    return (num_runs,) + (() if num_outputs is None else (num_outputs,)) + (config.num_storage,)
+
+
+def _expect_names(arrays, names):
     if sorted(arrays) != sorted(names):
-        raise ValueError(
-            f"{_paths(path)[1]} must hold arrays {sorted(names)}, got {sorted(arrays)}"
-        )
+        raise ValueError(f"the arrays must be {sorted(names)}, got {sorted(arrays)}")
+
+
+def _expect_shape(name, array, shape):
+    if array.shape != shape:
+        raise ValueError(f"array {name!r} must have shape {shape}, got {array.shape}")

@@ -14,6 +14,7 @@ import os
 import pathlib
 import tempfile
 import zipfile
+from io import BytesIO
 
 import numpy as np
 
@@ -44,12 +45,19 @@ def write_json_atomic(path, obj):
     return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
-def save_npz_atomic(path, **arrays):
-    """Saves `arrays` to an .npz at `path` atomically (no object arrays, no pickle)."""
+def _npz_bytes(arrays):
     for name, value in arrays.items():
         if np.asarray(value).dtype == object:
             raise TypeError(f"array {name!r} has dtype object, which would need pickle")
-    return _atomic(path, lambda f: np.savez(f, **arrays), "wb")
+    buffer = BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
+
+
+def save_npz_atomic(path, **arrays):
+    """Saves `arrays` to an .npz at `path` atomically (no object arrays, no pickle)."""
+    content = _npz_bytes(arrays)
+    return _atomic(path, lambda f: f.write(content), "wb")
 
 
 def load_npz(path):
@@ -70,7 +78,8 @@ def _bundle_json(path):
 
 
 def save_bundle(path, metadata, arrays):
-    """Saves `metadata` (a JSON-able dict) and `arrays` as one bundle; returns the JSON path.
+    """Saves `metadata` (a JSON-able dict) and `arrays` as one bundle; returns the paths
+    of its JSON and its arrays file.
 
     Writes `<path>.<digest>.npz`, then `<path>.json` naming it, then removes the
     arrays file of the save it replaced. Whatever fails, and wherever the process
@@ -79,29 +88,40 @@ def save_bundle(path, metadata, arrays):
     if not isinstance(metadata, dict) or "arrays" in metadata:
         raise ValueError("bundle metadata must be a dict without an 'arrays' key")
     json_path = _bundle_json(path)
-    previous = _bundle_arrays_file(json_path) if json_path.exists() else None
-    tmp = save_npz_atomic(json_path.with_name(f".{json_path.stem}.staging.npz"), **arrays)
-    digest = hashlib.sha256(tmp.read_bytes()).hexdigest()
+    content = _npz_bytes(arrays)
+    digest = hashlib.sha256(content).hexdigest()
     npz_path = json_path.with_name(f"{json_path.stem}.{digest[:16]}.npz")
-    os.replace(tmp, npz_path)
+    # Serialized before anything is written, so metadata that is not JSON fails first.
+    text = json.dumps({**metadata, "arrays": {"file": npz_path.name, "sha256": digest}},
+                      indent=2, allow_nan=False) + "\n"
+    previous = _bundle_arrays_file(json_path) if json_path.exists() else None
+    _atomic(npz_path, lambda f: f.write(content), "wb")
     try:
-        write_json_atomic(json_path,
-                          {**metadata, "arrays": {"file": npz_path.name, "sha256": digest}})
+        write_text_atomic(json_path, text)
     except BaseException:
         if npz_path != previous:
             npz_path.unlink(missing_ok=True)
         raise
     if previous is not None and previous != npz_path:
         previous.unlink(missing_ok=True)
-    return json_path
+    return json_path, npz_path
+
+
+def _arrays_name(entry):
+    """The arrays file a bundle's 'arrays' entry names: a plain .npz file name, or None."""
+    if not (isinstance(entry, dict) and isinstance(entry.get("file"), str)
+            and isinstance(entry.get("sha256"), str)):
+        return None
+    name = entry["file"]
+    return name if name.endswith(".npz") and pathlib.PurePath(name).name == name else None
 
 
 def _bundle_arrays_file(json_path):
     try:
-        entry = json.loads(json_path.read_text())["arrays"]
-        return json_path.with_name(pathlib.Path(entry["file"]).name)
-    except (OSError, ValueError, KeyError, TypeError):
+        name = _arrays_name(json.loads(json_path.read_text())["arrays"])
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):
         return None
+    return None if name is None else json_path.with_name(name)
 
 
 def load_bundle(path):
@@ -112,21 +132,21 @@ def load_bundle(path):
     """
     json_path = _bundle_json(path)
     try:
-        metadata = json.loads(json_path.read_text())
+        metadata = json.loads(json_path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as error:
         raise ValueError(f"{json_path} cannot be read: {error}") from None
     except (ValueError, RecursionError) as error:
         raise ValueError(f"{json_path} is not valid JSON: {error}") from None
-    entry = metadata.get("arrays") if isinstance(metadata, dict) else None
-    if not (isinstance(entry, dict) and isinstance(entry.get("file"), str)
-            and isinstance(entry.get("sha256"), str)):
-        raise ValueError(f"{json_path} must name its arrays file and its sha256 under 'arrays'")
-    npz_path = json_path.with_name(pathlib.Path(entry["file"]).name)
+    name = _arrays_name(metadata.get("arrays")) if isinstance(metadata, dict) else None
+    if name is None:
+        raise ValueError(f"{json_path} must be a JSON object naming its arrays file (a plain "
+                         "*.npz name) and its sha256 under 'arrays'")
+    npz_path = json_path.with_name(name)
     try:
         content = npz_path.read_bytes()
     except OSError as error:
         raise ValueError(f"{npz_path}, named by {json_path}, cannot be read: {error}") from None
-    if hashlib.sha256(content).hexdigest() != entry["sha256"]:
+    if hashlib.sha256(content).hexdigest() != metadata["arrays"]["sha256"]:
         raise ValueError(f"{npz_path} does not match the digest {json_path} records for it")
     del metadata["arrays"]
     return metadata, load_npz(npz_path)

@@ -21,8 +21,9 @@ import dataclasses
 import numpy as np
 
 from tasks.checks import is_integer, is_real
-from rl.cmac import CMAC, CMACConfig, _expect_arrays, _known_fields, _paths, _read
-from rl.io import save_npz_atomic, write_json_atomic
+from rl.cmac import (CMAC, CMACConfig, _blame, _bundle_path, _expect_names, _expect_shape, _known_fields,
+                     _read, _weights_shape)
+from rl.io import save_bundle
 from rl.lms import check_learning_rate
 
 
@@ -229,20 +230,24 @@ class MultiresolutionCMAC:
                 "num_runs": self.num_runs, "num_outputs": self.num_outputs}
 
     def save(self, path):
-        """Writes `<path>.json` (configuration) and `<path>.npz` (each level's weights);
-        returns both paths. Paths as in `rl.cmac.CMAC.save`."""
-        json_path, npz_path = _paths(path)
+        """Writes the configuration and each level's weights as one bundle; returns the
+        paths of its JSON and arrays file. Paths as in `rl.cmac.CMAC.save`."""
         arrays = {f"level_{index}": level.weights for index, level in enumerate(self.levels)}
-        return (write_json_atomic(json_path, self.to_dict()),
-                save_npz_atomic(npz_path, **arrays))
+        return save_bundle(_bundle_path(path), self.to_dict(), arrays)
 
     @classmethod
     def load(cls, path) -> "MultiresolutionCMAC":
-        """Reads a multiresolution CMAC written by `save`, validating it."""
-        data, arrays = _read(path, "MultiresolutionCMAC")
-        model = cls(MultiresolutionConfig.from_dict(data["config"]), data["num_runs"],
-                    data["num_outputs"])
-        _expect_arrays(path, arrays, [f"level_{index}" for index in range(len(model.levels))])
-        for index, level in enumerate(model.levels):
-            level.weights = arrays[f"level_{index}"]
+        """Reads a multiresolution CMAC written by `save`; any fault is a ValueError
+        naming the file."""
+        data, arrays, json_path = _read(path, "MultiresolutionCMAC")
+        with _blame(json_path):
+            config = MultiresolutionConfig.from_dict(data["config"])
+            names = [f"level_{index}" for index in range(len(config.levels))]
+            _expect_names(arrays, names)
+            for name, level in zip(names, config.levels):
+                _expect_shape(name, arrays[name],
+                              _weights_shape(level, data["num_runs"], data["num_outputs"]))
+            model = cls(config, data["num_runs"], data["num_outputs"])
+            for name, level in zip(names, model.levels):
+                level.weights = arrays[name]
         return model

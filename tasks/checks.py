@@ -25,6 +25,17 @@ def check_count(name, value, minimum=1):
     return int(value)
 
 
+def check_real_array(name, value, dtype=np.float64):
+    """`value` as a `dtype` array after checking that it holds real numbers: a complex,
+    boolean, object or string array (or a ragged list) is a TypeError naming `name`."""
+    try:
+        array = np.asarray(value)
+    except ValueError as error:     # ragged nesting
+        raise TypeError(f"{name} must be a rectangular array of real numbers: {error}") from None
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must hold real numbers, got an array of dtype {array.dtype}")
+    return array.astype(dtype, copy=False)
+
 
 def positive_number(name, value, allow_inf=False):
     """`value` as a float, checked to be a positive real number, finite unless

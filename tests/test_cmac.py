@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 from rl.cmac import CMAC, CMACConfig
+from rl.io import save_bundle
 from rl.lms import sparse_lms
 
 BOX = dict(lower=(-1.0, 0.0, 2.0), upper=(1.0, 5.0, 3.0))
@@ -423,21 +425,85 @@ def test_save_and_load_round_trip(tmp_path):
         cmac.update(uniform_inputs(config, (3,), seed=int(rng.integers(1 << 30))),
                     rng.normal(size=3), 0.5, output=rng.integers(0, 2, 3))
     json_path, npz_path = cmac.save(tmp_path / "q")
-    assert json_path.suffix == ".json" and npz_path.suffix == ".npz"
+    assert json_path.name == "q.json" and re.fullmatch(r"q\.[0-9a-f]{16}\.npz", npz_path.name)
     loaded = CMAC.load(tmp_path / "q.npz")
     assert loaded.config == config and loaded.num_outputs == 2
     x = uniform_inputs(config, (3, 40), seed=11)
     np.testing.assert_array_equal(loaded.predict(x), cmac.predict(x))
+    # A second save replaces the first and leaves no stale arrays file behind.
+    cmac.update(x[:, 0], np.ones(3), 0.5, output=np.zeros(3, dtype=int))
+    assert cmac.save(tmp_path / "q")[1] != npz_path and not npz_path.exists()
+    assert len([p for p in tmp_path.iterdir() if p.suffix == ".npz"]) == 1
+    np.testing.assert_array_equal(CMAC.load(tmp_path / "q").weights, cmac.weights)
 
-    np.savez(npz_path, weights=np.zeros((3, 2, 65)))
-    with pytest.raises(ValueError, match="shape"):
+
+def _hostile(cmac):
+    """(description, metadata changes, arrays) for files CMAC.load must refuse."""
+    good = cmac.to_dict()
+    weights = cmac.weights
+    return [
+        ("shape", {}, {"weights": np.zeros(weights.shape[:-1] + (65,))}),
+        ("arrays must be", {}, {"other": weights}),
+        ("arrays must be", {}, {"weights": weights, "extra": weights}),
+        ("dtype complex", {}, {"weights": weights + 1j}),
+        ("dtype <U", {}, {"weights": np.full(weights.shape, "a")}),
+        ("finite", {}, {"weights": np.full(weights.shape, np.nan)}),
+        ("describe a CMAC", {"kind": "Something"}, {"weights": weights}),
+        ("describe a CMAC", {"kind": "MultiresolutionCMAC"}, {"weights": weights}),
+        ("must be a dict", {"config": [1, 2]}, {"weights": weights}),
+        ("unknown CMACConfig fields", {"config": {**good["config"], "x": 1}},
+         {"weights": weights}),
+        ("num_storage", {"config": {**good["config"], "num_storage": 10**400}},
+         {"weights": weights}),
+        ("num_runs", {"num_runs": "3"}, {"weights": weights}),
+        ("num_runs", {"num_runs": True}, {"weights": weights}),
+        ("shape", {"num_runs": 10**400}, {"weights": weights}),
+        ("num_outputs", {"num_outputs": -2}, {"weights": weights}),
+    ]
+
+
+@pytest.mark.parametrize("case", range(15))
+def test_load_refuses_hostile_files_naming_them(tmp_path, case):
+    cmac = CMAC(hashed(), 3, num_outputs=2)
+    match, changes, arrays = _hostile(cmac)[case]
+    save_bundle(tmp_path / "q", {**cmac.to_dict(), **changes}, arrays)
+    with pytest.raises(ValueError, match=re.escape(str(tmp_path))) as error:
         CMAC.load(tmp_path / "q")
-    np.savez(npz_path, other=np.zeros((3, 2, 64)))
-    with pytest.raises(ValueError, match="weights"):
+    assert match in str(error.value)
+
+
+def _truncate(path):
+    path.write_bytes(path.read_bytes()[:100])
+
+
+@pytest.mark.parametrize("damage, match", [
+    (lambda json_path, npz_path: _truncate(npz_path), "does not match the digest"),
+    (lambda json_path, npz_path: npz_path.write_bytes(b"PK\x03\x04garbage"), "digest"),
+    (lambda json_path, npz_path: npz_path.unlink(), "cannot be read"),
+    (lambda json_path, npz_path: json_path.unlink(), "cannot be read"),
+    (lambda json_path, npz_path: json_path.write_text("{not json"), "not valid JSON"),
+    (lambda json_path, npz_path: json_path.write_text("[" * 100_000), "not valid JSON"),
+    (lambda json_path, npz_path: json_path.write_bytes(b"\xff\xfe"), "cannot be read"),
+    (lambda json_path, npz_path: json_path.write_text("[]"), "arrays file"),
+    (lambda json_path, npz_path: json_path.write_text(
+        json.dumps({"kind": "CMAC", "arrays": {"file": "../q.npz", "sha256": "0"}})),
+     "arrays file"),
+])
+def test_load_refuses_damaged_files_naming_them(tmp_path, damage, match):
+    cmac = CMAC(hashed(), 2)
+    damage(*cmac.save(tmp_path / "q"))
+    with pytest.raises(ValueError, match=match) as error:
         CMAC.load(tmp_path / "q")
-    json_path.write_text(json.dumps({"kind": "Something"}))
-    with pytest.raises(ValueError, match="CMAC"):
-        CMAC.load(tmp_path / "q")
+    assert str(tmp_path) in str(error.value)
+
+
+@pytest.mark.parametrize("value", [np.ones(64) + 1j, np.array(["a"] * 64), [None] * 64,
+                                   np.ones(64, dtype=bool), [[1.0] * 64, [1.0]]])
+def test_weights_refuse_non_real_arrays(value):
+    cmac = CMAC(hashed())
+    with pytest.raises(TypeError, match="weights"):
+        cmac.weights = value
+    assert np.all(cmac.weights == 0)
 
 
 def test_names_with_dots_keep_them(tmp_path):
@@ -445,8 +511,8 @@ def test_names_with_dots_keep_them(tmp_path):
     runs = {}
     for name, value in (("run_beta0.1", 1.0), ("run_beta0.2", 2.0)):
         runs[name] = CMAC(config, initial_value=value)
-        paths = runs[name].save(tmp_path / name)
-        assert [path.name for path in paths] == [f"{name}.json", f"{name}.npz"]
+        json_path, npz_path = runs[name].save(tmp_path / name)
+        assert json_path.name == f"{name}.json" and npz_path.name.startswith(f"{name}.")
     for name, cmac in runs.items():
         for given in (name, f"{name}.json", f"{name}.npz"):
             np.testing.assert_array_equal(CMAC.load(tmp_path / given).weights, cmac.weights)

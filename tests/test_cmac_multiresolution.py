@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rl.cmac import CMAC, CMACConfig
+from rl.io import save_bundle
 from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 
 
@@ -192,11 +193,23 @@ def test_save_and_load_round_trip(tmp_path):
     assert loaded.config == model.config
     x = rng.random((2, 30, 1))
     np.testing.assert_array_equal(loaded.predict(x), model.predict(x))
-    np.savez(tmp_path / "stack.npz", level_0=model.levels[0].weights)
-    with pytest.raises(ValueError, match="level_1"):
-        MultiresolutionCMAC.load(tmp_path / "stack")
     with pytest.raises(ValueError, match="MultiresolutionCMAC"):
         CMAC.load(tmp_path / "stack")
+
+
+@pytest.mark.parametrize("arrays, match", [
+    (lambda w: {"level_0": w[0]}, "level_1"),
+    (lambda w: {"level_0": w[0], "level_1": w[0][:, :, :3]}, "level_1"),
+    (lambda w: {"level_0": w[0], "level_1": w[1] * 1j}, "complex"),
+    (lambda w: {"level_0": w[0], "level_1": np.full(w[1].shape, np.inf)}, "finite"),
+])
+def test_load_refuses_files_that_do_not_fit(tmp_path, arrays, match):
+    model = MultiresolutionCMAC(stack(2), num_runs=2, num_outputs=2)
+    weights = [level.weights for level in model.levels]
+    save_bundle(tmp_path / "stack", model.to_dict(), arrays(weights))
+    with pytest.raises(ValueError, match=match) as error:
+        MultiresolutionCMAC.load(tmp_path / "stack")
+    assert str(tmp_path / "stack.json") in str(error.value)
 
 
 def test_names_with_dots_keep_them(tmp_path):
@@ -204,8 +217,8 @@ def test_names_with_dots_keep_them(tmp_path):
     for name, target in (("stack_beta0.1", 1.0), ("stack_beta0.2", 2.0)):
         models[name] = MultiresolutionCMAC(stack(2), num_runs=1)
         models[name].update(np.array([[0.3]]), np.array([target]), np.ones(2) / 2)
-        paths = models[name].save(tmp_path / name)
-        assert [path.name for path in paths] == [f"{name}.json", f"{name}.npz"]
+        json_path, npz_path = models[name].save(tmp_path / name)
+        assert json_path.name == f"{name}.json" and npz_path.name.startswith(f"{name}.")
     x = np.linspace(0, 1, 11).reshape(1, -1, 1)
     for name, model in models.items():
         np.testing.assert_array_equal(MultiresolutionCMAC.load(tmp_path / name).predict(x),
