@@ -181,10 +181,15 @@ def load_file(path, **kwargs):
         raise ValueError(f"{path}: an MDP file must end in .json or .toml")
     try:
         text = path.read_text(encoding="utf-8")
-        data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
+    except OSError as error:
+        raise ValueError(f"{path}: cannot be read: {error}") from None
     except UnicodeDecodeError as error:
         raise ValueError(f"{path}: not UTF-8 text: {error}") from None
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as error:
+    try:
+        data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
+    except RecursionError:
+        raise ValueError(f"{path}: nested too deeply to parse") from None
+    except ValueError as error:     # the decoders' errors, and integers of too many digits
         raise ValueError(f"{path}: not valid {path.suffix[1:].upper()}: {error}") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: the top level must be a table of fields")
@@ -208,7 +213,10 @@ def load_file(path, **kwargs):
             if dtype is not bool and not all(checks.is_real(v) for v in array.flat):
                 raise ValueError
             arrays[field] = array.astype(dtype)
-        except (ValueError, TypeError):
+        except OverflowError:
+            raise ValueError(f"{path}: field {field!r} holds an integer too large for a "
+                             "float (beyond about 1.8e308)") from None
+        except (ValueError, TypeError, RecursionError):
             kind = "booleans" if dtype is bool else "numbers"
             raise ValueError(f"{path}: field {field!r} must be a rectangular {rank}-D array "
                              f"of {kind}") from None

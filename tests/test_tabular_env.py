@@ -219,3 +219,27 @@ def test_non_utf8_file_names_the_path(tmp_path):
     path.write_bytes(b'{"states": ["\xe9"]}')
     with pytest.raises(ValueError, match="latin.json: not UTF-8"):
         load_file(path)
+
+
+_HUGE = "1" + "0" * 400
+_DEEP = "[" * 100_000 + "]" * 100_000
+
+
+@pytest.mark.parametrize("name, text, message", [
+    ("big.json", f'{{"transitions": [[[{_HUGE}]]], "rewards": [[[0]]]}}', "too large"),
+    ("big.json", f'{{"transitions": [[[1]]], "rewards": [[[-{_HUGE}]]]}}', "too large"),
+    ("big.toml", f"transitions = [[[{_HUGE}]]]\nrewards = [[[0]]]", "too large"),
+    ("digits.json", '{"transitions": [[[1' + "0" * 5000 + ']]]}', "not valid JSON"),
+    ("deep.json", f'{{"transitions": {_DEEP}, "rewards": 1}}', "nested too deeply"),
+    ("deep.json", '{"a":' * 100_000 + "1" + "}" * 100_000, "nested too deeply"),
+    ("deep.toml", f"transitions = {_DEEP}", "nested too deeply"),
+    ("deep.json", '{"transitions": ' + "[" * 70 + "1" + "]" * 70 + ', "rewards": 1}',
+     "field 'transitions'"),
+    ("inf.json", '{"transitions": [[[1]]], "rewards": [[[1e400]]]}', "not finite"),
+    ("missing.json", None, "cannot be read"),
+])
+def test_hostile_file_is_a_value_error_naming_it(tmp_path, name, text, message):
+    path = tmp_path / name if text is None else _write(tmp_path, name, text)
+    with pytest.raises(ValueError, match=message) as error:
+        load_file(path)
+    assert str(path) in str(error.value)
