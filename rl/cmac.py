@@ -59,6 +59,7 @@ from rl.lms import check_learning_rate, check_targets
 OFFSETS = ("asymmetric", "uniform")
 _MAX_TABLE_BYTES = 1 << 28
 _MAX_STORAGE = 1 << 31
+_FLOAT_MAX = float(np.finfo(np.float64).max)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,10 +171,7 @@ class CMACConfig:
 
 
 def _float_tuple(name, values):
-    try:
-        array = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a sequence of numbers, got {values!r}") from None
+    array = check_real_array(name, values)
     if array.ndim != 1 or array.size == 0 or not np.isfinite(array).all():
         raise ValueError(f"{name} must be a non-empty sequence of finite numbers, got {values!r}")
     return tuple(float(v) for v in array)
@@ -236,8 +234,11 @@ class CMAC:
             raise ValueError(f"num_outputs must be None or an int >= 1, got {num_outputs!r}")
         if not is_real(initial_value):
             raise TypeError(f"initial_value must be a real number, got {initial_value!r}")
-        if not math.isfinite(initial_value):
-            raise ValueError(f"initial_value must be finite, got {initial_value!r}")
+        # |w| <= max float / P: the sum of any P elements, and so every prediction, is finite.
+        self._limit = _FLOAT_MAX / config.num_partitions
+        if not abs(initial_value) <= self._limit:
+            raise ValueError(f"initial_value must be finite with |value| <= {self._limit:.4g} "
+                             f"(max float / num_partitions), got {initial_value!r}")
         self.config = config
         self.num_runs = int(num_runs)
         self.num_outputs = None if num_outputs is None else int(num_outputs)
@@ -273,6 +274,9 @@ class CMAC:
         self._base = (np.arange(self.num_runs)[:, None] * k + np.arange(k)) * config.num_storage
         self._runs = np.arange(self.num_runs)
         self._no_output = np.zeros(self.num_runs, dtype=np.int64)
+        # Each update saves the elements it overwrites here, to restore them if it fails.
+        self._saved = np.empty(0)
+        self._last = None
 
     @property
     def weights(self) -> np.ndarray:
@@ -281,10 +285,11 @@ class CMAC:
     @weights.setter
     def weights(self, value):
         value = check_real_array("weights", value)
-        if value.shape != self.weights.shape or not np.isfinite(value).all():
-            raise ValueError(
-                f"weights must be finite with shape {self.weights.shape}, got shape {value.shape}"
-            )
+        if value.shape != self.weights.shape:
+            raise ValueError(f"weights must have shape {self.weights.shape}, got {value.shape}")
+        if not (np.abs(value) <= self._limit).all():
+            raise ValueError(f"weights must be finite with |w| <= {self._limit:.4g} (max float "
+                             "/ num_partitions, so that predictions are finite)")
         self.weights[...] = value
 
     @property
@@ -385,10 +390,31 @@ class CMAC:
         rate = check_learning_rate(learning_rate, self.num_runs)
         output = self._output(output, samples)
         error = np.empty(samples)
-        _lms_kernel(np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1]),
-                    *self._addressing, output.reshape(-1), self._flat, self._base,
-                    np.ascontiguousarray(target).reshape(-1), rate, error.reshape(-1))
+        rows = np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1])
+        output = output.reshape(-1)
+        size = rows.shape[0] * self.config.num_partitions
+        if self._saved.size < size:
+            self._saved = np.empty(size)
+        self._last = None
+        failed = _lms_kernel(rows, *self._addressing, output, self._flat, self._base,
+                             np.ascontiguousarray(target).reshape(-1), rate, error.reshape(-1),
+                             self._saved, self._limit)
+        if failed >= 0:
+            run, sample = divmod(failed, rows.shape[0] // self.num_runs)
+            raise ValueError(
+                f"update refused: sample {sample} of run {run} (target "
+                f"{target.reshape(-1)[failed]:.4g}, learning_rate {rate[run]:.4g}) would take "
+                f"its error or weights beyond the float range (|w| <= {self._limit:.4g}); "
+                "nothing was changed")
+        self._last = (rows, output)
         return error
+
+    def _undo_update(self):
+        """Restores the weights as they were before the last successful `update`."""
+        rows, output = self._last
+        _restore_kernel(rows, *self._addressing, output, self._flat, self._base, self._saved,
+                        rows.shape[0], self.num_runs)
+        self._last = None
 
     def _output(self, output, shape):
         """The output each sample updates, int64 of `shape` (zeros without outputs)."""
@@ -559,11 +585,14 @@ def _predict_kernel(x, runs, lower, scale, top, table, columns, mode, shift, sto
 
 @numba.njit(cache=True)
 def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
-                weights, base, target, rate, error):
+                weights, base, target, rate, error, saved, limit):
     """`CMAC.update` on N samples of each of B runs, x (B·N, d) run by run: per run b,
     sample after sample, ε = target − prediction, then each addressed element += β_b ε.
 
-    The elements are moved one partition after another, as `rl.lms.sparse_lms` does.
+    The elements are moved one partition after another, as `rl.lms.sparse_lms` does;
+    their values before sample n are saved at saved[n·P:(n+1)·P]. If ε or a moved
+    element leaves [−limit, limit], every sample so far is undone and the kernel
+    returns the sample's index; otherwise −1.
     """
     num_dims = x.shape[1]
     num_samples = x.shape[0] // rate.shape[0]
@@ -580,12 +609,40 @@ def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, outp
         total = 0.0
         for t in range(num_partitions):
             element[t] = start + _element(table, column, t, mode, shift, storage)
-            total += weights[element[t]]
+            value = weights[element[t]]
+            saved[n * num_partitions + t] = value
+            total += value
         e = target[n] - total * inverse
         error[n] = e
         step = rate[b] * e
         for t in range(num_partitions):
             weights[element[t]] += step
+        bad = not np.isfinite(e)
+        for t in range(num_partitions):
+            bad |= not abs(weights[element[t]]) <= limit
+        if bad:
+            _restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage,
+                            output, weights, base, saved, n + 1, rate.shape[0])
+            return n
+    return -1
+
+
+@numba.njit(cache=True)
+def _restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
+                    weights, base, saved, count, num_runs):
+    """Undoes samples count − 1, …, 0 of `_lms_kernel`, last first, from `saved`."""
+    num_samples = x.shape[0] // num_runs
+    num_partitions = table.shape[0]
+    column = np.empty(x.shape[1], np.int64)
+    per_run = columns.shape[1] > 1
+    for n in range(count - 1, -1, -1):
+        b = n // num_samples
+        k = output[n]
+        _locate(x[n], lower, scale, top, columns, b if per_run else 0, k, column)
+        start = base[b, k]
+        for t in range(num_partitions - 1, -1, -1):
+            weights[start + _element(table, column, t, mode, shift, storage)] = \
+                saved[n * num_partitions + t]
 
 
 def _bundle_path(path):

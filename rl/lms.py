@@ -18,7 +18,7 @@ by β ε, so the prediction at x moves by β ε when the P elements are distinct
 
 import numpy as np
 
-from tasks.checks import is_real
+from tasks.checks import check_real_array, is_real
 
 
 def lms(estimate, target, learning_rate):
@@ -33,9 +33,9 @@ def lms(estimate, target, learning_rate):
     first t targets, so it converges to C when the targets are C plus zero-mean
     noise.
     """
-    estimate = np.asarray(estimate, dtype=float)
-    error = np.asarray(target, dtype=float) - estimate
-    return estimate + np.asarray(learning_rate, dtype=float) * error, error
+    estimate = check_real_array("estimate", estimate)
+    error = check_real_array("target", target) - estimate
+    return _finite(estimate + check_real_array("learning_rate", learning_rate) * error), error
 
 
 def linear_lms(weights, features, error, learning_rate):
@@ -47,8 +47,17 @@ def linear_lms(weights, features, error, learning_rate):
       error: ε, shape (...) (one error per weight vector).
       learning_rate: β, scalar or shape (...).
     """
-    step = np.asarray(learning_rate, dtype=float) * np.asarray(error, dtype=float)
-    return np.asarray(weights, dtype=float) + step[..., None] * np.asarray(features, dtype=float)
+    step = check_real_array("learning_rate", learning_rate) * check_real_array("error", error)
+    return _finite(check_real_array("weights", weights)
+                   + step[..., None] * check_real_array("features", features))
+
+
+def _finite(result):
+    """`result` after checking every entry is finite: an LMS step must not overflow."""
+    if not np.isfinite(result).all():
+        raise ValueError("the LMS step overflows: its result would not be finite (targets, "
+                         "errors or learning rates too large, or inputs not finite)")
+    return result
 
 
 def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
@@ -70,9 +79,10 @@ def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
         in place and returned; otherwise a new array is returned.
 
     Raises:
-      ValueError: for shapes that do not fit, or indices or rows out of range.
+      ValueError: for shapes that do not fit, indices or rows out of range, or a step
+        that would make a weight non-finite (`out` is then left as it was).
     """
-    weights = np.asarray(weights, dtype=float)
+    weights = check_real_array("weights", weights)
     indices = np.asarray(indices)
     if weights.ndim != 2 or indices.ndim != 2:
         raise ValueError(
@@ -89,8 +99,8 @@ def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
     if rows.shape != (num_samples,):
         raise ValueError(f"rows must have shape ({num_samples},), got {rows.shape}")
     step = np.broadcast_to(
-        np.asarray(learning_rate, dtype=float) * np.asarray(error, dtype=float), (num_samples,)
-    )
+        check_real_array("learning_rate", learning_rate) * check_real_array("error", error),
+        (num_samples,))
     if out is None:
         out = weights.copy()
     elif (not isinstance(out, np.ndarray) or out.shape != weights.shape
@@ -99,7 +109,13 @@ def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
     elif out is not weights:
         out[...] = weights
     flat = indices.astype(np.int64) + (rows.astype(np.int64) * num_storage)[:, None]
-    np.add.at(out.reshape(-1), flat, step[:, None])
+    target = out.reshape(-1)
+    before = target[flat]
+    np.add.at(target, flat, step[:, None])
+    if not np.isfinite(target[flat]).all():
+        target[flat] = before   # duplicates saved one value each: any order restores
+        raise ValueError("the LMS step overflows: an addressed weight would not be finite "
+                         "(errors or learning rates too large); nothing was changed")
     return out
 
 

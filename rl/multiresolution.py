@@ -182,8 +182,15 @@ class MultiresolutionCMAC:
         self.num_outputs = self.levels[0].num_outputs
 
     def predict(self, x) -> np.ndarray:
-        """Σ_l f_l(x): float64 (B, ...), or (B, ..., K) with outputs."""
-        return sum(level.predict(x) for level in self.levels)
+        """Σ_l f_l(x): float64 (B, ...), or (B, ..., K) with outputs.
+
+        Raises:
+          ValueError: if the levels' sum overflows the floats.
+        """
+        total = sum(level.predict(x) for level in self.levels)
+        if not np.isfinite(total).all():
+            raise ValueError("the levels' predictions sum beyond the float range")
+        return total
 
     def update(self, x, target, learning_rates, output=None) -> np.ndarray:
         """LMS steps of every level toward its residual; returns ε = y − Σ_l f_l(x).
@@ -219,10 +226,18 @@ class MultiresolutionCMAC:
         per_level = [check_learning_rate(rates[:, level], self.num_runs)
                      for level in range(num_levels)]
         # Level 0 checks x, target and output before changing anything; the
-        # others then accept them, and its errors as their targets.
+        # others then accept them, and its errors as their targets. A level that
+        # refuses (its weights would overflow) has the coarser ones undone.
         error = target
-        for level, rate in zip(self.levels, per_level):
-            error = level.update(x, error, rate, output)
+        for index, (level, rate) in enumerate(zip(self.levels, per_level)):
+            try:
+                error = level.update(x, error, rate, output)
+            except ValueError as refusal:
+                if index == 0:
+                    raise
+                for done in reversed(self.levels[:index]):
+                    done._undo_update()
+                raise ValueError(f"update refused at level {index}: {refusal}") from None
         return error
 
     def to_dict(self) -> dict:

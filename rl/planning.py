@@ -30,10 +30,11 @@ def action_values(transitions, rewards, values, discount, available=None):
     """W(x, u) = Σ_x' ρ_{x,x'}(u) [R(x, u, x') + γ V(x')], -inf where u is unavailable."""
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount, allow_one=True)
-    values = np.asarray(values, dtype=np.float64)
+    values = checks.check_real_array("values", values)
     if values.shape != (transitions.shape[0],) or not np.all(np.isfinite(values)):
         raise ValueError(f"values must be {transitions.shape[0]} finite numbers, got {values!r}")
-    return np.where(available, _backup(transitions, rewards, values, discount), -np.inf)
+    return _finite(np.where(available, _backup(transitions, rewards, values, discount),
+                            -np.inf), available)
 
 
 def lookahead(transitions, rewards, horizon, discount=1.0, available=None):
@@ -50,6 +51,7 @@ def lookahead(transitions, rewards, horizon, discount=1.0, available=None):
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount, allow_one=True)
     horizon = checks.check_count("lookahead horizon n", horizon)
+    mdp.check_value_range(rewards, discount, horizon, available)
     values = np.zeros((horizon, transitions.shape[0]))
     policies = np.zeros((horizon, transitions.shape[0]), dtype=np.int64)
     previous = np.zeros(transitions.shape[0])
@@ -82,6 +84,7 @@ def value_iteration(transitions, rewards, discount, available=None, tolerance=1e
     """
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
+    mdp.check_value_range(rewards, discount, available=available)
     threshold = _stopping_threshold(tolerance, discount)
     checks.check_count("max_iterations", max_iterations)
     values = np.zeros(transitions.shape[0])
@@ -111,11 +114,12 @@ def asynchronous_value_iteration(transitions, rewards, discount, available=None,
     """
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
+    mdp.check_value_range(rewards, discount, available=available)
     threshold = _stopping_threshold(tolerance, discount)
     checks.check_count("max_iterations", max_iterations)
     num_states = transitions.shape[0]
     if order is not None:
-        order = np.asarray(order)
+        order = checks.check_real_array("order", order, dtype=None)
         if order.ndim != 1 or order.dtype.kind not in "iu" or order.size == 0:
             raise ValueError(f"order must be a 1-D sequence of state indices, got {order!r}")
         if order.min() < 0 or order.max() >= num_states:
@@ -143,7 +147,7 @@ def asynchronous_value_iteration(transitions, rewards, discount, available=None,
 
 def check_policy(policy, available):
     """Returns η as an int array (S,) after checking it picks an available action everywhere."""
-    policy = np.asarray(policy)
+    policy = checks.check_real_array("policy", policy, dtype=None)
     num_states, num_actions = available.shape
     if policy.shape != (num_states,):
         raise ValueError(f"policy must have shape ({num_states},), got {policy.shape}")
@@ -173,11 +177,12 @@ def value_determination(transitions, rewards, policy, discount, available=None):
     """
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
+    mdp.check_value_range(rewards, discount, available=available)
     policy = check_policy(policy, available)
     states = np.arange(transitions.shape[0])
     p_policy = transitions[states, policy]
     q_policy = mdp.expected_rewards(transitions, rewards)[states, policy]
-    return np.linalg.solve(np.eye(states.size) - discount * p_policy, q_policy)
+    return _finite(np.linalg.solve(np.eye(states.size) - discount * p_policy, q_policy))
 
 
 def policy_iteration(transitions, rewards, discount, available=None, initial_policy=None,
@@ -190,6 +195,7 @@ def policy_iteration(transitions, rewards, discount, available=None, initial_pol
     """
     transitions, rewards, available = mdp.validate(transitions, rewards, available)
     discount = mdp.check_discount(discount)
+    mdp.check_value_range(rewards, discount, available=available)
     checks.check_count("max_iterations", max_iterations)
     if initial_policy is None:
         policy = mdp.greedy_policy(mdp.expected_rewards(transitions, rewards), available)
@@ -204,11 +210,20 @@ def policy_iteration(transitions, rewards, discount, available=None, initial_pol
         margin = 1e-12 * np.maximum(1.0, np.abs(current))
         improved = w[states, best] > current + margin
         if not improved.any():
-            return Plan(values, policy, w, iteration)
+            return Plan(values, policy, _finite(w, available), iteration)
         policy = np.where(improved, best, policy)
     raise RuntimeError(f"policy iteration did not settle in {max_iterations} iterations")
 
 
 def _plan(transitions, rewards, values, discount, available, iterations):
     w = np.where(available, _backup(transitions, rewards, values, discount), -np.inf)
-    return Plan(values, mdp.greedy_policy(w, available), w, iterations)
+    return Plan(_finite(values), mdp.greedy_policy(w, available), _finite(w, available),
+                iterations)
+
+
+def _finite(values, available=None):
+    """`values` after checking they are finite (where `available`): a planner never
+    returns an overflowed result."""
+    if not np.isfinite(values if available is None else values[available]).all():
+        raise ValueError("the values overflow the floats; scale the rewards down")
+    return values

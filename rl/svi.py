@@ -120,6 +120,8 @@ class SVI:
         if not isinstance(config, SVIConfig):
             raise TypeError(f"config must be an SVIConfig, got {type(config).__name__}")
         transitions, rewards, available = mdp.validate(transitions, rewards, available)
+        # Bounds every return and every W(x, u), so the kernel cannot overflow.
+        mdp.check_value_range(rewards, config.discount, available=available)
         if np.asarray(greedy_probability).dtype.kind not in "iuf":
             raise TypeError(f"greedy_probability ξ must be numbers, got {greedy_probability!r}")
         xi = np.asarray(greedy_probability, dtype=np.float64)

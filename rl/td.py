@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 from tqdm import tqdm
 
-from tasks.checks import is_integer, is_real
+from tasks.checks import check_real_array, is_integer, is_real
 from rl.lms import check_learning_rate, check_targets, sparse_lms
 
 
@@ -81,8 +81,13 @@ def td0_step(approximator, x_tm1, r_t, discount, x_t, learning_rate) -> np.ndarr
     toward V_t(x(t)) + ε_t = r(t+1) + γ V_t(x(t+1)).
     """
     value = approximator.predict(x_tm1)
-    error = td_error(value, r_t, discount, approximator.predict(x_t))
-    approximator.update(x_tm1, value + error, learning_rate)
+    error = td_error(value, check_real_array("r_t", r_t),
+                     check_real_array("discount", discount), approximator.predict(x_t))
+    target = value + error
+    if not (np.isfinite(error).all() and np.isfinite(target).all()):
+        raise ValueError("the TD target r + γ V(x') or its error overflows the floats "
+                         "(rewards too large); nothing was changed")
+    approximator.update(x_tm1, target, learning_rate)
     return error
 
 

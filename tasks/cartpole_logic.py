@@ -111,16 +111,8 @@ class TaskConfig:
 
 def random_state(random):
     """A `numpy.random.RandomState` from None, an integer seed or a RandomState."""
-    if isinstance(random, np.random.RandomState):
-        return random
-    if random is not None and (isinstance(random, bool)
-                               or not isinstance(random, numbers.Integral)):
-        raise TypeError(
-            f"random must be None, an integer seed or a numpy.random.RandomState, "
-            f"got {random!r}")
-    if random is not None and not 0 <= random < 2**32:
-        raise ValueError(f"random must be a seed in [0, 2**32), got {random!r}")
-    return np.random.RandomState(random)
+    random = checks.check_seed("random", random, (np.random.RandomState,), limit=2**32)
+    return random if isinstance(random, np.random.RandomState) else np.random.RandomState(random)
 
 
 def initial_angle(random):

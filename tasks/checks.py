@@ -26,15 +26,29 @@ def check_count(name, value, minimum=1):
 
 
 def check_real_array(name, value, dtype=np.float64):
-    """`value` as a `dtype` array after checking that it holds real numbers: a complex,
-    boolean, object or string array (or a ragged list) is a TypeError naming `name`."""
+    """`value` as a `dtype` array (None: its own) after checking that it holds real numbers:
+    a complex, boolean, object or string array (or a ragged list) is a TypeError naming `name`."""
     try:
         array = np.asarray(value)
     except ValueError as error:     # ragged nesting
         raise TypeError(f"{name} must be a rectangular array of real numbers: {error}") from None
     if array.dtype.kind not in "iuf":
         raise TypeError(f"{name} must hold real numbers, got an array of dtype {array.dtype}")
-    return array.astype(dtype, copy=False)
+    return array if dtype is None else array.astype(dtype, copy=False)
+
+
+def check_seed(name, value, generators=(np.random.Generator,), limit=None):
+    """`value` after checking it is None, an integer seed >= 0 (below `limit` if given;
+    not a bool) or an instance of `generators`; TypeError or ValueError naming `name`."""
+    if value is None or isinstance(value, generators):
+        return value
+    if not is_integer(value):
+        kinds = " or ".join(f"a {kind.__module__}.{kind.__name__}" for kind in generators)
+        raise TypeError(f"{name} must be None, an integer seed or {kinds}, got {value!r}")
+    if value < 0 or (limit is not None and value >= limit):
+        bound = f"[0, {limit})" if limit is not None else ">= 0"
+        raise ValueError(f"{name} must be a seed in {bound}, got {value!r}")
+    return value
 
 
 def positive_number(name, value, allow_inf=False):

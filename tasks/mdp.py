@@ -22,9 +22,10 @@ def validate(transitions, rewards, available=None):
 
     Raises:
       ValueError: naming the state and action at fault.
+      TypeError: for an array that does not hold real numbers (complex, object, strings).
     """
-    transitions = np.asarray(transitions, dtype=np.float64)
-    rewards = np.asarray(rewards, dtype=np.float64)
+    transitions = checks.check_real_array("transitions", transitions)
+    rewards = checks.check_real_array("rewards", rewards)
     if transitions.ndim != 3 or transitions.shape[0] != transitions.shape[2]:
         raise ValueError(
             f"transitions must have shape (states, actions, states), got {transitions.shape}"
@@ -40,6 +41,8 @@ def validate(transitions, rewards, available=None):
         available = np.ones((num_states, num_actions), dtype=bool)
     else:
         available = np.asarray(available)
+        if available.dtype != bool:
+            checks.check_real_array("available", available, dtype=None)
         if available.shape != (num_states, num_actions):
             raise ValueError(
                 f"available must have shape (states, actions) = {(num_states, num_actions)}, "
@@ -84,6 +87,26 @@ def check_discount(discount, allow_one=False):
         allowed = "[0, 1]" if allow_one else "[0, 1)"
         raise ValueError(f"discount γ must lie in {allowed}, got {discount!r}")
     return value
+
+
+VALUE_LIMIT = float(np.finfo(np.float64).max) / 4
+
+
+def check_value_range(rewards, discount, horizon=None, available=None):
+    """Checks that values stay far inside the floats: max |R| · Σ_{i<n} γ^i, the largest
+    |V| (n = `horizon`, or unbounded for γ < 1; R over the `available` actions), must not
+    exceed `VALUE_LIMIT`, so that no backup, sum or difference of values can overflow.
+    ValueError otherwise."""
+    largest = float(np.max(np.abs(rewards if available is None else rewards[available])))
+    if horizon is None:
+        scale = 1.0 / (1.0 - discount)
+    else:
+        scale = float(horizon) if discount == 1.0 else (1.0 - discount**horizon) / (1.0 - discount)
+    if largest * scale > VALUE_LIMIT:
+        over = f"over {horizon} steps" if horizon is not None else f"at discount γ = {discount}"
+        raise ValueError(
+            f"rewards up to |R| = {largest:.4g} {over} give values up to {largest * scale:.4g}, "
+            f"beyond {VALUE_LIMIT:.4g} (a quarter of the largest float); scale the rewards down")
 
 
 def expected_rewards(transitions, rewards):

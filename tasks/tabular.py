@@ -79,7 +79,8 @@ class TabularMDP(dm_env.Environment):
         self._step_limit = step_limit
         if initial_distribution is None:
             initial_distribution = np.full(num_states, 1.0 / num_states)
-        initial_distribution = np.asarray(initial_distribution, dtype=np.float64)
+        initial_distribution = checks.check_real_array("initial_distribution",
+                                                       initial_distribution)
         if (initial_distribution.shape != (num_states,)
                 or not np.all(np.isfinite(initial_distribution))
                 or np.any(initial_distribution < 0)
@@ -90,7 +91,7 @@ class TabularMDP(dm_env.Environment):
             )
         self._initial_distribution = initial_distribution
         self._simulate = mdp.Simulator(self._transitions, self._rewards)
-        self._random = np.random.default_rng(random)
+        self._random = np.random.default_rng(checks.check_seed("random", random))
         self._state = None
         self._steps = 0
         self._reset_next_step = True

@@ -130,3 +130,60 @@ def test_discount_must_be_a_number(bad):
 def test_tolerance_must_be_a_number():
     with pytest.raises(ValueError, match="tolerance"):
         planning.value_iteration(P, R, 0.4, A, tolerance="1e-3")
+
+
+PLANNERS = {
+    "value_iteration": lambda p, r, a: planning.value_iteration(p, r, 0.4, a),
+    "asynchronous_value_iteration":
+        lambda p, r, a: planning.asynchronous_value_iteration(p, r, 0.4, a, random=0),
+    "policy_iteration": lambda p, r, a: planning.policy_iteration(p, r, 0.4, a),
+    "value_determination":
+        lambda p, r, a: planning.value_determination(p, r, [0, 0, 0], 0.4, a),
+    "lookahead": lambda p, r, a: planning.lookahead(p, r, 50, 1.0, a),
+    "lookahead_discounted": lambda p, r, a: planning.lookahead(p, r, 2000, 0.999, a),
+}
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+@pytest.mark.parametrize("scale", [3e307, -3e307, 1.7e308])
+def test_planners_refuse_rewards_whose_values_overflow(planner, scale):
+    rewards = R / np.abs(R).max() * scale
+    with pytest.raises(ValueError, match="scale the rewards down"):
+        PLANNERS[planner](P, rewards, A)
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+@pytest.mark.parametrize("scale", [1e290, 1e300, 1e306])
+def test_planners_take_large_rewards_that_fit(planner, scale):
+    if planner.startswith("lookahead") and scale > 1e300:
+        pytest.skip("50 or 2000 steps of these rewards do not fit")
+    result = PLANNERS[planner](P, R / np.abs(R).max() * scale, A)
+    values = result[0] if isinstance(result, tuple) else getattr(result, "values", result)
+    assert np.isfinite(values).all()
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
+def test_action_values_refuse_values_that_overflow():
+    with pytest.raises(ValueError, match="overflow"):
+        planning.action_values(P, R / 18 * 1e308, [1.7e308] * 3, 1.0, A)
+
+
+COMPLEX, STRINGS, OBJECTS = P + 0j, P.astype(str), P.astype(object)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: planning.value_iteration(COMPLEX, R, 0.4, A), "transitions"),
+    (lambda: planning.value_iteration(P, R + 1j, 0.4, A), "rewards"),
+    (lambda: planning.policy_iteration(STRINGS, R, 0.4, A), "transitions"),
+    (lambda: planning.lookahead(P, R.astype(object), 2, available=A), "rewards"),
+    (lambda: planning.value_iteration(P, R, 0.4, A + 0j), "available"),
+    (lambda: planning.value_iteration(P, R, 0.4, A.astype(str)), "available"),
+    (lambda: planning.action_values(P, R, np.zeros(3) + 1j, 0.4, A), "values"),
+    (lambda: planning.value_determination(P, R, np.zeros(3) + 0j, 0.4, A), "policy"),
+    (lambda: planning.value_determination(P, R, ["0", "0", "0"], 0.4, A), "policy"),
+    (lambda: planning.asynchronous_value_iteration(P, R, 0.4, A, order=[0, 1, 2j]), "order"),
+    (lambda: planning.policy_iteration(P, [[[0, 1, "x"]] * 3] * 3, 0.4, A), "rewards"),
+])
+def test_planners_refuse_arrays_that_are_not_real(call, name):
+    with pytest.raises(TypeError, match=name):
+        call()
