@@ -34,8 +34,11 @@ def lms(estimate, target, learning_rate):
     noise.
     """
     estimate = check_real_array("estimate", estimate)
-    error = check_real_array("target", target) - estimate
-    return _finite(estimate + check_real_array("learning_rate", learning_rate) * error), error
+    target = check_real_array("target", target)
+    rate = check_real_array("learning_rate", learning_rate)
+    with np.errstate(over="ignore", invalid="ignore"):   # refused below instead
+        error = target - estimate
+        return _finite(estimate + rate * error), error
 
 
 def linear_lms(weights, features, error, learning_rate):
@@ -47,9 +50,10 @@ def linear_lms(weights, features, error, learning_rate):
       error: ε, shape (...) (one error per weight vector).
       learning_rate: β, scalar or shape (...).
     """
-    step = check_real_array("learning_rate", learning_rate) * check_real_array("error", error)
-    return _finite(check_real_array("weights", weights)
-                   + step[..., None] * check_real_array("features", features))
+    rate, error = check_real_array("learning_rate", learning_rate), check_real_array("error", error)
+    weights, features = check_real_array("weights", weights), check_real_array("features", features)
+    with np.errstate(over="ignore", invalid="ignore"):   # refused below instead
+        return _finite(weights + (rate * error)[..., None] * features)
 
 
 def _finite(result):
@@ -98,9 +102,9 @@ def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
             raise ValueError(f"{name} must lie in [0, {bound}); got [{value.min()}, {value.max()}]")
     if rows.shape != (num_samples,):
         raise ValueError(f"rows must have shape ({num_samples},), got {rows.shape}")
-    step = np.broadcast_to(
-        check_real_array("learning_rate", learning_rate) * check_real_array("error", error),
-        (num_samples,))
+    rate, error = check_real_array("learning_rate", learning_rate), check_real_array("error", error)
+    with np.errstate(over="ignore", invalid="ignore"):   # refused below instead
+        step = np.broadcast_to(rate * error, (num_samples,))
     if out is None:
         out = weights.copy()
     elif (not isinstance(out, np.ndarray) or out.shape != weights.shape
@@ -111,7 +115,8 @@ def sparse_lms(weights, indices, error, learning_rate, rows=None, out=None):
     flat = indices.astype(np.int64) + (rows.astype(np.int64) * num_storage)[:, None]
     target = out.reshape(-1)
     before = target[flat]
-    np.add.at(target, flat, step[:, None])
+    with np.errstate(over="ignore", invalid="ignore"):
+        np.add.at(target, flat, step[:, None])
     if not np.isfinite(target[flat]).all():
         target[flat] = before   # duplicates saved one value each: any order restores
         raise ValueError("the LMS step overflows: an addressed weight would not be finite "

@@ -237,7 +237,7 @@ class MultiresolutionCMAC:
                     raise
                 for done in reversed(self.levels[:index]):
                     done._undo_update()
-                raise ValueError(f"update refused at level {index}: {refusal}") from None
+                raise ValueError(f"level {index}: {refusal} (levels 0 to {index - 1} were restored)") from None
         return error
 
     def to_dict(self) -> dict:

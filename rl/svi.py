@@ -176,7 +176,15 @@ class SVI:
         Returns self.
         """
         steps = check_count("steps", steps, minimum=0)
-        observers = tuple(observers)
+        try:
+            observers = tuple(observers)
+        except TypeError:
+            raise TypeError(f"observers must be a sequence of objects with an observe(experience) "
+                            f"method, got {observers!r}") from None
+        for index, observer in enumerate(observers):
+            if not callable(getattr(observer, "observe", None)):
+                raise TypeError(f"observers[{index}] must have an observe(experience) method, "
+                                f"got {observer!r}")
         while steps > 0:
             if self._cursor == _BLOCK:
                 for generator, row in zip(self._generators, self._draws):

@@ -22,7 +22,8 @@ from rl.lms import check_learning_rate, check_targets, sparse_lms
 
 def td_error(v_tm1, r_t, discount_t, v_t):
     """ε_t = r(t+1) + γ V_t(x(t+1)) − V_t(x(t)), elementwise over any batch shape."""
-    return np.asarray(r_t) + np.asarray(discount_t) * np.asarray(v_t) - np.asarray(v_tm1)
+    with np.errstate(over="ignore", invalid="ignore"):   # callers check the result
+        return np.asarray(r_t) + np.asarray(discount_t) * np.asarray(v_t) - np.asarray(v_tm1)
 
 
 class TabularValues:
@@ -68,7 +69,8 @@ class TabularValues:
         states = self._states(states)
         if states.shape != (self.num_runs,):
             raise ValueError(f"states must have shape ({self.num_runs},), got {states.shape}")
-        error = check_targets(target, self.num_runs) - self.predict(states)
+        with np.errstate(over="ignore", invalid="ignore"):   # sparse_lms refuses overflow
+            error = check_targets(target, self.num_runs) - self.predict(states)
         sparse_lms(self.values, states[:, None], error,
                    check_learning_rate(learning_rate, self.num_runs), out=self.values)
         return error
@@ -83,7 +85,8 @@ def td0_step(approximator, x_tm1, r_t, discount, x_t, learning_rate) -> np.ndarr
     value = approximator.predict(x_tm1)
     error = td_error(value, check_real_array("r_t", r_t),
                      check_real_array("discount", discount), approximator.predict(x_t))
-    target = value + error
+    with np.errstate(over="ignore", invalid="ignore"):
+        target = value + error
     if not (np.isfinite(error).all() and np.isfinite(target).all()):
         raise ValueError("the TD target r + γ V(x') or its error overflows the floats "
                          "(rewards too large); nothing was changed")

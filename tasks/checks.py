@@ -43,7 +43,7 @@ def check_seed(name, value, generators=(np.random.Generator,), limit=None):
     if value is None or isinstance(value, generators):
         return value
     if not is_integer(value):
-        kinds = " or ".join(f"a {kind.__module__}.{kind.__name__}" for kind in generators)
+        kinds = " or ".join(f"a numpy.random.{kind.__name__}" for kind in generators)
         raise TypeError(f"{name} must be None, an integer seed or {kinds}, got {value!r}")
     if value < 0 or (limit is not None and value >= limit):
         bound = f"[0, {limit})" if limit is not None else ">= 0"

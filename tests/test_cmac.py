@@ -544,3 +544,36 @@ def test_asymmetric_offsets_fit_3d_plane_waves_slightly_better_early():
     asymmetric, uniform = np.array(rmse["asymmetric"]), np.array(rmse["uniform"])
     assert (asymmetric < uniform).mean() >= 0.75
     assert np.mean(1 - asymmetric / uniform) > 0
+
+
+@pytest.mark.parametrize("target, rate", [
+    (lambda y: y.fill(1.7e308), 1.0),                            # every sample
+    (lambda y: y.__setitem__((1, 7), -1.7e308), 1.0),            # one sample late in run 1
+    (lambda y: y.__setitem__((0, 19), 1e308), 0.5),              # the very last sample
+    (lambda y: y.__setitem__((1, 0), 4.4e307), 1e3),             # a rate that overshoots
+])
+def test_update_that_overflows_is_refused_and_changes_nothing(target, rate):
+    cmac = CMAC(hashed(hash_per_run=True), 2, num_outputs=2)
+    rng = np.random.default_rng(1)
+    cmac.update(uniform_inputs(cmac.config, (2, 50), seed=3), rng.normal(size=(2, 50)), 0.3,
+                output=rng.integers(0, 2, (2, 50)))
+    before = cmac.weights.copy()
+    x = uniform_inputs(cmac.config, (2, 20), seed=4)
+    y = rng.normal(size=(2, 20))
+    target(y)
+    with pytest.raises(ValueError, match="nothing was changed"):
+        cmac.update(x, y, rate, output=rng.integers(0, 2, (2, 20)))
+    np.testing.assert_array_equal(cmac.weights, before)
+    assert np.isfinite(cmac.predict(x)).all()
+
+
+def test_weights_at_the_limit_still_predict_finitely():
+    cmac = CMAC(hashed())
+    limit = np.finfo(float).max / cmac.config.num_partitions
+    cmac.weights = np.full((1, 64), limit)
+    assert np.isfinite(cmac.predict(uniform_inputs(cmac.config, (1, 30), seed=0))).all()
+    for value in (np.full((1, 64), limit * 1.01), np.full((1, 64), -np.inf)):
+        with pytest.raises(ValueError, match="finite"):
+            cmac.weights = value
+    with pytest.raises(ValueError, match="initial_value"):
+        CMAC(hashed(), initial_value=1e308)

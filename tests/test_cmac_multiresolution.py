@@ -223,3 +223,20 @@ def test_names_with_dots_keep_them(tmp_path):
     for name, model in models.items():
         np.testing.assert_array_equal(MultiresolutionCMAC.load(tmp_path / name).predict(x),
                                       model.predict(x))
+
+
+@pytest.mark.parametrize("target, rates", [
+    (1.7e308, [1.0, 1.0, 1.0]), (-1e308, [0.5, 0.5, 0.5]),
+    (4e307, [1.0, 1e3, 0.1]),        # the first level fits; a finer one overflows
+    (4e307, [0.0, 0.0, 1e6]),
+])
+def test_update_that_overflows_at_any_level_changes_no_level(target, rates):
+    model = MultiresolutionCMAC(stack(3), num_runs=2)
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        model.update(rng.random((2, 1)), rng.normal(size=2), np.array([0.3, 0.2, 0.1]))
+    before = [level.weights.copy() for level in model.levels]
+    with pytest.raises(ValueError, match="nothing was changed"):
+        model.update(rng.random((2, 5, 1)), np.full((2, 5), target), np.array(rates))
+    for level, weights in zip(model.levels, before):
+        np.testing.assert_array_equal(level.weights, weights)

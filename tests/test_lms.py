@@ -94,3 +94,36 @@ def test_sparse_lms_rejects_bad_arguments(change):
     with pytest.raises(ValueError):
         sparse_lms(**arguments)
     np.testing.assert_array_equal(weights, 0.0)
+
+
+@pytest.mark.parametrize("estimate, target, rate", [
+    ([1e308], [-1e308], 1.0), ([0.0], [1.7e308], 2.0), ([-1.7e308], [1.7e308], 0.5),
+    ([np.inf], [0.0], 0.1),
+])
+def test_lms_refuses_a_step_that_overflows(estimate, target, rate):
+    with pytest.raises(ValueError, match="overflows"):
+        lms(np.array(estimate), np.array(target), rate)
+
+
+@pytest.mark.parametrize("error, rate", [(1.7e308, 2.0), (-1e308, 1.5), (1e300, 1e10)])
+def test_linear_and_sparse_lms_refuse_steps_that_overflow_leaving_weights(error, rate):
+    weights = np.full((2, 4), 1e308 * np.sign(error))
+    with pytest.raises(ValueError, match="overflows"):
+        linear_lms(weights, np.ones((2, 4)), np.full(2, error), rate)
+    before = weights.copy()
+    with pytest.raises(ValueError, match="nothing was changed"):
+        sparse_lms(weights, np.array([[0, 0], [1, 3]]), np.full(2, error), rate, out=weights)
+    np.testing.assert_array_equal(weights, before)
+
+
+@pytest.mark.parametrize("name, call", [
+    ("estimate", lambda: lms(np.ones(2) + 1j, np.ones(2), 0.1)),
+    ("target", lambda: lms(np.ones(2), np.array(["1", "2"]), 0.1)),
+    ("learning_rate", lambda: lms(np.ones(2), np.ones(2), 0.1j)),
+    ("features", lambda: linear_lms(np.ones(3), np.ones(3, dtype=object), 1.0, 0.1)),
+    ("weights", lambda: sparse_lms(np.ones((1, 3)) + 0j, np.zeros((1, 1), int), [1.0], 0.1)),
+    ("error", lambda: sparse_lms(np.ones((1, 3)), np.zeros((1, 1), int), [1j], 0.1)),
+])
+def test_lms_refuses_arrays_that_are_not_real(name, call):
+    with pytest.raises(TypeError, match=name):
+        call()

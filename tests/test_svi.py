@@ -158,3 +158,35 @@ def test_strings_and_missing_seeds_are_refused():
         SVI(P, R, A, seed=None)
     with pytest.raises(TypeError, match="seed"):
         SVI(P, R, A, seed=1.5)
+
+
+@pytest.mark.parametrize("scale, discount", [(1e307, 0.9), (-3e307, 0.4), (1.7e308, 0.0)])
+def test_rewards_whose_values_overflow_are_refused(scale, discount):
+    with pytest.raises(ValueError, match="scale the rewards down"):
+        SVI(P, R / 18 * scale, A, config=SVIConfig(discount=discount))
+
+
+@pytest.mark.parametrize("scale", [1e300, -1e306, 2.6e307])
+def test_large_rewards_that_fit_give_finite_values(scale):
+    learner = SVI(P, R / 18 * scale, A, seed=0, num_runs=3,
+                  config=SVIConfig(discount=0.4, return_steps=3, learning_rate=1.0))
+    learner.run(3000)
+    assert np.isfinite(learner.action_values).all()
+
+
+class _Counter:
+    def observe(self, experience):
+        pass
+
+
+@pytest.mark.parametrize("observers, match", [
+    ([None], r"observers\[0\]"), ([_Counter(), object()], r"observers\[1\]"),
+    ([_Counter(), _Counter.observe], r"observers\[1\]"), (5, "observers must be"),
+    ([type("NotCallable", (), {"observe": 3})()], r"observers\[0\]"),
+])
+def test_observers_are_checked_before_any_step(observers, match):
+    learner = SVI(P, R, A, seed=0, num_runs=2)
+    before = learner.action_values
+    with pytest.raises(TypeError, match=match):
+        learner.run(100, observers=observers)
+    assert learner.steps == 0 and np.array_equal(learner.action_values, before)

@@ -243,3 +243,43 @@ def test_hostile_file_is_a_value_error_naming_it(tmp_path, name, text, message):
     with pytest.raises(ValueError, match=message) as error:
         load_file(path)
     assert str(path) in str(error.value)
+
+
+_P, _R, _A = howard.TAXICAB_TRANSITIONS, howard.TAXICAB_REWARDS, howard.TAXICAB_AVAILABLE
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"transitions": _P + 0j}, "transitions"), ({"rewards": _R + 1j}, "rewards"),
+    ({"rewards": _R.astype(str)}, "rewards"), ({"transitions": _P.astype(object)}, "transitions"),
+    ({"available": _A + 0j}, "available"),
+    ({"initial_distribution": np.full(3, 1 / 3) + 0j}, "initial_distribution"),
+    ({"initial_distribution": ["a", "b", "c"]}, "initial_distribution"),
+    ({"random": True}, "random"), ({"random": 1.5}, "random"), ({"random": "0"}, "random"),
+    ({"random": np.bool_(False)}, "random"),
+])
+def test_tabular_mdp_refuses_silent_coercions(kwargs, name):
+    args = {"transitions": _P, "rewards": _R, "available": _A, **kwargs}
+    with pytest.raises(TypeError, match=name):
+        TabularMDP(args.pop("transitions"), args.pop("rewards"), args.pop("available"), **args)
+
+
+@pytest.mark.parametrize("args, kwargs, name", [
+    ((["howard"], "taxicab"), {}, "domain_name"), (({"a": 1}, "taxicab"), {}, "domain_name"),
+    (("howard", ["taxicab"]), {}, "task_name"), (("howard", None), {}, "task_name"),
+    (("howard", "taxicab"), {"task_kwargs": [("random", 0)]}, "task_kwargs"),
+    (("howard", "taxicab"), {"task_kwargs": "random"}, "task_kwargs"),
+    (("howard", "taxicab"), {"task_kwargs": {1: 0}}, "task_kwargs"),
+    (("howard", "taxicab"), {"task_kwargs": {"seed": 0}}, "task_kwargs"),
+    (("howard", "taxicab"), {"environment_kwargs": [1]}, "environment_kwargs"),
+    (("howard", "taxicab"), {"task_kwargs": {"random": True}}, "random"),
+    (("cartpole", "balance"), {"task_kwargs": {"random": True}}, "random"),
+])
+def test_load_names_the_argument_at_fault(args, kwargs, name):
+    with pytest.raises(TypeError, match=name):
+        tasks.load(*args, **kwargs)
+
+
+def test_load_takes_environment_kwargs_once():
+    with pytest.raises(ValueError, match="environment_kwargs"):
+        tasks.load("howard", "taxicab", {"environment_kwargs": {}}, environment_kwargs={})
+    assert tasks.load("howard", "taxicab", environment_kwargs={"step_limit": 3}).step_limit == 3

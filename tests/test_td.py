@@ -123,3 +123,32 @@ def test_bad_arguments_raise():
         with pytest.raises(error, match="initial_value"):
             TabularValues(3, 2, initial_value=initial_value)
     np.testing.assert_array_equal(values.values, 0.0)
+
+
+@pytest.mark.parametrize("make, x", [
+    (lambda: TabularValues(3, 2, initial_value=-4e307), np.array([0, 1])),
+    (lambda: CMAC(CMACConfig((-0.5,), (2.5,), 2, num_partitions=4, num_storage=64), 2,
+                  initial_value=-4e307), np.array([[0.0], [1.0]])),
+])
+@pytest.mark.parametrize("reward, discount", [(1.7e308, 0.0), (1.7e308, 0.5), (1.5e308, 0.1)])
+def test_td0_refuses_targets_that_overflow_leaving_the_values(make, x, reward, discount):
+    approximator = make()
+    before = approximator.predict(x)
+    with pytest.raises(ValueError, match="nothing was changed"):
+        td0_step(approximator, x, np.full(2, reward), discount, x[::-1], 1.0)
+    np.testing.assert_array_equal(approximator.predict(x), before)
+
+
+@pytest.mark.parametrize("target, rate", [([1.7e308, 0.0], 1.0), ([0.0, -1e308], 2.0)])
+def test_tabular_update_that_overflows_changes_nothing(target, rate):
+    values = TabularValues(3, 2, initial_value=-1e308)
+    before = values.values.copy()
+    with pytest.raises(ValueError, match="overflows"):
+        values.update(np.array([0, 2]), np.array(target), rate)
+    np.testing.assert_array_equal(values.values, before)
+
+
+def test_td0_refuses_complex_rewards():
+    with pytest.raises(TypeError, match="r_t"):
+        td0_step(TabularValues(3, 2), np.array([0, 1]), np.ones(2) + 1j, 0.4, np.array([1, 2]),
+                 0.1)
