@@ -58,6 +58,7 @@ from rl.lms import check_learning_rate, check_targets
 
 OFFSETS = ("asymmetric", "uniform")
 _MAX_TABLE_BYTES = 1 << 28
+_MAX_WEIGHT_BYTES = 1 << 32
 _MAX_STORAGE = 1 << 31
 _FLOAT_MAX = float(np.finfo(np.float64).max)
 
@@ -243,15 +244,7 @@ class CMAC:
         self.num_runs = int(num_runs)
         self.num_outputs = None if num_outputs is None else int(num_outputs)
         k = self.num_outputs or 1
-        hashes = self.num_runs if config.hash_per_run and not config.collision_free else 1
-        table_bytes = (8 * hashes * k * config.num_partitions
-                       * sum(config.num_partitions * r + 1 for r in config.resolution))
-        if table_bytes > _MAX_TABLE_BYTES:
-            raise ValueError(
-                f"address tables would take {table_bytes / 2**20:.0f} MiB (limit "
-                f"{_MAX_TABLE_BYTES / 2**20:.0f}); share the hash across runs "
-                "(hash_per_run=False), or use fewer partitions or a coarser resolution"
-            )
+        hashes = check_size(config, self.num_runs, self.num_outputs)
         self._table, self._columns = _address_table(config, hashes, k)
         self._lower = np.asarray(config.lower)
         self._scale = (config.num_partitions * np.asarray(config.resolution, dtype=float)
@@ -491,6 +484,27 @@ class CMAC:
             cmac = cls(config, data["num_runs"], data["num_outputs"])
             cmac.weights = arrays["weights"]
         return cmac
+
+
+def check_size(config: CMACConfig, num_runs: int = 1, num_outputs=None) -> int:
+    """Raises ValueError if a `CMAC` of these settings would need address tables over
+    256 MiB or weights over 4 GiB; returns the number of hash sets it holds."""
+    k = num_outputs or 1
+    hashes = num_runs if config.hash_per_run and not config.collision_free else 1
+    table_bytes = (8 * hashes * k * config.num_partitions
+                   * sum(config.num_partitions * r + 1 for r in config.resolution))
+    if table_bytes > _MAX_TABLE_BYTES:
+        raise ValueError(
+            f"address tables would take {table_bytes / 2**20:.0f} MiB (limit "
+            f"{_MAX_TABLE_BYTES / 2**20:.0f}); share the hash across runs "
+            "(hash_per_run=False), or use fewer partitions or a coarser resolution"
+        )
+    weight_bytes = 8 * num_runs * k * config.num_storage
+    if weight_bytes > _MAX_WEIGHT_BYTES:
+        raise ValueError(f"weights would take {weight_bytes / 2**30:.1f} GiB (limit "
+                         f"{_MAX_WEIGHT_BYTES / 2**30:.0f}); use fewer runs, outputs or "
+                         "storage elements")
+    return hashes
 
 
 def _address_table(config, hashes, k):

@@ -8,13 +8,13 @@ unit, ratio and target. Absolute rates vary from machine to machine and run to
 run; the ratios are what to compare.
 """
 
-import argparse
 import json
 import pathlib
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
+import cli  # noqa: E402
 from benchmarks import cartpole, cmac, svi  # noqa: E402
 
 from rl.io import write_json_atomic  # noqa: E402
@@ -23,12 +23,11 @@ AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac}
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = cli.Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes, under a minute")
     parser.add_argument("--only", choices=sorted(AREAS), action="append",
                         help="run only these areas (repeatable)")
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out"),
-                        help="directory for benchmark.json (default: out)")
+    cli.add_out(parser, "out", help="directory for benchmark.json")
     args = parser.parse_args(argv)
 
     rows = []

@@ -26,11 +26,14 @@ from tqdm import tqdm  # noqa: E402
 import cli  # noqa: E402
 import tasks  # noqa: E402
 from rl import io  # noqa: E402
-from rl.cmac import CMAC, CMACConfig  # noqa: E402
+from rl.cmac import CMAC, CMACConfig, check_size  # noqa: E402
 from rl.multiresolution import (MultiresolutionCMAC, MultiresolutionConfig, Parallel,  # noqa: E402
                                 Staged)
 from rl.planning import policy_iteration  # noqa: E402
 from rl.td import TabularValues, TD0Config, learn_values  # noqa: E402
+
+
+MAX_STORAGE = 1 << 31  # CMACConfig's limit on num_storage
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,6 +82,12 @@ class DemoConfig:
                 raise ValueError(f"{field.name} must be >= 1, got {value!r}")
             if field.type is float and not 0 <= value <= 1:
                 raise ValueError(f"{field.name} must lie in [0, 1], got {value!r}")
+        for name in ("storage_min", "storage_max", "level_storage"):
+            if getattr(self, name) > MAX_STORAGE:
+                raise ValueError(f"{name} must be <= {MAX_STORAGE} (2**31), got "
+                                 f"{getattr(self, name)}")
+        if self.td_runs > 1000:
+            raise ValueError(f"td_runs must be <= 1000, got {self.td_runs}")
         if self.storage_max < self.storage_min:
             raise ValueError(f"storage_max ({self.storage_max}) must be >= storage_min "
                              f"({self.storage_min})")
@@ -94,6 +103,39 @@ class DemoConfig:
             if getattr(self, name) < least:
                 raise ValueError(f"{name} must be >= {least} (num_levels = {self.num_levels}), "
                                  f"got {getattr(self, name)}")
+
+        self._check_layouts()
+
+    def _check_layouts(self):
+        """Builds every CMAC layout the demonstrations use and checks its size, so that a
+        setting that cannot run fails here, naming the settings behind the layout."""
+        layouts = [(f"resolution_{dims}d, num_partitions, seeds, storage_max",
+                    lambda dims=dims, m=m: [box(dims, getattr(self, f"resolution_{dims}d"),
+                                                num_partitions=self.num_partitions,
+                                                num_storage=m, hash_per_run=True)])
+                   for dims in (1, 2) for m in self.storage]
+        for dims in (2, 3):
+            def offsets(dims=dims):
+                regions = box(dims, getattr(self, f"resolution_{dims}d"),
+                              num_partitions=self.num_partitions).num_regions
+                return [box(dims, getattr(self, f"resolution_{dims}d"),
+                            num_partitions=self.num_partitions, num_storage=regions)]
+            layouts.append((f"resolution_{dims}d, num_partitions", offsets))
+        layouts += [
+            ("coarsest, num_levels, num_partitions, level_storage, seeds",
+             lambda: MultiresolutionConfig.geometric(
+                 (0.0, 0.0), (1.0, 1.0), self.coarsest, self.num_levels,
+                 num_partitions=self.num_partitions, num_storage=self.level_storage,
+                 hash_per_run=True).levels),
+            ("coarsest, num_levels", lambda: MultiresolutionConfig.geometric(
+                (0.0,), (1.0,), self.coarsest, self.num_levels, num_partitions=4,
+                num_storage=1024, hash_per_run=True).levels)]
+        for names, make in layouts:
+            try:
+                for layout in make():
+                    check_size(layout, self.seeds)
+            except (TypeError, ValueError) as error:
+                raise ValueError(f"{names}: {error}") from None
 
     @property
     def storage(self) -> tuple:

@@ -18,8 +18,11 @@ import tasks
 from rl import io, planning
 from rl.explicit_model import ModelEstimate
 from rl.metrics import policy_matches
-from tasks.checks import check_count
+from tasks.checks import check_count, is_real
 from rl.svi import SVI, SVIConfig
+
+
+MAX_RUNS = 1 << 16  # runs in one batch: SVI holds 32 KiB of draws per run
 
 
 @dataclasses.dataclass(frozen=True)
@@ -36,10 +39,10 @@ class ExplicitModelConfig:
 
     def __post_init__(self):
         SVIConfig(discount=self.discount, learning_rate=self.learning_rate)
-        if not 0 <= self.greedy_probability <= 1:
+        if not is_real(self.greedy_probability) or not 0 <= self.greedy_probability <= 1:
             raise ValueError(f"greedy_probability must lie in [0, 1], "
                              f"got {self.greedy_probability!r}")
-        check_count("runs", self.runs)
+        check_count("runs", self.runs, maximum=MAX_RUNS)
         check_count("checkpoints", self.checkpoints, minimum=2)
         check_count("steps", self.steps, minimum=self.checkpoints)
         check_count("seed", self.seed, minimum=0)

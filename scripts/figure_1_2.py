@@ -21,6 +21,9 @@ from tasks.checks import check_count
 from rl.svi import SVI, SVIConfig
 
 
+MAX_RUNS = 1 << 16  # runs in one batch: SVI holds 32 KiB of draws per run
+
+
 @dataclasses.dataclass(frozen=True)
 class Figure12Config:
     """The experiment; defaults are the chapter's (γ = 0.4, β = 0.1, window 500)."""
@@ -35,8 +38,8 @@ class Figure12Config:
 
     def __post_init__(self):
         SVIConfig(discount=self.discount, learning_rate=self.learning_rate)
-        check_count("points", self.points, minimum=2)
-        check_count("runs_per_point", self.runs_per_point)
+        check_count("points", self.points, minimum=2, maximum=MAX_RUNS // 2)
+        check_count("runs_per_point", self.runs_per_point, maximum=MAX_RUNS // self.points)
         check_count("window", self.window)
         check_count("steps", self.steps, minimum=self.window)
         check_count("seed", self.seed, minimum=0)

@@ -24,11 +24,12 @@ class PlanningTableConfig:
     tolerance: float = 1e-9
 
     def __post_init__(self):
-        check_count("grid", self.grid, minimum=2)
+        check_count("grid", self.grid, minimum=2, maximum=100_000)
         if not 0 < self.max_discount < 1:
             raise ValueError(f"max_discount must lie in (0, 1), got {self.max_discount!r}")
-        if not 0 < self.tolerance < 1e-2:
-            raise ValueError(f"tolerance must lie in (0, 0.01), got {self.tolerance!r}")
+        # Below about 1e-15, bisection of γ in [0, 1) could not shrink the interval further.
+        if not 1e-15 <= self.tolerance < 1e-2:
+            raise ValueError(f"tolerance must lie in [1e-15, 0.01), got {self.tolerance!r}")
 
 
 def optimal_policy(env, discount):

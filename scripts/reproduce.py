@@ -4,7 +4,6 @@ Each experiment writes its own run directory under --out (figures, CSV,
 config.json, report.md); the report joins their sections with the benchmark.
 """
 
-import argparse
 import json
 import pathlib
 import platform
@@ -15,6 +14,7 @@ import time
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import benchmark  # noqa: E402
+import cli  # noqa: E402
 import cmac_demo  # noqa: E402
 import explicit_model  # noqa: E402
 import figure_1_2  # noqa: E402
@@ -47,9 +47,8 @@ machines and runs, the ratios are what to compare.
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out"),
-                        help="output directory (default: out)")
+    parser = cli.Parser(description=__doc__.splitlines()[0])
+    cli.add_out(parser, "out", help="output directory")
     parser.add_argument("--only", choices=sorted(EXPERIMENTS), action="append",
                         help="run only these experiments (repeatable)")
     parser.add_argument("--quick-benchmark", action="store_true",

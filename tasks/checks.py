@@ -16,12 +16,15 @@ def is_integer(value):
     return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
 
 
-def check_count(name, value, minimum=1):
-    """Returns `value` as an int after checking it is an integer >= `minimum`."""
+def check_count(name, value, minimum=1, maximum=None):
+    """Returns `value` as an int after checking it is an integer >= `minimum` (and
+    <= `maximum` if given)."""
     if not is_integer(value):
         raise TypeError(f"{name} must be an integer, got {value!r}")
     if value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} must be an integer <= {maximum}, got {value!r}")
     return int(value)
 
 

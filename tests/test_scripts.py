@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -12,9 +13,15 @@ SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
 import benchmark  # noqa: E402
+import cmac_demo  # noqa: E402
 import explicit_model  # noqa: E402
 import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
+import reproduce  # noqa: E402
+
+MAINS = {"figure_1_2": figure_1_2.main, "planning_table": planning_table.main,
+         "explicit_model": explicit_model.main, "cmac_demo": cmac_demo.main,
+         "benchmark": benchmark.main, "reproduce": reproduce.main}
 
 
 @pytest.mark.parametrize("script", ["figure_1_2.py", "planning_table.py", "explicit_model.py",
@@ -76,3 +83,71 @@ def test_benchmark_writes_rows(tmp_path):
     rows = json.loads((tmp_path / "benchmark.json").read_text())["rows"]
     assert set(rows[0]) == {"name", "ours", "peer", "unit", "ratio", "target"}
     assert rows[0]["ours"] > 0 and rows[0]["peer"] > 0
+
+
+# Per script: settings that pass argparse's type check but cannot run.
+OUT_OF_RANGE = [
+    ("figure_1_2", ["--points", "1"], "--points"),
+    ("figure_1_2", ["--runs-per-point", "1000000"], "--runs-per-point"),
+    ("figure_1_2", ["--steps", "10", "--window", "500"], "--steps"),
+    ("figure_1_2", ["--discount", "1.0"], "--discount"),
+    ("figure_1_2", ["--learning-rate", "nan"], "--learning-rate"),
+    ("figure_1_2", ["--seed", "-1"], "--seed"),
+    ("planning_table", ["--tolerance", "1e-300"], "--tolerance"),
+    ("planning_table", ["--max-discount", "1"], "--max-discount"),
+    ("planning_table", ["--grid", "10000000"], "--grid"),
+    ("explicit_model", ["--runs", "100000000"], "--runs"),
+    ("explicit_model", ["--greedy-probability", "inf"], "--greedy-probability"),
+    ("explicit_model", ["--checkpoints", "1"], "--checkpoints"),
+    ("cmac_demo", ["--storage-min", "4294967296"], "--storage-min"),
+    ("cmac_demo", ["--storage-min", "4294967296", "--storage-max", "8589934592"],
+     "--storage-min"),
+    ("cmac_demo", ["--resolution-1d", "100000000"], "--resolution-1d"),
+    ("cmac_demo", ["--resolution-3d", "2000"], "--resolution-3d"),
+    ("cmac_demo", ["--num-levels", "40"], "--num-levels"),
+    ("cmac_demo", ["--coarsest", "100000"], "--coarsest"),
+    ("cmac_demo", ["--num-partitions", "100000"], "--num-partitions"),
+    ("cmac_demo", ["--level-storage", "4294967296"], "--level-storage"),
+    ("cmac_demo", ["--seeds", "100000000"], "--seeds"),
+    ("cmac_demo", ["--td-runs", "100000000"], "--td-runs"),
+    ("cmac_demo", ["--noise", "-1"], "--noise"),
+    ("benchmark", ["--only", "nothing"], "--only"),
+    ("reproduce", ["--only", "nothing"], "--only"),
+]
+
+
+def _refused(capsys, main, argv, flag):
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2
+    assert len(err.splitlines()) == 1 and flag in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("script, argv, flag", OUT_OF_RANGE)
+def test_out_of_range_settings_exit_2_naming_the_flag(tmp_path, capsys, script, argv, flag):
+    _refused(capsys, MAINS[script], argv + ["--out", str(tmp_path / "run")], flag)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("script", MAINS)
+@pytest.mark.parametrize("under", ["", "run", "run/deeper"])
+def test_out_on_a_file_exits_2_before_any_work(tmp_path, capsys, script, under):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("keep")
+    _refused(capsys, MAINS[script], ["--out", str(blocker / under)], "--out")
+    assert [p.name for p in tmp_path.iterdir()] == ["a_file"]
+    assert blocker.read_text() == "keep"
+
+
+@pytest.mark.parametrize("script", sorted(MAINS))
+def test_out_on_a_file_from_the_shell_is_one_line(tmp_path, script):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("keep")
+    result = subprocess.run([sys.executable, str(SCRIPTS / f"{script}.py"), "--out",
+                             str(blocker / "x")], capture_output=True, text=True, timeout=120,
+                            env={**os.environ, "MUJOCO_GL": "egl"})
+    lines = [line for line in result.stderr.splitlines() if "GLFW" not in line
+             and "warnings.warn" not in line]
+    assert result.returncode == 2 and len(lines) == 1 and "--out" in lines[0], result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["a_file"]
