@@ -44,21 +44,23 @@ and hash functions); inputs carry the run axis first.
     q.update(x, target, 0.1, output=w.argmax(axis=1))
 """
 
+import contextlib
 import dataclasses
-import json
 import math
 import pathlib
 
 import numba
 import numpy as np
 
-from tasks.checks import is_integer, is_real
-from rl.io import load_npz, save_npz_atomic, write_json_atomic
+from tasks.checks import check_real_array, is_integer, is_real
+from rl.io import load_bundle, save_bundle
 from rl.lms import check_learning_rate, check_targets
 
 OFFSETS = ("asymmetric", "uniform")
 _MAX_TABLE_BYTES = 1 << 28
+_MAX_WEIGHT_BYTES = 1 << 32
 _MAX_STORAGE = 1 << 31
+_FLOAT_MAX = float(np.finfo(np.float64).max)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,10 +172,7 @@ class CMACConfig:
 
 
 def _float_tuple(name, values):
-    try:
-        array = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a sequence of numbers, got {values!r}") from None
+    array = check_real_array(name, values)
     if array.ndim != 1 or array.size == 0 or not np.isfinite(array).all():
         raise ValueError(f"{name} must be a non-empty sequence of finite numbers, got {values!r}")
     return tuple(float(v) for v in array)
@@ -236,21 +235,16 @@ class CMAC:
             raise ValueError(f"num_outputs must be None or an int >= 1, got {num_outputs!r}")
         if not is_real(initial_value):
             raise TypeError(f"initial_value must be a real number, got {initial_value!r}")
-        if not math.isfinite(initial_value):
-            raise ValueError(f"initial_value must be finite, got {initial_value!r}")
+        # |w| <= max float / P: the sum of any P elements, and so every prediction, is finite.
+        self._limit = _FLOAT_MAX / config.num_partitions
+        if not abs(initial_value) <= self._limit:
+            raise ValueError(f"initial_value must be finite with |value| <= {self._limit:.4g} "
+                             f"(max float / num_partitions), got {initial_value!r}")
         self.config = config
         self.num_runs = int(num_runs)
         self.num_outputs = None if num_outputs is None else int(num_outputs)
         k = self.num_outputs or 1
-        hashes = self.num_runs if config.hash_per_run and not config.collision_free else 1
-        table_bytes = (8 * hashes * k * config.num_partitions
-                       * sum(config.num_partitions * r + 1 for r in config.resolution))
-        if table_bytes > _MAX_TABLE_BYTES:
-            raise ValueError(
-                f"address tables would take {table_bytes / 2**20:.0f} MiB (limit "
-                f"{_MAX_TABLE_BYTES / 2**20:.0f}); share the hash across runs "
-                "(hash_per_run=False), or use fewer partitions or a coarser resolution"
-            )
+        hashes = check_size(config, self.num_runs, self.num_outputs)
         self._table, self._columns = _address_table(config, hashes, k)
         self._lower = np.asarray(config.lower)
         self._scale = (config.num_partitions * np.asarray(config.resolution, dtype=float)
@@ -273,6 +267,9 @@ class CMAC:
         self._base = (np.arange(self.num_runs)[:, None] * k + np.arange(k)) * config.num_storage
         self._runs = np.arange(self.num_runs)
         self._no_output = np.zeros(self.num_runs, dtype=np.int64)
+        # Each update saves the elements it overwrites here, to restore them if it fails.
+        self._saved = np.empty(0)
+        self._last = None
 
     @property
     def weights(self) -> np.ndarray:
@@ -280,11 +277,12 @@ class CMAC:
 
     @weights.setter
     def weights(self, value):
-        value = np.asarray(value, dtype=float)
-        if value.shape != self.weights.shape or not np.isfinite(value).all():
-            raise ValueError(
-                f"weights must be finite with shape {self.weights.shape}, got shape {value.shape}"
-            )
+        value = check_real_array("weights", value)
+        if value.shape != self.weights.shape:
+            raise ValueError(f"weights must have shape {self.weights.shape}, got {value.shape}")
+        if not (np.abs(value) <= self._limit).all():
+            raise ValueError(f"weights must be finite with |w| <= {self._limit:.4g} (max float "
+                             "/ num_partitions, so that predictions are finite)")
         self.weights[...] = value
 
     @property
@@ -385,10 +383,31 @@ class CMAC:
         rate = check_learning_rate(learning_rate, self.num_runs)
         output = self._output(output, samples)
         error = np.empty(samples)
-        _lms_kernel(np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1]),
-                    *self._addressing, output.reshape(-1), self._flat, self._base,
-                    np.ascontiguousarray(target).reshape(-1), rate, error.reshape(-1))
+        rows = np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1])
+        output = output.reshape(-1)
+        size = rows.shape[0] * self.config.num_partitions
+        if self._saved.size < size:
+            self._saved = np.empty(size)
+        self._last = None
+        failed = _lms_kernel(rows, *self._addressing, output, self._flat, self._base,
+                             np.ascontiguousarray(target).reshape(-1), rate, error.reshape(-1),
+                             self._saved, self._limit)
+        if failed >= 0:
+            run, sample = divmod(failed, rows.shape[0] // self.num_runs)
+            raise ValueError(
+                f"update refused: sample {sample} of run {run} (target "
+                f"{target.reshape(-1)[failed]:.4g}, learning_rate {rate[run]:.4g}) would take "
+                f"its error or weights beyond the float range (|w| <= {self._limit:.4g}); "
+                "nothing was changed")
+        self._last = (rows, output)
         return error
+
+    def _undo_update(self):
+        """Restores the weights as they were before the last successful `update`."""
+        rows, output = self._last
+        _restore_kernel(rows, *self._addressing, output, self._flat, self._base, self._saved,
+                        rows.shape[0], self.num_runs)
+        self._last = None
 
     def _output(self, output, shape):
         """The output each sample updates, int64 of `shape` (zeros without outputs)."""
@@ -444,23 +463,48 @@ class CMAC:
                 "num_runs": self.num_runs, "num_outputs": self.num_outputs}
 
     def save(self, path):
-        """Writes `<path>.json` (configuration) and `<path>.npz` (weights); returns both paths.
+        """Writes the configuration and weights as one bundle (`rl.io.save_bundle`):
+        `<path>.json`, naming `<path>.<digest>.npz`; returns both paths.
 
-        A trailing .json or .npz on `path` is dropped; other dots belong to the
-        name ("run_beta0.1" writes run_beta0.1.json and run_beta0.1.npz).
+        A failed save leaves the previous one loadable. A trailing .json or .npz on
+        `path` is dropped; other dots belong to the name ("run_beta0.1" writes
+        run_beta0.1.json).
         """
-        json_path, npz_path = _paths(path)
-        return (write_json_atomic(json_path, self.to_dict()),
-                save_npz_atomic(npz_path, weights=self.weights))
+        return save_bundle(_bundle_path(path), self.to_dict(), {"weights": self.weights})
 
     @classmethod
     def load(cls, path) -> "CMAC":
-        """Reads a CMAC written by `save`, validating configuration and weights."""
-        data, arrays = _read(path, "CMAC")
-        _expect_arrays(path, arrays, ["weights"])
-        cmac = cls(CMACConfig.from_dict(data["config"]), data["num_runs"], data["num_outputs"])
-        cmac.weights = arrays["weights"]
+        """Reads a CMAC written by `save`; any fault is a ValueError naming the file."""
+        data, arrays, json_path = _read(path, "CMAC")
+        with _blame(json_path):
+            _expect_names(arrays, ["weights"])
+            config = CMACConfig.from_dict(data["config"])
+            _expect_shape("weights", arrays["weights"],
+                          _weights_shape(config, data["num_runs"], data["num_outputs"]))
+            cmac = cls(config, data["num_runs"], data["num_outputs"])
+            cmac.weights = arrays["weights"]
         return cmac
+
+
+def check_size(config: CMACConfig, num_runs: int = 1, num_outputs=None) -> int:
+    """Raises ValueError if a `CMAC` of these settings would need address tables over
+    256 MiB or weights over 4 GiB; returns the number of hash sets it holds."""
+    k = num_outputs or 1
+    hashes = num_runs if config.hash_per_run and not config.collision_free else 1
+    table_bytes = (8 * hashes * k * config.num_partitions
+                   * sum(config.num_partitions * r + 1 for r in config.resolution))
+    if table_bytes > _MAX_TABLE_BYTES:
+        raise ValueError(
+            f"address tables would take {table_bytes / 2**20:.0f} MiB (limit "
+            f"{_MAX_TABLE_BYTES / 2**20:.0f}); share the hash across runs "
+            "(hash_per_run=False), or use fewer partitions or a coarser resolution"
+        )
+    weight_bytes = 8 * num_runs * k * config.num_storage
+    if weight_bytes > _MAX_WEIGHT_BYTES:
+        raise ValueError(f"weights would take {weight_bytes / 2**30:.1f} GiB (limit "
+                         f"{_MAX_WEIGHT_BYTES / 2**30:.0f}); use fewer runs, outputs or "
+                         "storage elements")
+    return hashes
 
 
 def _address_table(config, hashes, k):
@@ -555,11 +599,14 @@ def _predict_kernel(x, runs, lower, scale, top, table, columns, mode, shift, sto
 
 @numba.njit(cache=True)
 def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
-                weights, base, target, rate, error):
+                weights, base, target, rate, error, saved, limit):
     """`CMAC.update` on N samples of each of B runs, x (B·N, d) run by run: per run b,
     sample after sample, ε = target − prediction, then each addressed element += β_b ε.
 
-    The elements are moved one partition after another, as `rl.lms.sparse_lms` does.
+    The elements are moved one partition after another, as `rl.lms.sparse_lms` does;
+    their values before sample n are saved at saved[n·P:(n+1)·P]. If ε or a moved
+    element leaves [−limit, limit], every sample so far is undone and the kernel
+    returns the sample's index; otherwise −1.
     """
     num_dims = x.shape[1]
     num_samples = x.shape[0] // rate.shape[0]
@@ -576,34 +623,85 @@ def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, outp
         total = 0.0
         for t in range(num_partitions):
             element[t] = start + _element(table, column, t, mode, shift, storage)
-            total += weights[element[t]]
+            value = weights[element[t]]
+            saved[n * num_partitions + t] = value
+            total += value
         e = target[n] - total * inverse
         error[n] = e
         step = rate[b] * e
         for t in range(num_partitions):
             weights[element[t]] += step
+        bad = not np.isfinite(e)
+        for t in range(num_partitions):
+            bad |= not abs(weights[element[t]]) <= limit
+        if bad:
+            _restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage,
+                            output, weights, base, saved, n + 1, rate.shape[0])
+            return n
+    return -1
 
 
-def _paths(path):
-    """`<path>.json` and `<path>.npz`; a trailing .json or .npz on `path` is dropped."""
+@numba.njit(cache=True)
+def _restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
+                    weights, base, saved, count, num_runs):
+    """Undoes samples count − 1, …, 0 of `_lms_kernel`, last first, from `saved`."""
+    num_samples = x.shape[0] // num_runs
+    num_partitions = table.shape[0]
+    column = np.empty(x.shape[1], np.int64)
+    per_run = columns.shape[1] > 1
+    for n in range(count - 1, -1, -1):
+        b = n // num_samples
+        k = output[n]
+        _locate(x[n], lower, scale, top, columns, b if per_run else 0, k, column)
+        start = base[b, k]
+        for t in range(num_partitions - 1, -1, -1):
+            weights[start + _element(table, column, t, mode, shift, storage)] = \
+                saved[n * num_partitions + t]
+
+
+def _bundle_path(path):
+    """`path` without a trailing .json or .npz: the name of its bundle."""
     path = pathlib.Path(path)
-    if path.suffix in (".json", ".npz"):
-        path = path.with_name(path.stem)
-    return path.with_name(path.name + ".json"), path.with_name(path.name + ".npz")
+    return path.with_name(path.stem) if path.suffix in (".json", ".npz") else path
 
 
 def _read(path, kind):
-    """Loads `<path>.json` and `<path>.npz`, checking that the JSON describes a `kind`."""
-    json_path, npz_path = _paths(path)
-    data = json.loads(json_path.read_text())
-    found = data.get("kind") if isinstance(data, dict) else None
+    """Loads the bundle at `path`, checking that it describes a `kind`; returns
+    (metadata, arrays, the JSON's path)."""
+    path = _bundle_path(path)
+    json_path = path.with_name(path.name + ".json")
+    data, arrays = load_bundle(json_path)
+    found = data.get("kind")
     if found != kind or not {"config", "num_runs", "num_outputs"} <= set(data):
         raise ValueError(f"{json_path} must describe a {kind}; it describes {found!r}")
-    return data, load_npz(npz_path)
+    return data, arrays, json_path
 
 
-def _expect_arrays(path, arrays, names):
+@contextlib.contextmanager
+def _blame(json_path):
+    """Re-raises a TypeError, ValueError or OverflowError as a ValueError naming the file."""
+    try:
+        yield
+    except (TypeError, ValueError, OverflowError) as error:
+        raise ValueError(f"{json_path} does not describe a valid model: {error}") from None
+
+
+def _weights_shape(config, num_runs, num_outputs):
+    """The weights' shape for these settings (checked first, so nothing big is allocated
+    for a file that does not fit)."""
+    for name, value in (("num_runs", num_runs), ("num_outputs", num_outputs)):
+        if value is not None and not (is_integer(value) and value >= 1):
+            raise ValueError(f"{name} must be an int >= 1, got {value!r}")
+    if num_runs is None:
+        raise ValueError("num_runs must be an int >= 1, got None")
+    return (num_runs,) + (() if num_outputs is None else (num_outputs,)) + (config.num_storage,)
+
+
+def _expect_names(arrays, names):
     if sorted(arrays) != sorted(names):
-        raise ValueError(
-            f"{_paths(path)[1]} must hold arrays {sorted(names)}, got {sorted(arrays)}"
-        )
+        raise ValueError(f"the arrays must be {sorted(names)}, got {sorted(arrays)}")
+
+
+def _expect_shape(name, array, shape):
+    if array.shape != shape:
+        raise ValueError(f"array {name!r} must have shape {shape}, got {array.shape}")

@@ -120,6 +120,8 @@ class SVI:
         if not isinstance(config, SVIConfig):
             raise TypeError(f"config must be an SVIConfig, got {type(config).__name__}")
         transitions, rewards, available = mdp.validate(transitions, rewards, available)
+        # Bounds every return and every W(x, u), so the kernel cannot overflow.
+        mdp.check_value_range(rewards, config.discount, available=available)
         if np.asarray(greedy_probability).dtype.kind not in "iuf":
             raise TypeError(f"greedy_probability ξ must be numbers, got {greedy_probability!r}")
         xi = np.asarray(greedy_probability, dtype=np.float64)
@@ -174,7 +176,15 @@ class SVI:
         Returns self.
         """
         steps = check_count("steps", steps, minimum=0)
-        observers = tuple(observers)
+        try:
+            observers = tuple(observers)
+        except TypeError:
+            raise TypeError(f"observers must be a sequence of objects with an observe(experience) "
+                            f"method, got {observers!r}") from None
+        for index, observer in enumerate(observers):
+            if not callable(getattr(observer, "observe", None)):
+                raise TypeError(f"observers[{index}] must have an observe(experience) method, "
+                                f"got {observer!r}")
         while steps > 0:
             if self._cursor == _BLOCK:
                 for generator, row in zip(self._generators, self._draws):
