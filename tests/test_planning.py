@@ -152,11 +152,11 @@ def test_planners_refuse_rewards_whose_values_overflow(planner, scale):
         PLANNERS[planner](P, rewards, A)
 
 
-@pytest.mark.parametrize("planner", PLANNERS)
-@pytest.mark.parametrize("scale", [1e290, 1e300, 1e306])
+# 50 or 2000 undiscounted-ish lookahead steps of 1e306 do not fit, so they stop at 1e300.
+@pytest.mark.parametrize("planner, scale", [
+    (planner, scale) for planner in PLANNERS for scale in (1e290, 1e300, 1e306)
+    if not (planner.startswith("lookahead") and scale > 1e300)])
 def test_planners_take_large_rewards_that_fit(planner, scale):
-    if planner.startswith("lookahead") and scale > 1e300:
-        pytest.skip("50 or 2000 steps of these rewards do not fit")
     result = PLANNERS[planner](P, R / np.abs(R).max() * scale, A)
     values = result[0] if isinstance(result, tuple) else getattr(result, "values", result)
     assert np.isfinite(values).all()
