@@ -3,12 +3,17 @@
     sim = CartPoleBatch("balance", batch_size=256, random=0)
     timestep = sim.reset()                  # every member FIRST
     timestep = sim.step(actions)            # actions (B,) in {0, 1, 2}
+    timestep.failed, timestep.truncated     # (B,) bool: why each LAST member ended
+    sim.freeze(ids)                         # members ids stop (no physics time)
+    first = sim.reset(ids)                  # members ids start anew (and thaw)
 
 Member i is `tasks.load("cartpole", task, task_kwargs={"random": sim.seeds[i],
 ...})` with the same options: fed the same actions it gives the same
 observations, rewards, discounts and step types, bit for bit. As in dm_env, a
 member whose last step was LAST resets on the next `step` and returns FIRST,
-ignoring its action; FIRST members report reward 0 and discount 1. Each member
+ignoring its action; FIRST members report reward 0 and discount 1. A frozen
+member (`freeze`) is not stepped: its entries of the time step stay as they
+were until `unfreeze` or `reset`. Each member
 draws its initial angles from its own `numpy.random.RandomState`. Physics runs
 on `mujoco.batch.Batch`; the task logic is `tasks.cartpole_logic`'s, shared
 with the dm_control tasks.
@@ -39,12 +44,22 @@ class BatchTimeStep(typing.NamedTuple):
       reward: (B,) float64, 0 where FIRST.
       discount: (B,) float64, 1 where FIRST.
       observation: OrderedDict of `state` (B, 3) and `cart_position` (B,).
+      failed: (B,) bool, true where this step failed the trial (|θ| ≥ θ_fail,
+        the track's end, divergence): LAST with discount 0. A goal reached is
+        LAST with discount 0 but not failed.
+      truncated: (B,) bool, true where the time limit ended the trial: LAST
+        with discount 1.
+      steps: (B,) int64, the steps the member's current trial has taken (0 at
+        FIRST).
     """
 
     step_type: np.ndarray
     reward: np.ndarray
     discount: np.ndarray
     observation: collections.OrderedDict
+    failed: np.ndarray
+    truncated: np.ndarray
+    steps: np.ndarray
 
     def first(self):
         return self.step_type == _FIRST
@@ -93,7 +108,11 @@ class CartPoleBatch:
         for `tasks.load("cartpole", task, task_kwargs=...)`.
       control_timestep: seconds each action is held, a multiple of the model's
         0.02 s timestep.
-      nthread: threads stepping the physics; 0 for one per CPU.
+      nthread: threads stepping the physics; 0 (the default) for one per CPU.
+        Measured on 2 idle cores (best of 5 interleaved rounds, random
+        actions): 2 threads stepped 1.4x (B = 16) to 1.5x (B = 64, 256) as
+        many members per second as 1 thread; on a core another process keeps
+        busy, 1 thread can be faster.
     """
 
     def __init__(self, task="balance", batch_size=1, *, random=None,
@@ -127,6 +146,14 @@ class CartPoleBatch:
         self._state_before = np.empty_like(self._batch.state)
         self._steps = np.zeros(self.batch_size, np.int64)
         self._needs_reset = np.ones(self.batch_size, bool)
+        self._frozen = np.zeros(self.batch_size, bool)
+        # each member's entries of the last time step, kept while it is frozen
+        self._last_type = np.full(self.batch_size, _FIRST)
+        self._last_reward = np.zeros(self.batch_size)
+        self._last_discount = np.ones(self.batch_size)
+        self._last_failed = np.zeros(self.batch_size, bool)
+        self._last_truncated = np.zeros(self.batch_size, bool)
+        self._goal = self.config.task == "goal"
 
     def control_timestep(self):
         """Seconds between actions, as dm_control's `Environment.control_timestep()`."""
@@ -136,32 +163,89 @@ class CartPoleBatch:
     def nthread(self):
         return self._batch.nthread
 
-    def reset(self):
-        """Starts a new episode in every member; returns an all-FIRST `BatchTimeStep`."""
-        self._reset(None)
-        self._needs_reset[:] = False
-        size = self.batch_size
+    def reset(self, ids=None):
+        """Starts a new episode in every member, or in members `ids` only.
+
+        Reset members are thawed (see `freeze`).
+
+        Args:
+          ids: None for every member, or distinct member indices (a sequence or
+            an int array).
+
+        Returns:
+          an all-FIRST `BatchTimeStep` over every member, or over `ids` only
+          (leading axis len(ids), in the order given).
+
+        Raises:
+          ValueError, TypeError: for bad ids; no member changes then.
+        """
+        index = None if ids is None else self._ids(ids)
+        self._reset(index)
+        members = slice(None) if index is None else index
+        self._needs_reset[members] = False
+        self._frozen[members] = False
+        self._last_type[members] = _FIRST
+        self._last_reward[members] = 0.0
+        self._last_discount[members] = 1.0
+        self._last_failed[members] = False
+        self._last_truncated[members] = False
+        size = self.batch_size if index is None else index.size
         return BatchTimeStep(np.full(size, _FIRST), np.zeros(size), np.ones(size),
-                             logic.observation(self._qpos, self._qvel))
+                             logic.observation(self._qpos[members], self._qvel[members]),
+                             np.zeros(size, bool), np.zeros(size, bool),
+                             np.zeros(size, np.int64))
+
+    @property
+    def frozen(self):
+        """(B,) bool, read-only: the members `freeze` stopped."""
+        view = self._frozen.view()
+        view.flags.writeable = False
+        return view
+
+    def freeze(self, ids):
+        """Stops members `ids`: `step` neither moves nor resets them, so they cost
+        no physics time, and their entries of its time step keep the values of
+        their last step. `unfreeze` continues them where they were; `reset`
+        starts them anew."""
+        self._frozen[self._ids(ids)] = True
+
+    def unfreeze(self, ids):
+        """Lets frozen members `ids` step again from where they stopped."""
+        self._frozen[self._ids(ids)] = False
+
+    def _ids(self, ids):
+        """Checked member indices: distinct integers in [0, B), int64 (n,)."""
+        array = np.asarray(ids)
+        if array.ndim != 1 or array.dtype.kind not in "iu" and array.size:
+            raise TypeError(f"ids must be a 1-D sequence of member indices, got {ids!r}")
+        array = array.astype(np.int64)
+        if array.size and (array.min() < 0 or array.max() >= self.batch_size):
+            raise ValueError(f"ids must lie in [0, {self.batch_size}), got {ids!r}")
+        if np.unique(array).size != array.size:
+            raise ValueError(f"ids must be distinct, got {ids!r}")
+        return array
 
     def step(self, actions):
         """Applies actions u (B,) in {0, 1, 2} for one control period.
 
         Members that ended on the previous step (or never started) reset instead
-        and return FIRST; their actions are validated but ignored.
+        and return FIRST; their actions are validated but ignored, as are those
+        of frozen members, whose entries keep their last values.
 
         Raises:
           ValueError: for actions of another shape, type or value; no member moves.
         """
         forces = logic.forces(actions, self.config.force, (self.batch_size,))
-        resetting = self._needs_reset
-        stepping = ~resetting
-        any_resetting = bool(resetting.any())
-        ids = np.flatnonzero(stepping) if any_resetting else None
+        frozen = self._frozen
+        any_frozen = bool(frozen.any())
+        resetting = self._needs_reset & ~frozen if any_frozen else self._needs_reset
+        stepping = ~(resetting | frozen)
+        partial = any_frozen or bool(resetting.any())
+        ids = np.flatnonzero(stepping) if partial else None
 
         diverged = False
         if ids is None or ids.size:
-            self._ctrl[stepping, 0] = forces[stepping]
+            self._ctrl[:, 0] = forces
             np.copyto(self._state_before, self._batch.state)
             warnings_before = self._warning_counts.copy()
             self._batch.step(ids, nstep=self._n_sub_steps)
@@ -171,18 +255,31 @@ class CartPoleBatch:
                 self._batch.state[diverged] = self._state_before[diverged]
 
         reward, ended = logic.outcome(self.config, self._qpos, self._qvel, diverged)
+        failed = logic.failed(self.config, self._qpos, diverged) if self._goal else ended
         self._steps += stepping
         truncated = stepping & (self._steps >= self._step_limit)
         ended &= stepping
         last = ended | truncated
+        failed = failed & stepping & ~truncated
         discount = np.where(ended & ~truncated, 0.0, 1.0)
         step_type = np.where(resetting, _FIRST, np.where(last, _LAST, _MID))
-        if any_resetting:
+        if partial:
             reward[resetting] = 0.0
-            self._reset(np.flatnonzero(resetting))
+            if resetting.any():
+                self._reset(np.flatnonzero(resetting))
+            if any_frozen:
+                for value, kept in ((step_type, self._last_type), (reward, self._last_reward),
+                                    (discount, self._last_discount),
+                                    (failed, self._last_failed),
+                                    (truncated, self._last_truncated)):
+                    value[frozen] = kept[frozen]
+                last = np.where(frozen, self._needs_reset, last)
+        self._last_type, self._last_reward, self._last_discount = step_type, reward, discount
+        self._last_failed, self._last_truncated = failed, truncated
         self._needs_reset = last
         return BatchTimeStep(step_type, reward, discount,
-                             logic.observation(self._qpos, self._qvel))
+                             logic.observation(self._qpos, self._qvel),
+                             failed, truncated, self._steps.copy())
 
     def _reset(self, ids):
         """Resets members `ids` (None for all) to θ uniform in ±0.1°, the rest zero."""
@@ -192,3 +289,68 @@ class CartPoleBatch:
         self._batch.state[index] = self._reset_state
         self._qpos[index, 1] = angles
         self._steps[index] = 0
+
+    # -- checkpoints -----------------------------------------------------------
+
+    _STATE_FIELDS = ("physics", "steps", "needs_reset", "frozen", "last_type", "last_reward",
+                     "last_discount", "last_failed", "last_truncated", "random_keys",
+                     "random_pos", "random_has_gauss", "random_gauss")
+
+    def get_state(self):
+        """Everything the batch needs to continue exactly, as a dict of arrays
+        (physics rows, step counts, flags and each member's RandomState); no
+        object arrays, so it saves without pickle. See `set_state`."""
+        randoms = [r.get_state(legacy=False) for r in self._randoms]
+        return {
+            "physics": self._batch.state.copy(), "steps": self._steps.copy(),
+            "needs_reset": self._needs_reset.copy(), "frozen": self._frozen.copy(),
+            "last_type": self._last_type.copy(), "last_reward": self._last_reward.copy(),
+            "last_discount": self._last_discount.copy(),
+            "last_failed": self._last_failed.copy(),
+            "last_truncated": self._last_truncated.copy(),
+            "random_keys": np.stack([r["state"]["key"] for r in randoms]).astype(np.uint32),
+            "random_pos": np.array([r["state"]["pos"] for r in randoms], np.int64),
+            "random_has_gauss": np.array([r["has_gauss"] for r in randoms], np.int64),
+            "random_gauss": np.array([r["gauss"] for r in randoms], np.float64),
+        }
+
+    def set_state(self, state):
+        """Restores what `get_state` returned (of a batch of this size and model).
+
+        Raises:
+          ValueError: naming the field, for a missing or extra field or one of
+            another shape or dtype; nothing is changed then.
+        """
+        if not isinstance(state, dict) or set(state) != set(self._STATE_FIELDS):
+            got = sorted(state) if isinstance(state, dict) else type(state).__name__
+            raise ValueError(f"state must hold fields {sorted(self._STATE_FIELDS)}, got {got}")
+        expected = self.get_state()
+        arrays = {}
+        for name, like in expected.items():
+            value = np.asarray(state[name])
+            if value.shape != like.shape or (value.dtype.kind != like.dtype.kind):
+                raise ValueError(
+                    f"state field {name!r} must be {like.dtype} of shape {like.shape}, "
+                    f"got {value.dtype} of shape {value.shape}")
+            if value.dtype.kind == "f" and name != "random_gauss" and not np.isfinite(value).all():
+                raise ValueError(f"state field {name!r} holds NaN or infinite values")
+            arrays[name] = value.astype(like.dtype)
+        if (arrays["random_pos"] < 0).any() or (arrays["random_pos"] > 624).any():
+            raise ValueError("state field 'random_pos' must lie in [0, 624]")
+        if not np.isin(arrays["last_type"], (_FIRST, _MID, _LAST)).all():
+            raise ValueError("state field 'last_type' must hold dm_env.StepType values")
+        if (arrays["steps"] < 0).any():
+            raise ValueError("state field 'steps' must be >= 0")
+        self._batch.state[:] = arrays["physics"]
+        self._steps[:] = arrays["steps"]
+        self._needs_reset = arrays["needs_reset"].copy()
+        self._frozen[:] = arrays["frozen"]
+        self._last_type, self._last_reward = arrays["last_type"], arrays["last_reward"]
+        self._last_discount, self._last_failed = arrays["last_discount"], arrays["last_failed"]
+        self._last_truncated = arrays["last_truncated"]
+        for i, random in enumerate(self._randoms):
+            random.set_state({"bit_generator": "MT19937",
+                              "state": {"key": arrays["random_keys"][i],
+                                        "pos": int(arrays["random_pos"][i])},
+                              "has_gauss": int(arrays["random_has_gauss"][i]),
+                              "gauss": float(arrays["random_gauss"][i])})

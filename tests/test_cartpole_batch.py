@@ -196,3 +196,112 @@ def test_control_timestep_and_threads():
     assert sim.control_timestep() == pytest.approx(0.04) and sim.nthread == 1
     env = tasks.load("cartpole", "balance", environment_kwargs={"control_timestep": 0.04})
     assert env.control_timestep() == sim.control_timestep()
+
+
+def test_failed_truncated_and_steps_flags():
+    sim = CartPoleBatch("balance", 4, random=3, nthread=1, time_limit=0.4)
+    sim.reset()
+    pushes = np.array([0, 2, 0, 2])
+    seen_failed = seen_truncated = False
+    for n in range(1, 60):
+        step = sim.step(pushes)
+        np.testing.assert_array_equal(step.failed, step.last() & (step.discount == 0))
+        np.testing.assert_array_equal(step.truncated, step.last() & (step.discount == 1))
+        assert (step.steps[step.first()] == 0).all() and (step.steps <= 20).all()
+        seen_failed |= step.failed.any()
+        seen_truncated |= step.truncated.any()
+        assert not (step.failed & step.truncated).any()
+        if step.truncated.any():
+            assert (step.steps[step.truncated] == 20).all()
+    assert seen_failed and seen_truncated
+
+
+def test_goal_reached_is_last_but_not_failed():
+    sim = CartPoleBatch("goal", 6, random=11, nthread=1)
+    rng = np.random.default_rng(0)
+    step = sim.reset()
+    reached = 0
+    for _ in range(400):
+        step = sim.step(_to_the_goal(step.observation, rng))
+        goal = step.last() & (step.reward == 10.0)
+        reached += goal.sum()
+        assert not (step.failed & goal).any()
+        np.testing.assert_array_equal(step.failed, step.last() & (step.reward == -1.0))
+    assert reached >= 1
+
+
+def test_frozen_members_stand_still_and_others_match_their_twins():
+    sim = CartPoleBatch("balance", 4, random=8, nthread=2)
+    twin = CartPoleBatch("balance", 4, random=8, nthread=1)
+    sim.reset(), twin.reset()
+    actions = np.random.default_rng(1).integers(0, 3, (120, 4))
+    for action in actions[:10]:
+        sim.step(action), twin.step(action)
+    sim.freeze([1, 3])
+    held = sim.step(actions[10])
+    for action in actions[10:60]:
+        step = sim.step(action)
+        for name in ("step_type", "reward", "discount", "failed", "truncated", "steps"):
+            np.testing.assert_array_equal(getattr(step, name)[[1, 3]],
+                                          getattr(held, name)[[1, 3]])
+        np.testing.assert_array_equal(step.observation["state"][[1, 3]],
+                                      held.observation["state"][[1, 3]])
+    assert sim.frozen.tolist() == [False, True, False, True]
+    sim.unfreeze([1, 3])
+    # a member continues where it stopped: it now lags its twin by 51 steps
+    lagging = CartPoleBatch("balance", 4, random=8, nthread=1)
+    lagging.reset()
+    for action in actions[:10]:
+        lagging.step(action)
+    for i, action in enumerate(actions[60:110]):
+        a = action.copy()
+        step = sim.step(a)
+        b = lagging.step(a)
+        np.testing.assert_array_equal(step.observation["state"][[1, 3]],
+                                      b.observation["state"][[1, 3]])
+
+
+def test_reset_of_chosen_members():
+    sim = CartPoleBatch("balance", 3, random=4, nthread=1)
+    twin = CartPoleBatch("balance", 3, random=4, nthread=1)
+    sim.reset(), twin.reset()
+    for _ in range(5):
+        sim.step(np.array([0, 1, 2]))
+    sim.freeze([2])
+    first = sim.reset([2, 0])
+    assert first.first().all() and first.steps.tolist() == [0, 0]
+    assert not sim.frozen.any()
+    # the members' second episodes start from their streams' second angles
+    np.testing.assert_array_equal(first.observation["state"][:, 0],
+                                  twin.reset().observation["state"][[2, 0], 0])
+    with pytest.raises(ValueError, match="ids"):
+        sim.reset([0, 3])
+    with pytest.raises(ValueError, match="distinct"):
+        sim.freeze([1, 1])
+    with pytest.raises(TypeError, match="ids"):
+        sim.reset([0.5])
+
+
+def test_state_round_trip_continues_bit_for_bit():
+    actions = np.random.default_rng(2).integers(0, 3, (300, 5))
+    sim = CartPoleBatch("balance", 5, random=9, nthread=1)
+    sim.reset()
+    for action in actions[:100]:
+        sim.step(action)
+    sim.freeze([4])
+    state = sim.get_state()
+    restored = CartPoleBatch("balance", 5, random=0, nthread=2)
+    restored.set_state({name: value.copy() for name, value in state.items()})
+    for action in actions[100:]:
+        a, b = sim.step(action), restored.step(action)
+        for one, two in zip(a, b):
+            if isinstance(one, dict):
+                for key in one:
+                    np.testing.assert_array_equal(one[key], two[key])
+            else:
+                np.testing.assert_array_equal(one, two)
+    bad = dict(state, steps=state["steps"][:3])
+    with pytest.raises(ValueError, match="'steps'"):
+        restored.set_state(bad)
+    with pytest.raises(ValueError, match="fields"):
+        restored.set_state({k: v for k, v in state.items() if k != "frozen"})

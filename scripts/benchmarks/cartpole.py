@@ -25,6 +25,7 @@ from tasks.cartpole_batch import CartPoleBatch
 
 NTHREAD = 2
 BATCH_SIZES = (64, 256)
+RAW_TARGETS = {64: 0.6, 256: 0.8}   # fraction of NTHREAD x raw mj_step
 ROUNDS = 3
 
 
@@ -69,5 +70,6 @@ def compare(quick):
     rows += [Comparison(f"cartpole batched B={b}, {NTHREAD} threads vs suite env.step",
                         rates[b], peer, "steps/s", 10.0) for b in BATCH_SIZES]
     rows += [Comparison(f"cartpole batched B={b}, {NTHREAD} threads vs {NTHREAD} x raw mj_step",
-                        rates[b], NTHREAD * rates["raw"], "steps/s", 0.5) for b in BATCH_SIZES]
+                        rates[b], NTHREAD * rates["raw"], "steps/s", RAW_TARGETS[b])
+             for b in BATCH_SIZES]
     return rows
