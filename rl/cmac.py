@@ -407,6 +407,90 @@ class CMAC:
             raise ValueError(f"output must lie in [0, {self.num_outputs}), got {output}")
         return output.astype(np.int64)
 
+    # -- SVIC's step, fused ----------------------------------------------------
+
+    def count_clipped(self, x) -> np.ndarray:
+        """How many inputs of each run lie outside the box [lower, upper] (and so
+        are clipped to its edge), int64 (B,).
+
+        Args:
+          x: inputs (B, ..., d).
+        """
+        x = self._check(x)
+        rows, runs = self._rows(x)
+        outside = ((rows < self._lower) | (rows > np.asarray(self.config.upper))).any(axis=1)
+        return np.bincount(runs[outside], minlength=self.num_runs).astype(np.int64)
+
+    def td_update(self, x, output, reward, discount, x_next, learning_rate, active=None,
+                  traces=None, trace_decay=None):
+        """One Q-learning step of each run with outputs (one CMAC per action), fused.
+
+        For each active run b, in one compiled pass (x and x' checked once):
+
+          1. q' = CMAC_i(x'_b) for every output i;
+          2. δ = r_b + discount_b · max_i q'_i − CMAC_k(x_b), k = output[b], and
+             w_k += β_b δ φ_k(x_b) (as `update` with that target);
+          3. q' = CMAC_i(x'_b) again, after the step, for the next decision.
+
+        discount_b is γ times the environment's discount, so a failure (0)
+        bootstraps nothing. Inputs outside the box clip to its edge.
+
+        With `traces` (Watkins' Q(λ), accumulating traces), step 2 is instead
+        e_b ← trace_decay_b · e_b, e_{b,k}[φ_k(x_b)] += 1, w_b += β_b δ e_b over
+        all of run b's storage; trace_decay_b = γλ after a greedy action and 0
+        after an exploratory one (Watkins' cut) or at a trial's start.
+
+        Args:
+          x: x_t, (B, d); x_next: x_{t+1}, (B, d).
+          output: k, the action taken, int (B,).
+          reward: r, (B,); discount: γ·discount_t, (B,), each in [0, 1].
+          learning_rate: β ≥ 0, a scalar or (B,).
+          active: bool (B,), the runs that step (None: all); the others are
+            left as they are, with error 0 and q' not computed (0).
+          traces: None, or float64 (B, K, M) eligibility traces, C-contiguous,
+            changed in place.
+          trace_decay: with traces, (B,) factors in [0, 1].
+
+        Returns:
+          (error, q_next, clipped): δ (B,); q' after the step, (B, K); and
+          whether x'_b lies outside the box, bool (B,).
+
+        Raises:
+          ValueError, TypeError: for bad shapes or values; nothing is changed then.
+        """
+        if self.num_outputs is None:
+            raise ValueError("td_update needs a CMAC with outputs (one per action)")
+        x, x_next = self._check(x), self._check(x_next)
+        shape = (self.num_runs, self.config.num_dims)
+        if x.shape != shape or x_next.shape != shape:
+            raise ValueError(f"x and x_next must have shape {shape}; got {x.shape} and "
+                             f"{x_next.shape}")
+        runs = (self.num_runs,)
+        output = self._output(output, runs)
+        reward = check_targets(reward, runs, "reward")
+        discount = _unit_array("discount", discount, self.num_runs)
+        rate = check_learning_rate(learning_rate, self.num_runs)
+        active = (np.ones(runs, bool) if active is None
+                  else _bool_array("active", active, self.num_runs))
+        if traces is None:
+            if trace_decay is not None:
+                raise ValueError("trace_decay needs traces")
+            traces, decay = np.empty(0), np.empty(0)
+        else:
+            if (not isinstance(traces, np.ndarray) or traces.shape != self._weights.shape
+                    or traces.dtype != np.float64 or not traces.flags.c_contiguous):
+                raise ValueError(f"traces must be a C-contiguous float64 array of shape "
+                                 f"{self._weights.shape}")
+            decay = _unit_array("trace_decay", trace_decay, self.num_runs)
+            traces = traces.reshape(-1)
+        error = np.zeros(self.num_runs)
+        q_next = np.zeros((self.num_runs, self.num_outputs))
+        clipped = np.zeros(self.num_runs, bool)
+        _td_kernel(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(x_next, dtype=float),
+                   *self._addressing, np.asarray(self.config.upper), self._flat, self._base,
+                   output, reward, discount, rate, active, traces, decay, error, q_next, clipped)
+        return error, q_next, clipped
+
     # -- collisions and persistence ------------------------------------------
 
     def collisions(self) -> np.ndarray:
@@ -582,6 +666,92 @@ def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, outp
         step = rate[b] * e
         for t in range(num_partitions):
             weights[element[t]] += step
+
+
+def _unit_array(name, value, num_runs):
+    """`value` as float64 (B,) in [0, 1], from a scalar or (B,)."""
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be real numbers, got {value!r}")
+    if array.shape not in ((), (num_runs,)):
+        raise ValueError(f"{name} must be a scalar or have shape ({num_runs},), got {array.shape}")
+    array = np.broadcast_to(array.astype(float), (num_runs,))
+    if not ((array >= 0) & (array <= 1)).all():
+        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
+    return np.ascontiguousarray(array)
+
+
+def _bool_array(name, value, num_runs):
+    array = np.asarray(value)
+    if array.dtype != bool or array.shape != (num_runs,):
+        raise ValueError(f"{name} must be bool of shape ({num_runs},), got {array.dtype} "
+                         f"of shape {array.shape}")
+    return array
+
+
+@numba.njit(cache=True, inline="always")
+def _value(x, lower, scale, top, table, columns, r, k, column, mode, shift, storage,
+           weights, start):
+    """CMAC_k(x) of one run: the average of the P elements from `start` that x addresses."""
+    _locate(x, lower, scale, top, columns, r, k, column)
+    total = 0.0
+    for t in range(table.shape[0]):
+        total += weights[start + _element(table, column, t, mode, shift, storage)]
+    return total * (1.0 / table.shape[0])
+
+
+@numba.njit(cache=True)
+def _td_kernel(x, x_next, lower, scale, top, table, columns, mode, shift, storage, upper,
+               weights, base, output, reward, discount, rate, active, traces, decay,
+               error, q_next, clipped):
+    """`CMAC.td_update`: per active run, q' at x', δ, the step on output k at x, q' again."""
+    num_dims = x.shape[1]
+    num_outputs = q_next.shape[1]
+    num_partitions = table.shape[0]
+    column = np.empty(num_dims, np.int64)
+    element = np.empty(num_partitions, np.int64)
+    inverse = 1.0 / num_partitions
+    per_run = columns.shape[1] > 1
+    span = weights.shape[0] // x.shape[0]  # K·M elements per run
+    for b in range(x.shape[0]):
+        if not active[b]:
+            continue
+        r = b if per_run else 0
+        outside = False
+        for i in range(num_dims):
+            if x_next[b, i] < lower[i] or x_next[b, i] > upper[i]:
+                outside = True
+        clipped[b] = outside
+        best = -np.inf
+        for k in range(num_outputs):
+            v = _value(x_next[b], lower, scale, top, table, columns, r, k, column, mode, shift,
+                       storage, weights, base[b, k])
+            if v > best:
+                best = v
+        k = output[b]
+        _locate(x[b], lower, scale, top, columns, r, k, column)
+        start = base[b, k]
+        total = 0.0
+        for t in range(num_partitions):
+            element[t] = start + _element(table, column, t, mode, shift, storage)
+            total += weights[element[t]]
+        delta = reward[b] + discount[b] * best - total * inverse
+        error[b] = delta
+        step = rate[b] * delta
+        if traces.shape[0] > 0:
+            first = b * span
+            for m in range(first, first + span):
+                traces[m] *= decay[b]
+            for t in range(num_partitions):
+                traces[element[t]] += 1.0
+            for m in range(first, first + span):
+                weights[m] += step * traces[m]
+        else:
+            for t in range(num_partitions):
+                weights[element[t]] += step
+        for k in range(num_outputs):
+            q_next[b, k] = _value(x_next[b], lower, scale, top, table, columns, r, k, column,
+                                  mode, shift, storage, weights, base[b, k])
 
 
 def _paths(path):
