@@ -1,0 +1,774 @@
+"""SVIC (Figure 1-3): stochastic value iteration with one CMAC per action, batched over seeds.
+
+    do forever
+      with probability ξ take k = argmax_i CMAC_i(x), else k uniform over the actions
+      <x', r> = Simulate(x, k)
+      w_k += β [r + γ max_i CMAC_i(x') − CMAC_k(x)] φ_k(x)
+      x = x'
+
+Actions are the cart-pole's: 0 impulse left (+F), 1 impulse right (−F), 2 no
+impulse; x = (θ, θ̇, ẋ) (and the cart position x with `include_cart_position`).
+A failure (discount 0) bootstraps nothing; a trial cut at the time limit
+(discount 1) bootstraps as usual. Inputs outside a CMAC's box are clipped to its
+edge, so the outermost regions reach to infinity; `SVIC.clipped` counts them.
+
+    learner = SVIC(SVICConfig(), seeds=range(16))
+    for record in learner.train():          # one TrialRecord per trial and seed
+        write_row(record.as_dict())
+    learner.summary()                       # failures before balancing, per seed
+    policy = learner.policy(0)              # greedy η of seed 0: observation -> action
+
+The update rule is a pure function of arrays (`svic_td_error`, as rlax's
+`q_learning`); `SVIC` holds the arrays and advances B learners in lockstep on
+a `tasks.cartpole_batch.CartPoleBatch` (or, with `backend="environments"`, on
+one `tasks.load("cartpole", ...)` environment per seed). Each seed has its own
+simulator members and its own exploration stream (`seed_streams`), so its trials
+are bit-identical on either backend and in any batch. Trials of finished
+members are frozen and cost no physics time.
+
+Balance is judged two ways, both recorded: (a) the chapter's, the learning
+trial itself lasts the whole time limit (600 s); (b) greedy, after each
+learning trial a trial with exploration and learning off, on separate
+simulator members, lasts it (`SVICConfig.greedy_trials`).
+"""
+
+import dataclasses
+import math
+import typing
+
+import dm_env
+import numpy as np
+
+import tasks
+from rl.cmac import CMAC, CMACConfig
+from rl.io import load_bundle, save_bundle
+from tasks import cartpole_logic as logic
+from tasks.cartpole_batch import BatchTimeStep, CartPoleBatch
+from tasks.checks import check_count, is_integer, is_real
+
+NUM_ACTIONS = logic.NUM_ACTIONS
+DECAY_UNITS = ("steps", "trials")
+BACKENDS = ("batch", "environments")
+_BLOCK = 256            # exploration draws fetched from a seed's stream at a time
+_LEARN, _GREEDY, _DONE = 0, 1, 2
+_FIRST = np.int8(dm_env.StepType.FIRST.value)
+_MID = np.int8(dm_env.StepType.MID.value)
+_LAST = np.int8(dm_env.StepType.LAST.value)
+
+
+# -- the rule, as pure functions ------------------------------------------------------
+
+
+def svic_td_error(q_tm1_k, r_t, discount_t, q_t):
+    """δ = r_t + discount_t · max_i q_t[..., i] − q_tm1_k, the bracket of Figure 1-3.
+
+    Args:
+      q_tm1_k: CMAC_k(x) of the action k taken, (...).
+      r_t: the reward r, (...).
+      discount_t: γ times the environment's discount, (...): 0 after a failure.
+      q_t: CMAC_i(x') for every action i, (..., K).
+    """
+    return (np.asarray(r_t, dtype=float) + np.asarray(discount_t, dtype=float)
+            * np.max(q_t, axis=-1) - np.asarray(q_tm1_k, dtype=float))
+
+
+def greedy_probability(xi, decay, t):
+    """ξ_t: ξ itself without decay, else 1 − ξ_t = (1 − ξ) τ / (τ + t) (τ = `decay`)."""
+    t = np.asarray(t, dtype=float)
+    if decay is None:
+        return np.full(t.shape, float(xi))
+    return 1.0 - (1.0 - xi) * decay / (decay + t)
+
+
+def select_actions(q, xi, draws):
+    """Figure 1-3's choice for each run: returns (actions, greedy), int64 and bool (B,).
+
+    With probability ξ (draws[:, 0] ≤ ξ) k = argmax_i q_i, ties broken by
+    draws[:, 1]; else k = ⌊draws[:, 1] · K⌋. `greedy` is whether k is an argmax
+    (an exploratory pick of a greedy action does not deviate from η).
+
+    Args:
+      q: CMAC_i(x), (B, K); xi: ξ, scalar or (B,); draws: uniform [0, 1), (B, 2).
+    """
+    q = np.asarray(q)
+    num_actions = q.shape[1]
+    tied = q == q.max(axis=1, keepdims=True)
+    count = tied.sum(axis=1)
+    pick = np.minimum((draws[:, 1] * count).astype(np.int64), count - 1)
+    best = np.argmax(tied & (np.cumsum(tied, axis=1) == (pick + 1)[:, None]), axis=1)
+    explore = np.minimum((draws[:, 1] * num_actions).astype(np.int64), num_actions - 1)
+    actions = np.where(draws[:, 0] <= xi, best, explore)
+    return actions, tied[np.arange(q.shape[0]), actions]
+
+
+# -- configuration --------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class SVICConfig:
+    """SVIC's settings; the defaults are the chapter's inverted-pendulum experiment.
+
+    Attributes:
+      greedy_probability: ξ (the chapter's 0.85: 15% exploration).
+      learning_rate: β.
+      discount: γ.
+      num_storage: M, storage elements per CMAC (the chapter's 64).
+      num_partitions: P, offset partitions per CMAC.
+      resolution: regions per dimension of one partition, over (θ, θ̇, ẋ[, x]).
+      lower, upper: the CMAC's box over (θ [rad], θ̇ [rad/s], ẋ [m/s]); inputs
+        outside clip to its edge.
+      cart_bounds: the box's (lower, upper) for x [m] with include_cart_position.
+      hash_seed: seed of the CMACs' hash functions (shared by all seeds).
+      collision_free: give every region its own storage element (M becomes
+        the number of regions) instead of hashing onto num_storage.
+      include_cart_position: the state is (θ, θ̇, ẋ, x) instead of the chapter's.
+      task: the cart-pole task; time_limit: s per trial (the chapter's 600);
+        track_limit: None (the chapter's unbounded track) or |x| that fails.
+      max_trials: learning trials per seed at most.
+      stop_when_balanced: a seed stops at its first trial balanced by every
+        judgement in use (learning; greedy too with greedy_trials).
+      greedy_trials: after each learning trial, a greedy trial (ξ = 1, β = 0).
+      exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
+      decay_unit: what t counts: "steps" (learning steps) or "trials".
+      trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
+        action); 0 is Figure 1-3's one-step rule.
+    """
+
+    greedy_probability: float = 0.85
+    learning_rate: float = 0.5
+    discount: float = 0.99
+    num_storage: int = 64
+    num_partitions: int = 4
+    resolution: tuple = (4, 4, 4)
+    lower: tuple = (-math.radians(12.0), -2.0, -3.0)
+    upper: tuple = (math.radians(12.0), 2.0, 3.0)
+    cart_bounds: tuple = (-2.4, 2.4)
+    hash_seed: int = 0
+    collision_free: bool = False
+    include_cart_position: bool = False
+    task: str = "balance"
+    time_limit: float = logic.TIME_LIMIT
+    track_limit: float | None = None
+    max_trials: int = 100
+    stop_when_balanced: bool = True
+    greedy_trials: bool = True
+    exploration_decay: float | None = None
+    decay_unit: str = "steps"
+    trace: float = 0.0
+
+    def __post_init__(self):
+        for name, low, high in (("greedy_probability", 0, 1), ("learning_rate", 0, 1),
+                                ("discount", 0, 1), ("trace", 0, 1)):
+            value = getattr(self, name)
+            if not is_real(value):
+                raise TypeError(f"{name} must be a real number, got {value!r}")
+            if not low <= value <= high:
+                raise ValueError(f"{name} must lie in [{low}, {high}], got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("collision_free", "include_cart_position", "stop_when_balanced",
+                     "greedy_trials"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, bool(getattr(self, name)))
+        object.__setattr__(self, "max_trials", check_count("max_trials", self.max_trials))
+        if self.exploration_decay is not None:
+            if not is_real(self.exploration_decay):
+                raise TypeError(f"exploration_decay τ must be None or a real number, "
+                                f"got {self.exploration_decay!r}")
+            if not 0 < self.exploration_decay < math.inf:
+                raise ValueError(f"exploration_decay τ must be positive and finite, "
+                                 f"got {self.exploration_decay!r}")
+            object.__setattr__(self, "exploration_decay", float(self.exploration_decay))
+        if self.decay_unit not in DECAY_UNITS:
+            raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {self.decay_unit!r}")
+        for name in ("resolution", "lower", "upper", "cart_bounds"):
+            value = getattr(self, name)
+            if not isinstance(value, (tuple, list)):
+                raise TypeError(f"{name} must be a tuple, got {value!r}")
+            object.__setattr__(self, name, tuple(value))
+        if len(self.cart_bounds) != 2:
+            raise ValueError(f"cart_bounds must be (lower, upper), got {self.cart_bounds!r}")
+        task = self.task_config()       # validates task, time_limit, track_limit
+        object.__setattr__(self, "time_limit", task.time_limit)
+        object.__setattr__(self, "track_limit", task.track_limit)
+        self.cmac_config()              # validates the CMAC's layout
+
+    @property
+    def num_dims(self):
+        """d: 3, the chapter's (θ, θ̇, ẋ), or 4 with the cart position."""
+        return 4 if self.include_cart_position else 3
+
+    def task_config(self) -> logic.TaskConfig:
+        return logic.TaskConfig(task=self.task, time_limit=self.time_limit,
+                                track_limit=self.track_limit)
+
+    def task_kwargs(self) -> dict:
+        """The task_kwargs of `tasks.load("cartpole", task, ...)` (without `random`)."""
+        return {"time_limit": self.time_limit, "track_limit": self.track_limit}
+
+    def cmac_config(self) -> CMACConfig:
+        """The `CMACConfig` of every action's CMAC (hash shared by every seed)."""
+        lower, upper = tuple(self.lower), tuple(self.upper)
+        if self.include_cart_position:
+            lower, upper = lower + self.cart_bounds[:1], upper + self.cart_bounds[1:]
+        resolution = self.resolution
+        if len(resolution) == 3 and self.include_cart_position:
+            raise ValueError("resolution must hold 4 entries (θ, θ̇, ẋ, x) with "
+                             f"include_cart_position, got {resolution!r}")
+        if len(resolution) != self.num_dims or len(lower) != self.num_dims:
+            raise ValueError(
+                f"resolution, lower and upper must hold {self.num_dims} entries; got "
+                f"{resolution!r}, {self.lower!r}, {self.upper!r}")
+        fields = dict(lower=lower, upper=upper, resolution=resolution,
+                      num_partitions=self.num_partitions, num_storage=self.num_storage,
+                      hash_seed=self.hash_seed)
+        config = CMACConfig(**fields)
+        if self.collision_free:
+            config = CMACConfig(**{**fields, "num_storage": config.num_regions})
+        return config
+
+    def to_dict(self) -> dict:
+        data = dataclasses.asdict(self)
+        for name in ("resolution", "lower", "upper", "cart_bounds"):
+            data[name] = list(data[name])
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "SVICConfig":
+        if not isinstance(data, dict):
+            raise TypeError(f"SVICConfig data must be a dict, got {type(data).__name__}")
+        names = {field.name for field in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown SVICConfig fields {unknown}; fields are {sorted(names)}")
+        return cls(**data)
+
+
+# -- records --------------------------------------------------------------------------
+
+
+class TrialRecord(typing.NamedTuple):
+    """One learning trial of one seed, and the greedy trial after it.
+
+    Attributes:
+      seed: the seed; trial: 1, 2, ... ; steps: its 0.02 s steps.
+      failed: it ended in failure; balanced: it lasted the time limit (judgement a).
+      peak_speed: max |ẋ| over the trial [m/s]; final_position: |x| at its end [m].
+      greedy_steps, greedy_balanced, greedy_peak_speed, greedy_final_position:
+        the same of the greedy trial after it (judgement b); -1, False, NaN, NaN
+        without greedy trials.
+      clipped: the seed's learning states so far that lay outside the CMAC's box.
+    """
+
+    seed: int
+    trial: int
+    steps: int
+    failed: bool
+    balanced: bool
+    peak_speed: float
+    final_position: float
+    greedy_steps: int
+    greedy_balanced: bool
+    greedy_peak_speed: float
+    greedy_final_position: float
+    clipped: int
+
+    def as_dict(self) -> dict:
+        """Plain Python values (NaN as None), one JSON row."""
+        return {name: (None if isinstance(value, float) and math.isnan(value) else value)
+                for name, value in self._asdict().items()}
+
+    @classmethod
+    def from_dict(cls, data):
+        return cls(**{name: (math.nan if data[name] is None else data[name])
+                      for name in cls._fields})
+
+
+def summarize(records, seeds):
+    """Per seed, what its trials came to: a list of dicts (seed order).
+
+    failures: failed learning trials before the first balanced one (all of them
+    if none balanced); balanced_trial: that trial's number, or None; the same
+    for the greedy judgement (greedy_failures counts failed learning trials
+    before the first balanced greedy trial); peak_speed and final_position of
+    the first balanced trial of each judgement.
+    """
+    out = []
+    for seed in seeds:
+        own = [r for r in records if r.seed == seed]
+        row = {"seed": seed, "trials": len(own)}
+        for prefix, balanced, peak, final in (
+                ("", "balanced", "peak_speed", "final_position"),
+                ("greedy_", "greedy_balanced", "greedy_peak_speed", "greedy_final_position")):
+            first = next((r for r in own if getattr(r, balanced)), None)
+            before = own if first is None else own[:first.trial - 1]
+            row[f"{prefix}failures"] = sum(r.failed for r in before)
+            row[f"{prefix}balanced_trial"] = None if first is None else first.trial
+            row[f"{prefix}peak_speed"] = None if first is None else getattr(first, peak)
+            row[f"{prefix}final_position"] = None if first is None else getattr(first, final)
+        out.append(row)
+    return out
+
+
+# -- seeds and simulators ---------------------------------------------------------------
+
+
+def seed_streams(seed):
+    """A seed's three independent streams: (learning member's seed, greedy member's
+    seed, exploration Generator), from `numpy.random.SeedSequence(seed)`'s children."""
+    children = [np.random.SeedSequence(seed, spawn_key=(i,)) for i in range(3)]
+    return (int(children[0].generate_state(1)[0]), int(children[1].generate_state(1)[0]),
+            np.random.default_rng(children[2]))
+
+
+class EnvironmentBatch:
+    """dm_env environments behind `CartPoleBatch`'s interface (reset, step, freeze,
+    unfreeze, frozen, batch_size): one `tasks.load("cartpole", ...)` per member."""
+
+    def __init__(self, environments):
+        self._envs = list(environments)
+        self.batch_size = len(self._envs)
+        self._frozen = np.zeros(self.batch_size, bool)
+        self._needs_reset = np.ones(self.batch_size, bool)
+        self._steps = np.zeros(self.batch_size, np.int64)
+        self._last = [None] * self.batch_size
+
+    @property
+    def frozen(self):
+        return self._frozen.copy()
+
+    def freeze(self, ids):
+        self._frozen[np.asarray(ids, dtype=np.int64)] = True
+
+    def unfreeze(self, ids):
+        self._frozen[np.asarray(ids, dtype=np.int64)] = False
+
+    def _entry(self, i, step):
+        env = self._envs[i]
+        failed = bool(step.last() and step.discount == 0.0 and logic.failed(
+            env.task.config, env.physics.data.qpos, env.physics.diverged()))
+        truncated = bool(step.last() and step.discount == 1.0)
+        reward = 0.0 if step.first() else float(step.reward)
+        discount = 1.0 if step.first() else float(step.discount)
+        self._last[i] = (np.int8(step.step_type.value), reward, discount, step.observation,
+                         failed, truncated)
+        self._needs_reset[i] = step.last()
+
+    def _gather(self, members):
+        entries = [self._last[i] for i in members]
+        return BatchTimeStep(
+            np.array([e[0] for e in entries], np.int8), np.array([e[1] for e in entries]),
+            np.array([e[2] for e in entries]),
+            {"state": np.stack([e[3]["state"] for e in entries]),
+             "cart_position": np.array([e[3]["cart_position"] for e in entries])},
+            np.array([e[4] for e in entries]), np.array([e[5] for e in entries]),
+            self._steps[members].copy())
+
+    def reset(self, ids=None):
+        members = range(self.batch_size) if ids is None else list(ids)
+        for i in members:
+            self._entry(i, self._envs[i].reset())
+            self._steps[i] = 0
+            self._frozen[i] = False
+        return self._gather(list(members))
+
+    def step(self, actions):
+        for i in range(self.batch_size):
+            if self._frozen[i]:
+                continue
+            if self._needs_reset[i]:
+                self._entry(i, self._envs[i].reset())
+                self._steps[i] = 0
+            else:
+                self._entry(i, self._envs[i].step(int(actions[i])))
+                self._steps[i] += 1
+        return self._gather(range(self.batch_size))
+
+
+# -- the learner ----------------------------------------------------------------------
+
+
+class SVIC:
+    """B SVIC learners, one per seed, advancing in lockstep.
+
+    Args:
+      config: an `SVICConfig`.
+      seeds: the seeds, distinct non-negative integers (B of them).
+      backend: "batch" (a `CartPoleBatch` for learning trials and one for greedy
+        trials) or "environments" (two `tasks.load` environments per seed);
+        trials are bit-identical either way. Checkpoints need "batch".
+      nthread: the batches' physics threads (0: one per CPU).
+
+    Attributes:
+      config, seeds: as given.
+      records: every `TrialRecord` so far, in the order they completed.
+      cmac: the CMACs, a `rl.cmac.CMAC` with B runs and 3 outputs.
+      clipped: int64 (B,), learning states so far outside the CMAC's box.
+    """
+
+    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=0):
+        if not isinstance(config, SVICConfig):
+            raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        seeds = list(seeds) if not isinstance(seeds, (str, bytes)) else seeds
+        if not isinstance(seeds, list) or not seeds or not all(
+                is_integer(s) and s >= 0 for s in seeds):
+            raise ValueError(f"seeds must be a non-empty sequence of integers >= 0, got {seeds!r}")
+        if len(set(seeds)) != len(seeds):
+            raise ValueError(f"seeds must be distinct, got {seeds!r}")
+        self.config = config
+        self.seeds = tuple(int(s) for s in seeds)
+        self.backend = backend
+        size = len(self.seeds)
+        streams = [seed_streams(s) for s in self.seeds]
+        self._generators = [g for _, _, g in streams]
+        task_kwargs = config.task_kwargs()
+        if backend == "batch":
+            def simulator(members):
+                return CartPoleBatch(config.task, size, random=members, nthread=nthread,
+                                     **task_kwargs)
+        else:
+            def simulator(members):
+                return EnvironmentBatch(
+                    tasks.load("cartpole", config.task, {**task_kwargs, "random": m})
+                    for m in members)
+        self._sim = simulator([s[0] for s in streams])
+        self._greedy_sim = simulator([s[1] for s in streams])
+        self.cmac = CMAC(config.cmac_config(), num_runs=size, num_outputs=NUM_ACTIONS)
+        self._traces = np.zeros(self.cmac.weights.shape) if config.trace > 0 else None
+        self._draws = np.empty((size, _BLOCK, 2))
+        self._cursor = np.full(size, _BLOCK, np.int64)
+        # per seed: phase, counters, the current trial's running measures
+        self._phase = np.full(size, _LEARN, np.int64)
+        self._trial = np.zeros(size, np.int64)          # learning trials finished
+        self._learn_steps = np.zeros(size, np.int64)    # learning steps so far
+        self._trial_start = np.zeros(size, bool)        # next step starts a trial
+        self._peak = np.zeros(size)
+        self._greedy_peak = np.zeros(size)
+        self._pending = np.zeros((size, 5))   # steps, failed, truncated, peak, final
+        self._balanced = np.zeros(size, bool)
+        self._greedy_balanced = np.zeros(size, bool)
+        self.clipped = np.zeros(size, np.int64)
+        self.records = []
+        self.ticks = 0
+        first = self._sim.reset()
+        self._greedy_sim.freeze(np.arange(size))
+        self._x = self._state(first.observation)
+        self._q = self.cmac.predict(self._x)
+        self._trial_start[:] = True
+        self._greedy_x = np.zeros_like(self._x)
+
+    @property
+    def num_runs(self):
+        return len(self.seeds)
+
+    @property
+    def done(self):
+        """Whether every seed has finished."""
+        return bool((self._phase == _DONE).all())
+
+    def _state(self, observation):
+        state = observation["state"]
+        if self.config.include_cart_position:
+            state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
+        return np.ascontiguousarray(state)
+
+    def _take_draws(self, mask):
+        """The next two uniform draws of each seed in `mask` (B,); others untouched."""
+        for b in np.flatnonzero(mask & (self._cursor >= _BLOCK)):
+            self._generators[b].random(out=self._draws[b])
+            self._cursor[b] = 0
+        draws = self._draws[np.arange(self.num_runs), np.minimum(self._cursor, _BLOCK - 1)]
+        self._cursor += mask
+        return draws
+
+    def greedy_probabilities(self):
+        """ξ_t of each seed now, float64 (B,)."""
+        config = self.config
+        t = self._learn_steps if config.decay_unit == "steps" else self._trial
+        return greedy_probability(config.greedy_probability, config.exploration_decay, t)
+
+    def step(self):
+        """One lockstep tick: every learning seed takes one SVIC step, every seed in
+        a greedy trial one greedy step. Returns the `TrialRecord`s it completed."""
+        config = self.config
+        learning = self._phase == _LEARN
+        greedy = self._phase == _GREEDY
+        actions = np.zeros(self.num_runs, np.int64)
+        greedy_actions = np.zeros(self.num_runs, np.int64)
+        was_greedy = np.zeros(self.num_runs, bool)
+        if learning.any():
+            draws = self._take_draws(learning)
+            actions, was_greedy = select_actions(self._q, self.greedy_probabilities(), draws)
+        if greedy.any():
+            greedy_actions = np.argmax(self.cmac.predict(self._greedy_x), axis=1)
+        records = []
+        if learning.any():
+            step = self._sim.step(actions)
+            x_next = self._state(step.observation)
+            kwargs = {}
+            if self._traces is not None:
+                decay = np.where(was_greedy & ~self._trial_start,
+                                 config.discount * config.trace, 0.0)
+                kwargs = {"traces": self._traces, "trace_decay": decay}
+            _, q_next, clipped = self.cmac.td_update(
+                self._x, actions, step.reward, config.discount * step.discount, x_next,
+                config.learning_rate, active=learning, **kwargs)
+            self._q[learning] = q_next[learning]
+            self._x[learning] = x_next[learning]
+            self.clipped += clipped & learning
+            self._learn_steps += learning
+            self._trial_start &= ~learning
+            speed = np.abs(step.observation["state"][:, 2])
+            self._peak = np.where(learning, np.maximum(self._peak, speed), self._peak)
+            ended = learning & step.last()
+            if ended.any():
+                records += self._end_learning(np.flatnonzero(ended), step)
+        if greedy.any():
+            step = self._greedy_sim.step(greedy_actions)
+            self._greedy_x[greedy] = self._state(step.observation)[greedy]
+            speed = np.abs(step.observation["state"][:, 2])
+            self._greedy_peak = np.where(greedy, np.maximum(self._greedy_peak, speed),
+                                         self._greedy_peak)
+            ended = greedy & step.last()
+            if ended.any():
+                records += self._end_greedy(np.flatnonzero(ended), step)
+        self.ticks += 1
+        return records
+
+    def _end_learning(self, ids, step):
+        """Learning trials `ids` ended: record them; go on to a greedy trial or the next."""
+        self._trial[ids] += 1
+        self._pending[ids, 0] = step.steps[ids]
+        self._pending[ids, 1] = step.failed[ids]
+        self._pending[ids, 2] = step.truncated[ids]
+        self._pending[ids, 3] = self._peak[ids]
+        self._pending[ids, 4] = np.abs(step.observation["cart_position"][ids])
+        self._balanced[ids] |= step.truncated[ids]
+        self._sim.freeze(ids)
+        if self.config.greedy_trials:
+            first = self._greedy_sim.reset(ids)
+            self._greedy_x[ids] = self._state(first.observation)
+            self._greedy_peak[ids] = 0.0
+            self._phase[ids] = _GREEDY
+            return []
+        return self._finish(ids, None)
+
+    def _end_greedy(self, ids, step):
+        self._greedy_sim.freeze(ids)
+        self._greedy_balanced[ids] |= step.truncated[ids]
+        return self._finish(ids, step)
+
+    def _finish(self, ids, greedy_step):
+        """Emits the records of trials `ids`; starts their next trial or stops them."""
+        records = []
+        for i in ids:
+            steps, failed, truncated, peak, final = self._pending[i]
+            if greedy_step is None:
+                greedy = (-1, False, math.nan, math.nan)
+            else:
+                greedy = (int(greedy_step.steps[i]), bool(greedy_step.truncated[i]),
+                          float(self._greedy_peak[i]),
+                          float(abs(greedy_step.observation["cart_position"][i])))
+            record = TrialRecord(self.seeds[i], int(self._trial[i]), int(steps), bool(failed),
+                                 bool(truncated), float(peak), float(final), *greedy,
+                                 int(self.clipped[i]))
+            records.append(record)
+        self.records.extend(records)
+        balanced = self._balanced[ids] & (self._greedy_balanced[ids]
+                                          | (not self.config.greedy_trials))
+        stop = (self._trial[ids] >= self.config.max_trials) | (
+            balanced & self.config.stop_when_balanced)
+        self._phase[ids[stop]] = _DONE
+        going = ids[~stop]
+        self._phase[going] = _LEARN
+        if going.size:
+            first = self._sim.reset(going)
+            self._x[going] = self._state(first.observation)
+            self._q[going] = self.cmac.predict(self._x)[going]
+            self._peak[going] = 0.0
+            self._trial_start[going] = True
+            if self._traces is not None:
+                self._traces[going] = 0.0
+        return records
+
+    def train(self, checkpoint=None, checkpoint_every=1000):
+        """Runs every seed to its end, yielding each `TrialRecord` as it completes.
+
+        Args:
+          checkpoint: None, or a path to `save` to every `checkpoint_every` ticks
+            and at the end (records included), so a killed run resumes with `load`.
+          checkpoint_every: ticks between checkpoints.
+        """
+        checkpoint_every = check_count("checkpoint_every", checkpoint_every)
+        while not self.done:
+            yield from self.step()
+            if checkpoint is not None and self.ticks % checkpoint_every == 0:
+                self.save(checkpoint)
+        if checkpoint is not None:
+            self.save(checkpoint)
+
+    def run(self, **train_kwargs):
+        """`train` to the end; returns `summary()`."""
+        for _ in self.train(**train_kwargs):
+            pass
+        return self.summary()
+
+    def summary(self):
+        """`summarize(records, seeds)`: failures before balancing and more, per seed."""
+        return summarize(self.records, self.seeds)
+
+    def policy(self, run=0):
+        """The greedy policy η(x) = argmax_i CMAC_i(x) of seed `seeds[run]`, as a
+        `GreedyPolicy` holding a copy of its weights."""
+        run = check_count("run", run, 0)
+        if run >= self.num_runs:
+            raise ValueError(f"run must lie in [0, {self.num_runs}), got {run}")
+        return GreedyPolicy(self.config, self.cmac.weights[run])
+
+    # -- checkpoints ------------------------------------------------------------------
+
+    _ARRAYS = ("weights", "draws", "cursor", "phase", "trial", "learn_steps", "trial_start",
+               "peak", "greedy_peak", "pending", "balanced", "greedy_balanced", "clipped",
+               "x", "q", "greedy_x")
+
+    def _arrays(self):
+        arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS[1:]}
+        arrays["weights"] = self.cmac.weights
+        arrays["clipped"] = self.clipped
+        if self._traces is not None:
+            arrays["traces"] = self._traces
+        return arrays
+
+    def save(self, path):
+        """Writes everything the run needs to continue (weights, traces, exploration
+        streams and draws, both simulators' states, counters, records) as one
+        `rl.io.save_bundle`; returns the JSON path. No pickle."""
+        if self.backend != "batch":
+            raise ValueError('checkpoints need backend="batch"')
+        arrays = {name: np.asarray(value) for name, value in self._arrays().items()}
+        for prefix, sim in (("sim_", self._sim), ("greedy_sim_", self._greedy_sim)):
+            arrays.update({prefix + name: value for name, value in sim.get_state().items()})
+        metadata = {"kind": "SVIC", "config": self.config.to_dict(), "seeds": list(self.seeds),
+                    "ticks": self.ticks,
+                    "generators": [g.bit_generator.state for g in self._generators],
+                    "records": [r.as_dict() for r in self.records]}
+        return save_bundle(path, metadata, arrays)
+
+    @classmethod
+    def load(cls, path, config=None, seeds=None, nthread=0):
+        """Resumes a run that `save` wrote.
+
+        Args:
+          path: the checkpoint.
+          config, seeds: if given, the checkpoint must be of this configuration
+            and these seeds.
+          nthread: the simulators' threads (results do not depend on it).
+
+        Raises:
+          ValueError: naming the file for an unreadable or corrupted checkpoint,
+            and naming the field for one that does not fit (another config,
+            seeds, shapes, dtypes or values).
+        """
+        metadata, arrays = load_bundle(path)
+        if metadata.get("kind") != "SVIC":
+            raise ValueError(f"{path}: field 'kind' must be 'SVIC', got {metadata.get('kind')!r}")
+        for name in ("config", "seeds", "ticks", "generators", "records"):
+            if name not in metadata:
+                raise ValueError(f"{path}: field {name!r} is missing")
+        try:
+            saved = SVICConfig.from_dict(metadata["config"])
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path}: field 'config' is not an SVICConfig: {error}") from None
+        if config is not None and saved != config:
+            differ = [f.name for f in dataclasses.fields(SVICConfig)
+                      if getattr(saved, f.name) != getattr(config, f.name)]
+            raise ValueError(f"{path}: field 'config' differs from this run's in {differ}")
+        if seeds is not None and list(metadata["seeds"]) != list(seeds):
+            raise ValueError(f"{path}: field 'seeds' is {metadata['seeds']}, this run's {list(seeds)}")
+        try:
+            learner = cls(saved, metadata["seeds"], nthread=nthread)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path}: field 'seeds': {error}") from None
+        learner._restore(path, metadata, arrays)
+        return learner
+
+    def _restore(self, path, metadata, arrays):
+        expected = {name: np.asarray(value) for name, value in self._arrays().items()}
+        states = {"sim_": self._sim.get_state(), "greedy_sim_": self._greedy_sim.get_state()}
+        names = set(expected) | {p + n for p, state in states.items() for n in state}
+        if set(arrays) != names:
+            wrong = sorted(set(arrays) ^ names)
+            raise ValueError(f"{path}: array fields {wrong} are missing or unexpected")
+        for name, like in expected.items():
+            value = arrays[name]
+            if value.shape != like.shape or value.dtype != like.dtype:
+                raise ValueError(f"{path}: field {name!r} must be {like.dtype} {like.shape}, "
+                                 f"got {value.dtype} {value.shape}")
+            if value.dtype.kind == "f" and not np.isfinite(value).all():
+                raise ValueError(f"{path}: field {name!r} holds NaN or infinite values")
+        if not np.isin(arrays["phase"], (_LEARN, _GREEDY, _DONE)).all():
+            raise ValueError(f"{path}: field 'phase' holds unknown phases")
+        if ((arrays["cursor"] < 0) | (arrays["cursor"] > _BLOCK)).any():
+            raise ValueError(f"{path}: field 'cursor' must lie in [0, {_BLOCK}]")
+        generators = metadata["generators"]
+        if not isinstance(generators, list) or len(generators) != self.num_runs:
+            raise ValueError(f"{path}: field 'generators' must hold {self.num_runs} states")
+        try:
+            records = [TrialRecord.from_dict(r) for r in metadata["records"]]
+        except (TypeError, KeyError, AttributeError) as error:
+            raise ValueError(f"{path}: field 'records' is malformed: {error}") from None
+        ticks = metadata["ticks"]
+        if not is_integer(ticks) or ticks < 0:
+            raise ValueError(f"{path}: field 'ticks' must be an integer >= 0, got {ticks!r}")
+        for prefix, sim in (("sim_", self._sim), ("greedy_sim_", self._greedy_sim)):
+            try:
+                sim.set_state({n: arrays[prefix + n] for n in states[prefix]})
+            except ValueError as error:
+                raise ValueError(f"{path}: field {prefix!r}...: {error}") from None
+        for i, (generator, state) in enumerate(zip(self._generators, generators)):
+            try:
+                generator.bit_generator.state = state
+            except (TypeError, ValueError, KeyError) as error:
+                raise ValueError(f"{path}: field 'generators'[{i}]: {error}") from None
+        self.cmac.weights = arrays["weights"]
+        if self._traces is not None:
+            self._traces[...] = arrays["traces"]
+        self.clipped = arrays["clipped"].copy()
+        for name in self._ARRAYS[1:]:
+            if name != "clipped":
+                setattr(self, "_" + name, arrays[name].copy())
+        self.records = records
+        self.ticks = int(ticks)
+
+
+class GreedyPolicy:
+    """The greedy policy η(x) = argmax_i CMAC_i(x) of one trained seed (lowest action
+    on ties), as a value: call it on a cart-pole dm_env observation (or time step)
+    for the action, so any dm_control loop can run it.
+
+        policy = learner.policy(0)
+        timestep = env.reset()
+        while not timestep.last():
+            timestep = env.step(policy(timestep.observation))
+    """
+
+    def __init__(self, config, weights):
+        if not isinstance(config, SVICConfig):
+            raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
+        self.config = config
+        self._cmac = CMAC(config.cmac_config(), num_runs=1, num_outputs=NUM_ACTIONS)
+        self._cmac.weights = np.asarray(weights)[None]
+
+    def action_values(self, observation):
+        """CMAC_i(x) for the three actions, float64 (3,)."""
+        if isinstance(observation, dm_env.TimeStep):
+            observation = observation.observation
+        state = np.asarray(observation["state"], dtype=float).reshape(3)
+        if self.config.include_cart_position:
+            state = np.append(state, float(observation["cart_position"]))
+        return self._cmac.predict(state[None])[0]
+
+    def __call__(self, observation):
+        return int(np.argmax(self.action_values(observation)))
