@@ -522,18 +522,22 @@ class SVIC:
             self._trial_start &= ~learning
             speed = np.abs(step.observation["state"][:, 2])
             self._peak = np.where(learning, np.maximum(self._peak, speed), self._peak)
-            ended = learning & step.last()
-            if ended.any():
-                records += self._end_learning(np.flatnonzero(ended), step)
+            learned = step
         if greedy.any():
             step = self._greedy_sim.step(greedy_actions)
             self._greedy_x[greedy] = self._state(step.observation)[greedy]
             speed = np.abs(step.observation["state"][:, 2])
             self._greedy_peak = np.where(greedy, np.maximum(self._greedy_peak, speed),
                                          self._greedy_peak)
+            # (a seed whose trial ends starts its next one on the other simulator
+            # only now, after both have stepped, so that it waits for the next tick)
             ended = greedy & step.last()
             if ended.any():
                 records += self._end_greedy(np.flatnonzero(ended), step)
+        if learning.any():
+            ended = learning & learned.last()
+            if ended.any():
+                records += self._end_learning(np.flatnonzero(ended), learned)
         self.ticks += 1
         return records
 
@@ -634,7 +638,8 @@ class SVIC:
                "x", "q", "greedy_x")
 
     def _arrays(self):
-        arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS[1:]}
+        arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS
+                  if name not in ("weights", "clipped")}
         arrays["weights"] = self.cmac.weights
         arrays["clipped"] = self.clipped
         if self._traces is not None:
@@ -736,8 +741,8 @@ class SVIC:
         if self._traces is not None:
             self._traces[...] = arrays["traces"]
         self.clipped = arrays["clipped"].copy()
-        for name in self._ARRAYS[1:]:
-            if name != "clipped":
+        for name in self._ARRAYS:
+            if name not in ("weights", "clipped"):
                 setattr(self, "_" + name, arrays[name].copy())
         self.records = records
         self.ticks = int(ticks)

@@ -1,0 +1,236 @@
+"""SVIC (Figure 1-3) on the cart-pole: the rule, the learner's determinism, policy, checkpoints."""
+
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import tasks
+from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, seed_streams,
+                     select_actions, svic_td_error)
+
+SMALL = SVICConfig(time_limit=2.0, max_trials=8)
+
+
+def _own(records, seed):
+    return [r for r in records if r.seed == seed]
+
+
+def test_td_error_bootstraps_except_after_failure():
+    q_t = np.array([[0.0, -0.5, -0.25], [0.0, -0.5, -0.25]])
+    error = svic_td_error(np.array([-0.1, -0.1]), np.array([-1.0, 0.0]),
+                          np.array([0.0, 0.9]), q_t - 0.2)
+    np.testing.assert_allclose(error, [-1.0 + 0.1, 0.9 * -0.2 + 0.1])
+
+
+def test_action_choice():
+    q = np.array([[0.0, 1.0, 0.5], [2.0, 2.0, 0.0], [0.0, 1.0, 0.5]])
+    actions, greedy = select_actions(q, 0.85, np.array([[0.1, 0.9], [0.5, 0.6], [0.9, 0.1]]))
+    np.testing.assert_array_equal(actions, [1, 1, 0])   # greedy, tie broken, explored
+    np.testing.assert_array_equal(greedy, [True, True, False])
+    np.testing.assert_allclose(greedy_probability(0.85, None, [0, 10]), [0.85, 0.85])
+    np.testing.assert_allclose(greedy_probability(0.85, 10.0, [0, 10, 1e9]),
+                               [0.85, 1 - 0.075, 1.0], atol=1e-8)
+
+
+def test_config_defaults_are_the_chapters_and_round_trip_as_json():
+    config = SVICConfig()
+    assert config.greedy_probability == 0.85 and config.num_storage == 64
+    assert config.task == "balance" and config.time_limit == 600.0
+    assert config.cmac_config().num_storage == 64 and config.cmac_config().num_dims == 3
+    assert SVICConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    wide = SVICConfig(include_cart_position=True, resolution=(4, 4, 4, 2), collision_free=True,
+                      lower=(-0.2, -2, -3), upper=(0.2, 2, 3))
+    assert wide.cmac_config().num_dims == 4 and wide.cmac_config().collision_free
+
+
+@pytest.mark.parametrize("change, error", [
+    ({"greedy_probability": 1.5}, ValueError), ({"learning_rate": "0.1"}, TypeError),
+    ({"discount": -0.1}, ValueError), ({"trace": 2.0}, ValueError),
+    ({"max_trials": 0}, ValueError), ({"exploration_decay": 0.0}, ValueError),
+    ({"decay_unit": "seconds"}, ValueError), ({"task": "swingup"}, ValueError),
+    ({"time_limit": -1.0}, ValueError), ({"num_storage": 0}, ValueError),
+    ({"include_cart_position": True}, ValueError), ({"greedy_trials": 1}, TypeError),
+    ({"lower": (0.0, -2.0, -3.0), "upper": (0.0, 2.0, 3.0)}, ValueError),
+])
+def test_config_validates(change, error):
+    with pytest.raises(error):
+        SVICConfig(**change)
+    with pytest.raises(ValueError, match="unknown"):
+        SVICConfig.from_dict({"xi": 0.85})
+
+
+def test_a_seed_gives_the_same_trials_alone_in_any_batch_and_on_dm_control():
+    alone = SVIC(SMALL, [7])
+    alone.run()
+    batch = SVIC(SMALL, [3, 7, 11], nthread=2)
+    batch.run()
+    other = SVIC(SMALL, [7, 5], nthread=1)
+    other.run()
+    single_env = SVIC(SMALL, [7], backend="environments")
+    single_env.run()
+    reference = _own(alone.records, 7)
+    assert len(reference) == SMALL.max_trials or reference[-1].balanced
+    assert any(r.failed for r in reference) and all(r.greedy_steps > 0 for r in reference)
+    for learner in (batch, other, single_env):
+        assert _own(learner.records, 7) == reference
+    row = batch.seeds.index(7)
+    np.testing.assert_array_equal(batch.cmac.weights[row], alone.cmac.weights[0])
+    np.testing.assert_array_equal(single_env.cmac.weights[0], alone.cmac.weights[0])
+    assert batch.clipped[row] == alone.clipped[0]
+    # and the records are complete and consistent
+    for record in reference:
+        assert record.failed != record.balanced
+        assert record.balanced == (record.steps == 100)
+        assert record.peak_speed >= 0 and record.final_position >= 0
+    assert json.loads(json.dumps([r.as_dict() for r in reference]))
+
+
+def test_a_time_limit_is_not_a_failure_and_balancing_stops_a_seed():
+    config = SVICConfig(time_limit=0.2, max_trials=20)
+    learner = SVIC(config, [0, 1])
+    records = list(learner.train())
+    assert records == learner.records
+    for seed, summary in zip(learner.seeds, learner.summary()):
+        own = _own(records, seed)
+        # 0.2 s = 10 steps: the first trial already lasts the time limit
+        assert own[0].balanced and not own[0].failed and own[0].steps == 10
+        assert summary["failures"] == 0 and summary["balanced_trial"] == 1
+        assert len(own) == (summary["greedy_balanced_trial"] or config.max_trials)
+
+
+def test_options_run_and_differ_from_the_chapters_rule():
+    base = SVIC(SMALL, [2])
+    base.run()
+    for change in ({"trace": 0.8}, {"exploration_decay": 100.0},
+                   {"exploration_decay": 3.0, "decay_unit": "trials"},
+                   {"include_cart_position": True, "resolution": (4, 4, 4, 2)},
+                   {"collision_free": True, "num_partitions": 1}):
+        learner = SVIC(SVICConfig(**{**SMALL.to_dict(), **change}), [2])
+        learner.run()
+        assert learner.records and learner.records != base.records, change
+
+
+def test_inputs_outside_the_box_clip_to_its_edge():
+    learner = SVIC(SMALL, [4])
+    learner.run()
+    policy = learner.policy(0)
+    upper = np.array(SMALL.upper)
+    inside = {"state": upper, "cart_position": 0.0}
+    outside = {"state": upper * np.array([1.0, 50.0, 3.0]), "cart_position": 0.0}
+    np.testing.assert_array_equal(policy.action_values(inside), policy.action_values(outside))
+    assert learner.clipped[0] > 0
+    assert learner.clipped[0] == learner.records[-1].clipped
+
+
+def test_the_greedy_policy_drives_a_dm_control_environment():
+    learner = SVIC(SMALL, [9])
+    learner.run()
+    last = learner.records[-1]
+    policy = learner.policy(0)
+    # the greedy trials ran on the member seeded with the seed's second stream:
+    # the same environment, reset as often, starts the last one from its state
+    env = tasks.load("cartpole", "balance",
+                     task_kwargs={**SMALL.task_kwargs(), "random": seed_streams(9)[1]})
+    for _ in range(last.trial):
+        timestep = env.reset()
+    steps = 0
+    while not timestep.last():
+        timestep = env.step(policy(timestep.observation))
+        steps += 1
+    assert steps == last.greedy_steps
+    assert policy(timestep) in (0, 1, 2)
+
+
+def test_checkpoint_resumes_exactly(tmp_path):
+    config = SVICConfig(time_limit=2.0, max_trials=6, trace=0.5)
+    whole = SVIC(config, [1, 2])
+    whole.run()
+    part = SVIC(config, [1, 2])
+    for _ in range(150):
+        part.step()
+    path = part.save(tmp_path / "ckpt")
+    resumed = SVIC.load(path, config=config, seeds=[1, 2], nthread=1)
+    assert resumed.records == part.records and resumed.ticks == 150
+    resumed.run()
+    assert resumed.records == whole.records
+    np.testing.assert_array_equal(resumed.cmac.weights, whole.cmac.weights)
+
+
+def test_mismatched_or_corrupted_checkpoints_are_refused(tmp_path):
+    learner = SVIC(SMALL, [1, 2])
+    for _ in range(20):
+        learner.step()
+    path = learner.save(tmp_path / "ckpt")
+    with pytest.raises(ValueError, match="'config'.*learning_rate"):
+        SVIC.load(path, config=SVICConfig(**{**SMALL.to_dict(), "learning_rate": 0.2}))
+    with pytest.raises(ValueError, match="'seeds'"):
+        SVIC.load(path, seeds=[1, 3])
+    metadata = json.loads(path.read_text())
+    for field, value in (("generators", metadata["generators"][:1]), ("ticks", -1),
+                         ("records", [{"seed": 1}]), ("kind", "CMAC")):
+        bad = tmp_path / f"bad_{field}.json"
+        bad.write_text(json.dumps({**metadata, field: value}))
+        with pytest.raises(ValueError, match=f"'{field}'"):
+            SVIC.load(bad)
+    npz = path.with_name(metadata["arrays"]["file"])
+    npz.write_bytes(npz.read_bytes()[:-10])
+    with pytest.raises(ValueError, match="ckpt"):
+        SVIC.load(path)
+
+
+def test_a_killed_run_resumes_to_the_same_results(tmp_path):
+    script = tmp_path / "run.py"
+    script.write_text(_KILLED_RUN)
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+
+    def run(directory, kill_after=None):
+        process = subprocess.Popen([sys.executable, str(script), str(directory)], env=env)
+        if kill_after is None:
+            assert process.wait(timeout=300) == 0
+            return
+        checkpoint = directory / "ckpt.json"
+        deadline = time.monotonic() + 120
+        while not checkpoint.exists() and process.poll() is None:
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        time.sleep(kill_after)
+        os.kill(process.pid, signal.SIGKILL)
+        process.wait()
+
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    run(whole)
+    run(killed, kill_after=np.random.default_rng().uniform(0.0, 0.5))
+    assert not (killed / "results.json").exists(), "the run ended before it was killed"
+    completed = json.loads((killed / "ckpt.json").read_text())["records"]
+    run(killed)
+    results = json.loads((killed / "results.json").read_text())
+    assert results == json.loads((whole / "results.json").read_text())
+    assert completed == results["records"][:len(completed)]
+
+
+_KILLED_RUN = '''
+import json, pathlib, sys
+from rl.io import write_json_atomic
+from rl.svic import SVIC, SVICConfig
+
+directory = pathlib.Path(sys.argv[1])
+config = SVICConfig(time_limit=4.0, max_trials=40, stop_when_balanced=False)
+checkpoint = directory / "ckpt"
+if (directory / "ckpt.json").exists():
+    learner = SVIC.load(checkpoint, config=config, seeds=range(4))
+else:
+    learner = SVIC(config, range(4))
+for record in learner.train(checkpoint=checkpoint, checkpoint_every=100):
+    pass
+write_json_atomic(directory / "results.json",
+                  {"records": [r.as_dict() for r in learner.records],
+                   "weights": learner.cmac.weights.tolist()})
+'''
