@@ -41,6 +41,7 @@ import numpy as np
 
 import tasks
 from rl.cmac import CMAC, CMACConfig
+from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 from rl.io import load_bundle, save_bundle
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import BatchTimeStep, CartPoleBatch
@@ -48,6 +49,7 @@ from tasks.checks import check_count, is_integer, is_real
 
 NUM_ACTIONS = logic.NUM_ACTIONS
 DECAY_UNITS = ("steps", "trials")
+MULTIRESOLUTION = (None, "staged", "parallel")
 BACKENDS = ("batch", "environments")
 _BLOCK = 256            # exploration draws fetched from a seed's stream at a time
 _LEARN, _GREEDY, _DONE = 0, 1, 2
@@ -127,11 +129,18 @@ class SVICConfig:
       max_trials: learning trials per seed at most.
       stop_when_balanced: a seed stops at its first trial balanced by every
         judgement in use (learning; greedy too with greedy_trials).
-      greedy_trials: after each learning trial, a greedy trial (ξ = 1, β = 0).
+      greedy_trials: after each learning trial, a greedy trial (ξ = 1, β = 0),
+        until the first that lasts the time limit.
       exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
       decay_unit: what t counts: "steps" (learning steps) or "trials".
       trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
         action); 0 is Figure 1-3's one-step rule.
+      multiresolution: None (vanilla CMACs), or "staged" or "parallel": each
+        action's CMAC is a multiresolution stack of num_levels levels, the
+        coarsest at `resolution`, each next one twice as fine, each of
+        num_storage elements (`rl.multiresolution`); staged trains level l
+        during learning steps [l·T, (l+1)·T), T = level_steps, at β falling to
+        0; parallel trains every level at β·level_ratio^l. No traces then.
     """
 
     greedy_probability: float = 0.85
@@ -155,6 +164,10 @@ class SVICConfig:
     exploration_decay: float | None = None
     decay_unit: str = "steps"
     trace: float = 0.0
+    multiresolution: str | None = None
+    num_levels: int = 3
+    level_steps: int = 20_000
+    level_ratio: float = 0.5
 
     def __post_init__(self):
         for name, low, high in (("greedy_probability", 0, 1), ("learning_rate", 0, 1),
@@ -179,6 +192,16 @@ class SVICConfig:
                 raise ValueError(f"exploration_decay τ must be positive and finite, "
                                  f"got {self.exploration_decay!r}")
             object.__setattr__(self, "exploration_decay", float(self.exploration_decay))
+        if self.multiresolution not in MULTIRESOLUTION:
+            raise ValueError(f"multiresolution must be one of {MULTIRESOLUTION}, "
+                             f"got {self.multiresolution!r}")
+        object.__setattr__(self, "num_levels", check_count("num_levels", self.num_levels))
+        object.__setattr__(self, "level_steps", check_count("level_steps", self.level_steps))
+        if self.multiresolution is not None:
+            if self.trace > 0 or self.collision_free:
+                raise ValueError("trace λ > 0 and collision_free need vanilla CMACs "
+                                 "(multiresolution=None)")
+            self.level_schedule()       # validates learning_rate and level_ratio
         if self.decay_unit not in DECAY_UNITS:
             raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {self.decay_unit!r}")
         for name in ("resolution", "lower", "upper", "cart_bounds"):
@@ -227,6 +250,31 @@ class SVICConfig:
             config = CMACConfig(**{**fields, "num_storage": config.num_regions})
         return config
 
+    def multiresolution_config(self) -> MultiresolutionConfig:
+        """The levels of each action's multiresolution CMAC (see `multiresolution`)."""
+        base = self.cmac_config()
+        levels = []
+        for level in range(self.num_levels):
+            fields = dict(lower=base.lower, upper=base.upper,
+                          resolution=tuple(r * 2**level for r in base.resolution),
+                          num_partitions=base.num_partitions, num_storage=self.num_storage,
+                          hash_seed=self.hash_seed + level)
+            levels.append(CMACConfig(**fields))
+        return MultiresolutionConfig(tuple(levels))
+
+    def level_schedule(self):
+        """The `rl.multiresolution` schedule of per-level rates, Staged or Parallel."""
+        if self.multiresolution == "staged":
+            return Staged(self.level_steps, self.learning_rate)
+        return Parallel(self.learning_rate, self.level_ratio)
+
+    def approximator(self, num_runs):
+        """Fresh CMACs, one per action: a `CMAC`, or a `MultiresolutionCMAC`."""
+        if self.multiresolution is None:
+            return CMAC(self.cmac_config(), num_runs=num_runs, num_outputs=NUM_ACTIONS)
+        return MultiresolutionCMAC(self.multiresolution_config(), num_runs=num_runs,
+                                   num_outputs=NUM_ACTIONS)
+
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)
         for name in ("resolution", "lower", "upper", "cart_bounds"):
@@ -256,7 +304,7 @@ class TrialRecord(typing.NamedTuple):
       peak_speed: max |ẋ| over the trial [m/s]; final_position: |x| at its end [m].
       greedy_steps, greedy_balanced, greedy_peak_speed, greedy_final_position:
         the same of the greedy trial after it (judgement b); -1, False, NaN, NaN
-        without greedy trials.
+        without one (greedy_trials off, or a greedy trial already balanced).
       clipped: the seed's learning states so far that lay outside the CMAC's box.
     """
 
@@ -435,7 +483,7 @@ class SVIC:
                     for m in members)
         self._sim = simulator([s[0] for s in streams])
         self._greedy_sim = simulator([s[1] for s in streams])
-        self.cmac = CMAC(config.cmac_config(), num_runs=size, num_outputs=NUM_ACTIONS)
+        self.cmac = config.approximator(size)
         self._traces = np.zeros(self.cmac.weights.shape) if config.trace > 0 else None
         self._draws = np.empty((size, _BLOCK, 2))
         self._cursor = np.full(size, _BLOCK, np.int64)
@@ -512,9 +560,14 @@ class SVIC:
                 decay = np.where(was_greedy & ~self._trial_start,
                                  config.discount * config.trace, 0.0)
                 kwargs = {"traces": self._traces, "trace_decay": decay}
-            _, q_next, clipped = self.cmac.td_update(
-                self._x, actions, step.reward, config.discount * step.discount, x_next,
-                config.learning_rate, active=learning, **kwargs)
+            discount = config.discount * step.discount
+            if config.multiresolution is None:
+                _, q_next, clipped = self.cmac.td_update(
+                    self._x, actions, step.reward, discount, x_next, config.learning_rate,
+                    active=learning, **kwargs)
+            else:
+                q_next, clipped = self._multiresolution_update(actions, step.reward,
+                                                               discount, x_next, learning)
             self._q[learning] = q_next[learning]
             self._x[learning] = x_next[learning]
             self.clipped += clipped & learning
@@ -541,6 +594,16 @@ class SVIC:
         self.ticks += 1
         return records
 
+    def _multiresolution_update(self, actions, reward, discount, x_next, learning):
+        """The same step as `CMAC.td_update` for multiresolution CMACs, level by level."""
+        target = svic_td_error(0.0, reward, discount, self.cmac.predict(x_next))
+        schedule = self.config.level_schedule()
+        rates = np.stack([schedule.rates(int(t), len(self.cmac.levels))
+                          for t in self._learn_steps])
+        self.cmac.update(self._x, target, rates * learning[:, None], output=actions)
+        clipped = self.cmac.levels[0].count_clipped(x_next[:, None]) > 0
+        return self.cmac.predict(x_next), clipped
+
     def _end_learning(self, ids, step):
         """Learning trials `ids` ended: record them; go on to a greedy trial or the next."""
         self._trial[ids] += 1
@@ -551,13 +614,15 @@ class SVIC:
         self._pending[ids, 4] = np.abs(step.observation["cart_position"][ids])
         self._balanced[ids] |= step.truncated[ids]
         self._sim.freeze(ids)
-        if self.config.greedy_trials:
-            first = self._greedy_sim.reset(ids)
-            self._greedy_x[ids] = self._state(first.observation)
-            self._greedy_peak[ids] = 0.0
-            self._phase[ids] = _GREEDY
-            return []
-        return self._finish(ids, None)
+        # greedy trials until the first that balances: later ones judge nothing new
+        judged = self.config.greedy_trials & ~self._greedy_balanced[ids]
+        greedy = ids[judged]
+        if greedy.size:
+            first = self._greedy_sim.reset(greedy)
+            self._greedy_x[greedy] = self._state(first.observation)
+            self._greedy_peak[greedy] = 0.0
+            self._phase[greedy] = _GREEDY
+        return self._finish(ids[~judged], None) if (~judged).any() else []
 
     def _end_greedy(self, ids, step):
         self._greedy_sim.freeze(ids)
@@ -629,7 +694,7 @@ class SVIC:
         run = check_count("run", run, 0)
         if run >= self.num_runs:
             raise ValueError(f"run must lie in [0, {self.num_runs}), got {run}")
-        return GreedyPolicy(self.config, self.cmac.weights[run])
+        return GreedyPolicy(self.config, _weights(self.cmac)[..., run, :, :])
 
     # -- checkpoints ------------------------------------------------------------------
 
@@ -640,7 +705,7 @@ class SVIC:
     def _arrays(self):
         arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS
                   if name not in ("weights", "clipped")}
-        arrays["weights"] = self.cmac.weights
+        arrays["weights"] = _weights(self.cmac)
         arrays["clipped"] = self.clipped
         if self._traces is not None:
             arrays["traces"] = self._traces
@@ -737,7 +802,7 @@ class SVIC:
                 generator.bit_generator.state = state
             except (TypeError, ValueError, KeyError) as error:
                 raise ValueError(f"{path}: field 'generators'[{i}]: {error}") from None
-        self.cmac.weights = arrays["weights"]
+        _set_weights(self.cmac, arrays["weights"])
         if self._traces is not None:
             self._traces[...] = arrays["traces"]
         self.clipped = arrays["clipped"].copy()
@@ -763,8 +828,8 @@ class GreedyPolicy:
         if not isinstance(config, SVICConfig):
             raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
         self.config = config
-        self._cmac = CMAC(config.cmac_config(), num_runs=1, num_outputs=NUM_ACTIONS)
-        self._cmac.weights = np.asarray(weights)[None]
+        self._cmac = config.approximator(1)
+        _set_weights(self._cmac, np.asarray(weights)[..., None, :, :])
 
     def action_values(self, observation):
         """CMAC_i(x) for the three actions, float64 (3,)."""
@@ -777,3 +842,20 @@ class GreedyPolicy:
 
     def __call__(self, observation):
         return int(np.argmax(self.action_values(observation)))
+
+
+def _weights(approximator):
+    """The storage of every action's CMAC: (B, K, M), or (L, B, K, M) by level."""
+    if isinstance(approximator, CMAC):
+        return approximator.weights
+    return np.stack([level.weights for level in approximator.levels])
+
+
+def _set_weights(approximator, weights):
+    if isinstance(approximator, CMAC):
+        approximator.weights = weights
+        return
+    if len(weights) != len(approximator.levels):
+        raise ValueError(f"weights must hold {len(approximator.levels)} levels, got {len(weights)}")
+    for level, value in zip(approximator.levels, weights):
+        level.weights = value

@@ -131,15 +131,17 @@ def test_inputs_outside_the_box_clip_to_its_edge():
 
 
 def test_the_greedy_policy_drives_a_dm_control_environment():
-    learner = SVIC(SMALL, [9])
+    config = SVICConfig(time_limit=20.0, max_trials=5)
+    learner = SVIC(config, [9])
     learner.run()
     last = learner.records[-1]
+    assert last.greedy_steps > 0
     policy = learner.policy(0)
     # the greedy trials ran on the member seeded with the seed's second stream:
     # the same environment, reset as often, starts the last one from its state
     env = tasks.load("cartpole", "balance",
-                     task_kwargs={**SMALL.task_kwargs(), "random": seed_streams(9)[1]})
-    for _ in range(last.trial):
+                     task_kwargs={**config.task_kwargs(), "random": seed_streams(9)[1]})
+    for _ in range(sum(r.greedy_steps >= 0 for r in learner.records)):
         timestep = env.reset()
     steps = 0
     while not timestep.last():
@@ -234,3 +236,19 @@ write_json_atomic(directory / "results.json",
                   {"records": [r.as_dict() for r in learner.records],
                    "weights": learner.cmac.weights.tolist()})
 '''
+
+
+def test_multiresolution_cmacs_learn_in_place_of_vanilla(tmp_path):
+    for kind in ("staged", "parallel"):
+        config = SVICConfig(**{**SMALL.to_dict(), "multiresolution": kind, "num_levels": 2,
+                               "resolution": (2, 2, 2), "level_steps": 200})
+        learner = SVIC(config, [2, 3])
+        for _ in range(300):
+            learner.step()
+        path = learner.save(tmp_path / kind)
+        resumed = SVIC.load(path)
+        learner.run(), resumed.run()
+        assert resumed.records == learner.records and len(learner.records) >= 2
+        assert learner.policy(1)(tasks.load("cartpole", "balance").reset().observation) in (0, 1, 2)
+    with pytest.raises(ValueError, match="vanilla"):
+        SVICConfig(multiresolution="staged", trace=0.5)
