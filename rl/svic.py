@@ -141,6 +141,10 @@ class SVICConfig:
         num_storage elements (`rl.multiresolution`); staged trains level l
         during learning steps [l·T, (l+1)·T), T = level_steps, at β falling to
         0; parallel trains every level at β·level_ratio^l. No traces then.
+      replay_size: 0 (off), or the past transitions (x, k, r, γ·discount, x')
+        each seed keeps for experience replay (Lin 1991): after each step,
+        replay_updates updates on transitions drawn uniformly from them (the
+        seed's own replay stream). Needs trace = 0.
     """
 
     greedy_probability: float = 0.85
@@ -168,6 +172,8 @@ class SVICConfig:
     num_levels: int = 3
     level_steps: int = 20_000
     level_ratio: float = 0.5
+    replay_size: int = 0
+    replay_updates: int = 1
 
     def __post_init__(self):
         for name, low, high in (("greedy_probability", 0, 1), ("learning_rate", 0, 1),
@@ -202,6 +208,11 @@ class SVICConfig:
                 raise ValueError("trace λ > 0 and collision_free need vanilla CMACs "
                                  "(multiresolution=None)")
             self.level_schedule()       # validates learning_rate and level_ratio
+        object.__setattr__(self, "replay_size", check_count("replay_size", self.replay_size, 0))
+        object.__setattr__(self, "replay_updates",
+                           check_count("replay_updates", self.replay_updates))
+        if self.replay_size and self.trace > 0:
+            raise ValueError("replay (replay_size > 0) needs the one-step rule (trace = 0)")
         if self.decay_unit not in DECAY_UNITS:
             raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {self.decay_unit!r}")
         for name in ("resolution", "lower", "upper", "cart_bounds"):
@@ -362,11 +373,12 @@ def summarize(records, seeds):
 
 
 def seed_streams(seed):
-    """A seed's three independent streams: (learning member's seed, greedy member's
-    seed, exploration Generator), from `numpy.random.SeedSequence(seed)`'s children."""
-    children = [np.random.SeedSequence(seed, spawn_key=(i,)) for i in range(3)]
+    """A seed's independent streams: (learning member's seed, greedy member's seed,
+    exploration Generator, replay Generator), from `numpy.random.SeedSequence(seed)`'s
+    children."""
+    children = [np.random.SeedSequence(seed, spawn_key=(i,)) for i in range(4)]
     return (int(children[0].generate_state(1)[0]), int(children[1].generate_state(1)[0]),
-            np.random.default_rng(children[2]))
+            np.random.default_rng(children[2]), np.random.default_rng(children[3]))
 
 
 class EnvironmentBatch:
@@ -436,6 +448,17 @@ class EnvironmentBatch:
 # -- the learner ----------------------------------------------------------------------
 
 
+def _take(generators, draws, cursor, mask):
+    """The next row of draws (B, n) of each run in `mask`, from its block `draws`
+    (B, _BLOCK, n) at `cursor` (B,), refilled from its generator when spent."""
+    for b in np.flatnonzero(mask & (cursor >= _BLOCK)):
+        generators[b].random(out=draws[b])
+        cursor[b] = 0
+    row = draws[np.arange(len(generators)), np.minimum(cursor, _BLOCK - 1)]
+    cursor += mask
+    return row
+
+
 class SVIC:
     """B SVIC learners, one per seed, advancing in lockstep.
 
@@ -470,7 +493,8 @@ class SVIC:
         self.backend = backend
         size = len(self.seeds)
         streams = [seed_streams(s) for s in self.seeds]
-        self._generators = [g for _, _, g in streams]
+        self._generators = [s[2] for s in streams]
+        self._replay_generators = [s[3] for s in streams]
         task_kwargs = config.task_kwargs()
         if backend == "batch":
             def simulator(members):
@@ -485,7 +509,7 @@ class SVIC:
         self._greedy_sim = simulator([s[1] for s in streams])
         self.cmac = config.approximator(size)
         self._traces = np.zeros(self.cmac.weights.shape) if config.trace > 0 else None
-        self._draws = np.empty((size, _BLOCK, 2))
+        self._draws = np.zeros((size, _BLOCK, 2))
         self._cursor = np.full(size, _BLOCK, np.int64)
         # per seed: phase, counters, the current trial's running measures
         self._phase = np.full(size, _LEARN, np.int64)
@@ -498,6 +522,13 @@ class SVIC:
         self._balanced = np.zeros(size, bool)
         self._greedy_balanced = np.zeros(size, bool)
         self.clipped = np.zeros(size, np.int64)
+        n, d = config.replay_size, config.num_dims
+        self._replay_x, self._replay_next = np.zeros((size, n, d)), np.zeros((size, n, d))
+        self._replay_action = np.zeros((size, n), np.int64)
+        self._replay_reward, self._replay_discount = np.zeros((size, n)), np.zeros((size, n))
+        self._replay_count = np.zeros(size, np.int64)
+        self._replay_draws = np.zeros((size, _BLOCK, 1))
+        self._replay_cursor = np.full(size, _BLOCK, np.int64)
         self.records = []
         self.ticks = 0
         first = self._sim.reset()
@@ -524,12 +555,7 @@ class SVIC:
 
     def _take_draws(self, mask):
         """The next two uniform draws of each seed in `mask` (B,); others untouched."""
-        for b in np.flatnonzero(mask & (self._cursor >= _BLOCK)):
-            self._generators[b].random(out=self._draws[b])
-            self._cursor[b] = 0
-        draws = self._draws[np.arange(self.num_runs), np.minimum(self._cursor, _BLOCK - 1)]
-        self._cursor += mask
-        return draws
+        return _take(self._generators, self._draws, self._cursor, mask)
 
     def greedy_probabilities(self):
         """ξ_t of each seed now, float64 (B,)."""
@@ -561,13 +587,11 @@ class SVIC:
                                  config.discount * config.trace, 0.0)
                 kwargs = {"traces": self._traces, "trace_decay": decay}
             discount = config.discount * step.discount
-            if config.multiresolution is None:
-                _, q_next, clipped = self.cmac.td_update(
-                    self._x, actions, step.reward, discount, x_next, config.learning_rate,
-                    active=learning, **kwargs)
-            else:
-                q_next, clipped = self._multiresolution_update(actions, step.reward,
-                                                               discount, x_next, learning)
+            q_next, clipped = self._td(self._x, actions, step.reward, discount, x_next,
+                                       learning, **kwargs)
+            if config.replay_size:
+                self._remember(learning, actions, step.reward, discount, x_next)
+                q_next = self._replay(learning, x_next, q_next)
             self._q[learning] = q_next[learning]
             self._x[learning] = x_next[learning]
             self.clipped += clipped & learning
@@ -594,15 +618,46 @@ class SVIC:
         self.ticks += 1
         return records
 
-    def _multiresolution_update(self, actions, reward, discount, x_next, learning):
-        """The same step as `CMAC.td_update` for multiresolution CMACs, level by level."""
+    def _td(self, x, actions, reward, discount, x_next, active, **traces):
+        """Figure 1-3's update of the seeds `active`: returns (q', x' clipped)."""
+        if self.config.multiresolution is None:
+            _, q_next, clipped = self.cmac.td_update(
+                x, actions, reward, discount, x_next, self.config.learning_rate,
+                active=active, **traces)
+            return q_next, clipped
+        # multiresolution: the same step, level by level (rl.multiresolution)
         target = svic_td_error(0.0, reward, discount, self.cmac.predict(x_next))
         schedule = self.config.level_schedule()
         rates = np.stack([schedule.rates(int(t), len(self.cmac.levels))
                           for t in self._learn_steps])
-        self.cmac.update(self._x, target, rates * learning[:, None], output=actions)
+        self.cmac.update(x, target, rates * active[:, None], output=actions)
         clipped = self.cmac.levels[0].count_clipped(x_next[:, None]) > 0
         return self.cmac.predict(x_next), clipped
+
+    def _remember(self, learning, actions, reward, discount, x_next):
+        """Stores each learning seed's transition in its ring buffer of replay_size."""
+        ids = np.flatnonzero(learning)
+        slot = self._replay_count[ids] % self.config.replay_size
+        self._replay_x[ids, slot] = self._x[ids]
+        self._replay_next[ids, slot] = x_next[ids]
+        self._replay_action[ids, slot] = actions[ids]
+        self._replay_reward[ids, slot] = reward[ids]
+        self._replay_discount[ids, slot] = discount[ids]
+        self._replay_count[ids] += 1
+
+    def _replay(self, learning, x_next, q_next):
+        """replay_updates updates of each learning seed on stored transitions drawn
+        uniformly from its buffer (its own replay stream); returns q' after them."""
+        ids = np.arange(self.num_runs)
+        for _ in range(self.config.replay_updates):
+            draws = _take(self._replay_generators, self._replay_draws, self._replay_cursor,
+                          learning)[:, 0]
+            filled = np.minimum(self._replay_count, self.config.replay_size)
+            slot = np.minimum((draws * filled).astype(np.int64), np.maximum(filled - 1, 0))
+            self._td(self._replay_x[ids, slot], self._replay_action[ids, slot],
+                     self._replay_reward[ids, slot], self._replay_discount[ids, slot],
+                     self._replay_next[ids, slot], learning)
+        return self.cmac.predict(x_next)
 
     def _end_learning(self, ids, step):
         """Learning trials `ids` ended: record them; go on to a greedy trial or the next."""
@@ -700,7 +755,9 @@ class SVIC:
 
     _ARRAYS = ("weights", "draws", "cursor", "phase", "trial", "learn_steps", "trial_start",
                "peak", "greedy_peak", "pending", "balanced", "greedy_balanced", "clipped",
-               "x", "q", "greedy_x")
+               "x", "q", "greedy_x", "replay_x", "replay_next", "replay_action",
+               "replay_reward", "replay_discount", "replay_count", "replay_draws",
+               "replay_cursor")
 
     def _arrays(self):
         arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS
@@ -723,6 +780,8 @@ class SVIC:
         metadata = {"kind": "SVIC", "config": self.config.to_dict(), "seeds": list(self.seeds),
                     "ticks": self.ticks,
                     "generators": [g.bit_generator.state for g in self._generators],
+                    "replay_generators": [g.bit_generator.state
+                                          for g in self._replay_generators],
                     "records": [r.as_dict() for r in self.records]}
         return save_bundle(path, metadata, arrays)
 
@@ -744,7 +803,8 @@ class SVIC:
         metadata, arrays = load_bundle(path)
         if metadata.get("kind") != "SVIC":
             raise ValueError(f"{path}: field 'kind' must be 'SVIC', got {metadata.get('kind')!r}")
-        for name in ("config", "seeds", "ticks", "generators", "records"):
+        for name in ("config", "seeds", "ticks", "generators", "replay_generators",
+                     "records"):
             if name not in metadata:
                 raise ValueError(f"{path}: field {name!r} is missing")
         try:
@@ -780,11 +840,14 @@ class SVIC:
                 raise ValueError(f"{path}: field {name!r} holds NaN or infinite values")
         if not np.isin(arrays["phase"], (_LEARN, _GREEDY, _DONE)).all():
             raise ValueError(f"{path}: field 'phase' holds unknown phases")
-        if ((arrays["cursor"] < 0) | (arrays["cursor"] > _BLOCK)).any():
-            raise ValueError(f"{path}: field 'cursor' must lie in [0, {_BLOCK}]")
-        generators = metadata["generators"]
-        if not isinstance(generators, list) or len(generators) != self.num_runs:
-            raise ValueError(f"{path}: field 'generators' must hold {self.num_runs} states")
+        for name in ("cursor", "replay_cursor"):
+            if ((arrays[name] < 0) | (arrays[name] > _BLOCK)).any():
+                raise ValueError(f"{path}: field {name!r} must lie in [0, {_BLOCK}]")
+        if ((arrays["replay_action"] < 0) | (arrays["replay_action"] >= NUM_ACTIONS)).any():
+            raise ValueError(f"{path}: field 'replay_action' must lie in [0, {NUM_ACTIONS})")
+        for name in ("generators", "replay_generators"):
+            if not isinstance(metadata[name], list) or len(metadata[name]) != self.num_runs:
+                raise ValueError(f"{path}: field {name!r} must hold {self.num_runs} states")
         try:
             records = [TrialRecord.from_dict(r) for r in metadata["records"]]
         except (TypeError, KeyError, AttributeError) as error:
@@ -797,11 +860,13 @@ class SVIC:
                 sim.set_state({n: arrays[prefix + n] for n in states[prefix]})
             except ValueError as error:
                 raise ValueError(f"{path}: field {prefix!r}...: {error}") from None
-        for i, (generator, state) in enumerate(zip(self._generators, generators)):
-            try:
-                generator.bit_generator.state = state
-            except (TypeError, ValueError, KeyError) as error:
-                raise ValueError(f"{path}: field 'generators'[{i}]: {error}") from None
+        for name, generators in (("generators", self._generators),
+                                 ("replay_generators", self._replay_generators)):
+            for i, (generator, state) in enumerate(zip(generators, metadata[name])):
+                try:
+                    generator.bit_generator.state = state
+                except (TypeError, ValueError, KeyError) as error:
+                    raise ValueError(f"{path}: field {name!r}[{i}]: {error}") from None
         _set_weights(self.cmac, arrays["weights"])
         if self._traces is not None:
             self._traces[...] = arrays["traces"]

@@ -112,7 +112,8 @@ def test_options_run_and_differ_from_the_chapters_rule():
     for change in ({"trace": 0.8}, {"exploration_decay": 100.0},
                    {"exploration_decay": 3.0, "decay_unit": "trials"},
                    {"include_cart_position": True, "resolution": (4, 4, 4, 2)},
-                   {"collision_free": True, "num_partitions": 1}):
+                   {"collision_free": True, "num_partitions": 1},
+                   {"replay_size": 50, "replay_updates": 2}):
         learner = SVIC(SVICConfig(**{**SMALL.to_dict(), **change}), [2])
         learner.run()
         assert learner.records and learner.records != base.records, change
@@ -151,8 +152,9 @@ def test_the_greedy_policy_drives_a_dm_control_environment():
     assert policy(timestep) in (0, 1, 2)
 
 
-def test_checkpoint_resumes_exactly(tmp_path):
-    config = SVICConfig(time_limit=2.0, max_trials=6, trace=0.5)
+@pytest.mark.parametrize("change", [{"trace": 0.5}, {"replay_size": 30, "replay_updates": 2}])
+def test_checkpoint_resumes_exactly(tmp_path, change):
+    config = SVICConfig(time_limit=2.0, max_trials=6, **change)
     whole = SVIC(config, [1, 2])
     whole.run()
     part = SVIC(config, [1, 2])
