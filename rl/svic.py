@@ -40,7 +40,7 @@ import dm_env
 import numpy as np
 
 import tasks
-from rl.cmac import CMAC, CMACConfig
+from rl.cmac import CMAC, CMACConfig, _known_fields
 from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 from rl.io import load_bundle, save_bundle
 from tasks import cartpole_logic as logic
@@ -294,13 +294,7 @@ class SVICConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "SVICConfig":
-        if not isinstance(data, dict):
-            raise TypeError(f"SVICConfig data must be a dict, got {type(data).__name__}")
-        names = {field.name for field in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(f"unknown SVICConfig fields {unknown}; fields are {sorted(names)}")
-        return cls(**data)
+        return cls(**_known_fields(cls, data))
 
 
 # -- records --------------------------------------------------------------------------
