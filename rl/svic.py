@@ -145,6 +145,12 @@ class SVICConfig:
         each seed keeps for experience replay (Lin 1991): after each step,
         replay_updates updates on transitions drawn uniformly from them (the
         seed's own replay stream). Needs trace = 0.
+      planning_updates: 0 (off), or Dyna's (Sutton 1990) planning updates after
+        each step, on simulated transitions: a remembered state, a random
+        action, x' from the seed's learned model (per action, a least-squares
+        linear fit of x' − x on (x, 1) over its real transitions, `SVIC.model`)
+        and r, discount from the balance task's failure rule at x'. Needs
+        replay_size > 0 and the balance task; replay_updates may then be 0.
     """
 
     greedy_probability: float = 0.85
@@ -174,6 +180,7 @@ class SVICConfig:
     level_ratio: float = 0.5
     replay_size: int = 0
     replay_updates: int = 1
+    planning_updates: int = 0
 
     def __post_init__(self):
         for name, low, high in (("greedy_probability", 0, 1), ("learning_rate", 0, 1),
@@ -210,7 +217,12 @@ class SVICConfig:
             self.level_schedule()       # validates learning_rate and level_ratio
         object.__setattr__(self, "replay_size", check_count("replay_size", self.replay_size, 0))
         object.__setattr__(self, "replay_updates",
-                           check_count("replay_updates", self.replay_updates))
+                           check_count("replay_updates", self.replay_updates, 0))
+        object.__setattr__(self, "planning_updates",
+                           check_count("planning_updates", self.planning_updates, 0))
+        if self.planning_updates and not (self.replay_size and self.task == "balance"):
+            raise ValueError("planning_updates (Dyna) needs replay_size > 0 (its memory of "
+                             "states) and the balance task (its failure rule)")
         if self.replay_size and self.trace > 0:
             raise ValueError("replay (replay_size > 0) needs the one-step rule (trace = 0)")
         if self.decay_unit not in DECAY_UNITS:
@@ -521,7 +533,9 @@ class SVIC:
         self._replay_action = np.zeros((size, n), np.int64)
         self._replay_reward, self._replay_discount = np.zeros((size, n)), np.zeros((size, n))
         self._replay_count = np.zeros(size, np.int64)
-        self._replay_draws = np.zeros((size, _BLOCK, 1))
+        self._replay_draws = np.zeros((size, _BLOCK, 2))
+        self._model_gram = np.zeros((size, NUM_ACTIONS, d + 1, d + 1))
+        self._model_cross = np.zeros((size, NUM_ACTIONS, d + 1, d))
         self._replay_cursor = np.full(size, _BLOCK, np.int64)
         self.records = []
         self.ticks = 0
@@ -585,7 +599,10 @@ class SVIC:
                                        learning, **kwargs)
             if config.replay_size:
                 self._remember(learning, actions, step.reward, discount, x_next)
-                q_next = self._replay(learning, x_next, q_next)
+                self._replay(learning)
+                if config.planning_updates:
+                    self._plan(learning)
+                q_next = self.cmac.predict(x_next)
             self._q[learning] = q_next[learning]
             self._x[learning] = x_next[learning]
             self.clipped += clipped & learning
@@ -638,20 +655,56 @@ class SVIC:
         self._replay_reward[ids, slot] = reward[ids]
         self._replay_discount[ids, slot] = discount[ids]
         self._replay_count[ids] += 1
+        if self.config.planning_updates:
+            features = np.concatenate([self._x[ids], np.ones((ids.size, 1))], axis=1)
+            k = actions[ids]
+            self._model_gram[ids, k] += features[:, :, None] * features[:, None, :]
+            self._model_cross[ids, k] += features[:, :, None] * (x_next[ids] - self._x[ids])[:, None, :]
 
-    def _replay(self, learning, x_next, q_next):
-        """replay_updates updates of each learning seed on stored transitions drawn
-        uniformly from its buffer (its own replay stream); returns q' after them."""
+    def _remembered(self, learning):
+        """A slot of each seed's memory drawn uniformly (replay stream), and the
+        draw for a random action."""
+        draws = _take(self._replay_generators, self._replay_draws, self._replay_cursor,
+                      learning)
+        filled = np.minimum(self._replay_count, self.config.replay_size)
+        slot = np.minimum((draws[:, 0] * filled).astype(np.int64), np.maximum(filled - 1, 0))
+        return slot, draws[:, 1]
+
+    def _replay(self, learning):
+        """replay_updates updates of each learning seed on remembered transitions."""
         ids = np.arange(self.num_runs)
         for _ in range(self.config.replay_updates):
-            draws = _take(self._replay_generators, self._replay_draws, self._replay_cursor,
-                          learning)[:, 0]
-            filled = np.minimum(self._replay_count, self.config.replay_size)
-            slot = np.minimum((draws * filled).astype(np.int64), np.maximum(filled - 1, 0))
+            slot, _ = self._remembered(learning)
             self._td(self._replay_x[ids, slot], self._replay_action[ids, slot],
                      self._replay_reward[ids, slot], self._replay_discount[ids, slot],
                      self._replay_next[ids, slot], learning)
-        return self.cmac.predict(x_next)
+
+    def model(self):
+        """Each seed's learned model (Dyna): per action k, the least-squares fit
+        x' − x ≈ [x, 1] · A_k over its real transitions so far, A (B, K, d+1, d)."""
+        ridge = 1e-6 * np.eye(self.config.num_dims + 1)
+        return np.linalg.solve(self._model_gram + ridge, self._model_cross)
+
+    def _plan(self, learning):
+        """planning_updates Dyna updates of each learning seed: a remembered state x,
+        a uniformly random action k, x' from the learned model, and r, discount
+        from the balance task's failure rule at x'."""
+        config = self.config
+        ids = np.arange(self.num_runs)
+        model = self.model()
+        task = config.task_config()
+        for _ in range(config.planning_updates):
+            slot, draw = self._remembered(learning)
+            x = self._replay_x[ids, slot]
+            k = np.minimum((draw * NUM_ACTIONS).astype(np.int64), NUM_ACTIONS - 1)
+            features = np.concatenate([x, np.ones((self.num_runs, 1))], axis=1)
+            x_next = x + np.einsum("bi,bij->bj", features, model[ids, k])
+            x_next = np.where(np.isfinite(x_next), x_next, x)
+            failed = ~(np.abs(x_next[:, 0]) < task.failure_angle)
+            if config.include_cart_position and task.track_limit is not None:
+                failed |= ~(np.abs(x_next[:, 3]) < task.track_limit)
+            self._td(x, k, np.where(failed, logic.FAILURE_REWARD, 0.0),
+                     np.where(failed, 0.0, config.discount), x_next, learning)
 
     def _end_learning(self, ids, step):
         """Learning trials `ids` ended: record them; go on to a greedy trial or the next."""
@@ -751,7 +804,7 @@ class SVIC:
                "peak", "greedy_peak", "pending", "balanced", "greedy_balanced", "clipped",
                "x", "q", "greedy_x", "replay_x", "replay_next", "replay_action",
                "replay_reward", "replay_discount", "replay_count", "replay_draws",
-               "replay_cursor")
+               "replay_cursor", "model_gram", "model_cross")
 
     def _arrays(self):
         arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS

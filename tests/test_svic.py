@@ -113,7 +113,8 @@ def test_options_run_and_differ_from_the_chapters_rule():
                    {"exploration_decay": 3.0, "decay_unit": "trials"},
                    {"include_cart_position": True, "resolution": (4, 4, 4, 2)},
                    {"collision_free": True, "num_partitions": 1},
-                   {"replay_size": 50, "replay_updates": 2}):
+                   {"replay_size": 50, "replay_updates": 2},
+                   {"replay_size": 50, "replay_updates": 0, "planning_updates": 2}):
         learner = SVIC(SVICConfig(**{**SMALL.to_dict(), **change}), [2])
         learner.run()
         assert learner.records and learner.records != base.records, change
@@ -152,7 +153,8 @@ def test_the_greedy_policy_drives_a_dm_control_environment():
     assert policy(timestep) in (0, 1, 2)
 
 
-@pytest.mark.parametrize("change", [{"trace": 0.5}, {"replay_size": 30, "replay_updates": 2}])
+@pytest.mark.parametrize("change", [{"trace": 0.5}, {"replay_size": 30, "replay_updates": 2},
+                                    {"replay_size": 30, "planning_updates": 1}])
 def test_checkpoint_resumes_exactly(tmp_path, change):
     config = SVICConfig(time_limit=2.0, max_trials=6, **change)
     whole = SVIC(config, [1, 2])
@@ -254,3 +256,15 @@ def test_multiresolution_cmacs_learn_in_place_of_vanilla(tmp_path):
         assert learner.policy(1)(tasks.load("cartpole", "balance").reset().observation) in (0, 1, 2)
     with pytest.raises(ValueError, match="vanilla"):
         SVICConfig(multiresolution="staged", trace=0.5)
+
+
+def test_dynas_model_learns_the_dynamics():
+    config = SVICConfig(**{**SMALL.to_dict(), "replay_size": 100, "planning_updates": 1})
+    learner = SVIC(config, [5])
+    learner.run()
+    model = learner.model()[0]                   # (K, d+1, d)
+    # near upright over 0.02 s: θ' − θ ≈ 0.02 θ̇, and pushing +F speeds the cart up
+    np.testing.assert_allclose(model[:, 1, 0], 0.02, rtol=0.2)
+    assert model[0, 3, 2] > 0.3 > -0.3 > model[1, 3, 2]
+    with pytest.raises(ValueError, match="Dyna"):
+        SVICConfig(planning_updates=1)
