@@ -810,6 +810,7 @@ class SVIC:
         arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS
                   if name not in ("weights", "clipped")}
         arrays["weights"] = _weights(self.cmac)
+        arrays["hashes"] = _hashes(self.cmac)
         arrays["clipped"] = self.clipped
         if self._traces is not None:
             arrays["traces"] = self._traces
@@ -878,6 +879,9 @@ class SVIC:
         if set(arrays) != names:
             wrong = sorted(set(arrays) ^ names)
             raise ValueError(f"{path}: array fields {wrong} are missing or unexpected")
+        if not np.array_equal(arrays["hashes"], expected["hashes"]):
+            raise ValueError(f"{path}: field 'hashes' differs from the CMACs' hash functions "
+                             "that its config gives")
         for name, like in expected.items():
             value = arrays[name]
             if value.shape != like.shape or value.dtype != like.dtype:
@@ -971,3 +975,10 @@ def _set_weights(approximator, weights):
         raise ValueError(f"weights must hold {len(approximator.levels)} levels, got {len(weights)}")
     for level, value in zip(approximator.levels, weights):
         level.weights = value
+
+
+def _hashes(approximator):
+    """The address tables of every action's CMAC (every level's, concatenated): the
+    hash functions a checkpoint's weights were stored under."""
+    levels = [approximator] if isinstance(approximator, CMAC) else approximator.levels
+    return np.concatenate([level._table.reshape(-1) for level in levels])

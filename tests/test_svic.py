@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import tasks
+from rl.io import save_bundle
 from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, seed_streams,
                      select_actions, svic_td_error)
 
@@ -184,6 +185,15 @@ def test_mismatched_or_corrupted_checkpoints_are_refused(tmp_path):
                          ("records", [{"seed": 1}]), ("kind", "CMAC")):
         bad = tmp_path / f"bad_{field}.json"
         bad.write_text(json.dumps({**metadata, field: value}))
+        with pytest.raises(ValueError, match=f"'{field}'"):
+            SVIC.load(bad)
+    arrays = dict(np.load(path.with_name(metadata["arrays"]["file"])))
+    for field, value in (("hashes", arrays["hashes"] + np.uint64(1)),
+                         ("weights", arrays["weights"][:1]),
+                         ("phase", np.full_like(arrays["phase"], 7))):
+        bad = save_bundle(tmp_path / f"bad_{field}", {k: v for k, v in metadata.items()
+                                                      if k != "arrays"},
+                          {**arrays, field: value})
         with pytest.raises(ValueError, match=f"'{field}'"):
             SVIC.load(bad)
     npz = path.with_name(metadata["arrays"]["file"])
