@@ -477,10 +477,18 @@ class SVIC:
       nthread: the batches' physics threads (0: one per CPU).
 
     Attributes:
-      config, seeds: as given.
+      config, seeds, backend: as given.
       records: every `TrialRecord` so far, in the order they completed.
-      cmac: the CMACs, a `rl.cmac.CMAC` with B runs and 3 outputs.
+      cmac: the CMACs, a `rl.cmac.CMAC` (or `MultiresolutionCMAC`) with B runs
+        and 3 outputs, one per action.
       clipped: int64 (B,), learning states so far outside the CMAC's box.
+      ticks: lockstep ticks so far; done: whether every seed has finished.
+
+    Methods: `step()` (one tick, returns the records it completed),
+    `train(checkpoint, checkpoint_every)` (yields records to the end), `run()`,
+    `summary()`, `policy(run)` (a `GreedyPolicy`), `save(path)` and
+    `SVIC.load(path, config, seeds)`, `greedy_probabilities()` (ξ_t), `model()`
+    (Dyna's learned model).
     """
 
     def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=0):
