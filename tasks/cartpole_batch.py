@@ -13,10 +13,10 @@ observations, rewards, discounts and step types, bit for bit. As in dm_env, a
 member whose last step was LAST resets on the next `step` and returns FIRST,
 ignoring its action; FIRST members report reward 0 and discount 1. A frozen
 member (`freeze`) is not stepped: its entries of the time step stay as they
-were until `unfreeze` or `reset`. Each member
-draws its initial angles from its own `numpy.random.RandomState`. Physics runs
-on `mujoco.batch.Batch`; the task logic is `tasks.cartpole_logic`'s, shared
-with the dm_control tasks.
+were until `unfreeze` or `reset`. Each member draws its initial angles from its
+own `numpy.random.RandomState`. Physics runs on `mujoco.batch.Batch`; the task
+logic is `tasks.cartpole_logic`'s, shared with the dm_control tasks.
+`get_state` / `set_state` carry everything a batch needs to continue exactly.
 """
 
 import collections
