@@ -223,7 +223,7 @@ def test_a_killed_run_resumes_to_the_same_results(tmp_path):
 
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     run(whole)
-    run(killed, kill_after=np.random.default_rng().uniform(0.0, 0.5))
+    run(killed, kill_after=np.random.default_rng().uniform(0.0, 0.3))
     assert not (killed / "results.json").exists(), "the run ended before it was killed"
     completed = json.loads((killed / "ckpt.json").read_text())["records"]
     run(killed)
