@@ -210,6 +210,7 @@ class SVICConfig:
                              f"got {self.multiresolution!r}")
         object.__setattr__(self, "num_levels", check_count("num_levels", self.num_levels))
         object.__setattr__(self, "level_steps", check_count("level_steps", self.level_steps))
+        Parallel(1.0, self.level_ratio)     # validates level_ratio in (0, 1)
         if self.multiresolution is not None:
             if self.trace > 0 or self.collision_free:
                 raise ValueError("trace λ > 0 and collision_free need vanilla CMACs "

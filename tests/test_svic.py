@@ -60,6 +60,8 @@ def test_config_defaults_are_the_chapters_and_round_trip_as_json():
     ({"time_limit": -1.0}, ValueError), ({"num_storage": 0}, ValueError),
     ({"include_cart_position": True}, ValueError), ({"greedy_trials": 1}, TypeError),
     ({"lower": (0.0, -2.0, -3.0), "upper": (0.0, 2.0, 3.0)}, ValueError),
+    ({"level_ratio": 1.0}, ValueError), ({"multiresolution": "fine"}, ValueError),
+    ({"replay_size": -1}, ValueError), ({"replay_size": 10, "trace": 0.5}, ValueError),
 ])
 def test_config_validates(change, error):
     with pytest.raises(error):
