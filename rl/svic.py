@@ -475,7 +475,8 @@ class SVIC:
       backend: "batch" (a `CartPoleBatch` for learning trials and one for greedy
         trials) or "environments" (two `tasks.load` environments per seed);
         trials are bit-identical either way. Checkpoints need "batch".
-      nthread: the batches' physics threads (0: one per CPU).
+      nthread: the batches' physics threads (0: one per CPU; see
+        `CartPoleBatch` for the measured default, 1).
 
     Attributes:
       config, seeds, backend: as given.
@@ -492,7 +493,7 @@ class SVIC:
     (Dyna's learned model).
     """
 
-    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=0):
+    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=1):
         if not isinstance(config, SVICConfig):
             raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
         if backend not in BACKENDS:
@@ -843,7 +844,7 @@ class SVIC:
         return save_bundle(path, metadata, arrays)
 
     @classmethod
-    def load(cls, path, config=None, seeds=None, nthread=0):
+    def load(cls, path, config=None, seeds=None, nthread=1):
         """Resumes a run that `save` wrote.
 
         Args:

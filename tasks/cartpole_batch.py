@@ -108,17 +108,19 @@ class CartPoleBatch:
         for `tasks.load("cartpole", task, task_kwargs=...)`.
       control_timestep: seconds each action is held, a multiple of the model's
         0.02 s timestep.
-      nthread: threads stepping the physics; 0 (the default) for one per CPU.
-        Measured on 2 idle cores (best of 5 interleaved rounds, random
-        actions): 2 threads stepped 1.4x (B = 16) to 1.5x (B = 64, 256) as
-        many members per second as 1 thread; on a core another process keeps
-        busy, 1 thread can be faster.
+      nthread: threads stepping the physics (0 for one per CPU); results do
+        not depend on it. The default, 1, is measured on 2 cores (best of 5
+        interleaved rounds, random actions): with the other core busy, as when
+        a sweep runs one job per core, 2 threads stepped 0.66x (B = 16), 0.82x
+        (B = 64) and 0.95x (B = 256) as many members per second as 1; on two
+        idle cores they stepped 1.4x to 1.5x as many, so pass 2 (or 0) for a
+        lone run on an idle machine.
     """
 
     def __init__(self, task="balance", batch_size=1, *, random=None,
                  time_limit=logic.TIME_LIMIT,
                  failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
-                 force=logic.FORCE, control_timestep=logic.CONTROL_TIMESTEP, nthread=0):
+                 force=logic.FORCE, control_timestep=logic.CONTROL_TIMESTEP, nthread=1):
         self.config = logic.TaskConfig(task=task, time_limit=time_limit,
                                        failure_angle_degrees=failure_angle_degrees,
                                        track_limit=track_limit, force=force)

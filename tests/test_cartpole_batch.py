@@ -305,3 +305,7 @@ def test_state_round_trip_continues_bit_for_bit():
         restored.set_state(bad)
     with pytest.raises(ValueError, match="fields"):
         restored.set_state({k: v for k, v in state.items() if k != "frozen"})
+
+
+def test_default_is_one_thread():
+    assert CartPoleBatch("balance", 2).nthread == 1
