@@ -280,3 +280,17 @@ def test_dynas_model_learns_the_dynamics():
     assert model[0, 3, 2] > 0.3 > -0.3 > model[1, 3, 2]
     with pytest.raises(ValueError, match="Dyna"):
         SVICConfig(planning_updates=1)
+
+
+def test_greedy_trials_leave_the_learning_trials_unchanged():
+    runs = {}
+    for greedy in (True, False):
+        config = SVICConfig(**{**SMALL.to_dict(), "greedy_trials": greedy,
+                               "stop_when_balanced": False})
+        learner = SVIC(config, [6, 8])
+        learner.run()
+        runs[greedy] = ([r[:7] for r in learner.records if r.seed == 6], learner.cmac.weights)
+        assert (learner.records[0].greedy_steps > 0) == greedy
+        assert greedy or all(r.greedy_steps == -1 for r in learner.records)
+    assert runs[True][0] == runs[False][0]
+    np.testing.assert_array_equal(runs[True][1], runs[False][1])
