@@ -841,7 +841,8 @@ class SVIC:
                     "replay_generators": [g.bit_generator.state
                                           for g in self._replay_generators],
                     "records": [r.as_dict() for r in self.records]}
-        return save_bundle(path, metadata, arrays)
+        json_path, _ = save_bundle(path, metadata, arrays)
+        return json_path
 
     @classmethod
     def load(cls, path, config=None, seeds=None, nthread=1):

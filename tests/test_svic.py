@@ -193,7 +193,7 @@ def test_mismatched_or_corrupted_checkpoints_are_refused(tmp_path):
     for field, value in (("hashes", arrays["hashes"] + np.uint64(1)),
                          ("weights", arrays["weights"][:1]),
                          ("phase", np.full_like(arrays["phase"], 7))):
-        bad = save_bundle(tmp_path / f"bad_{field}", {k: v for k, v in metadata.items()
+        bad, _ = save_bundle(tmp_path / f"bad_{field}", {k: v for k, v in metadata.items()
                                                       if k != "arrays"},
                           {**arrays, field: value})
         with pytest.raises(ValueError, match=f"'{field}'"):
