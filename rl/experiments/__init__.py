@@ -1,0 +1,10 @@
+"""The lab's experiments as library code: each module has `run(config) -> results`,
+`report(results) -> markdown` and its plots; the scripts in `scripts/` parse flags,
+call them and write the run directory.
+
+    figure_1_4      SVIC's failures before balance over many seeds (Figure 1-4),
+                    the cart's drift, a track-limited rerun, a value picture
+    svic_study      SVIC's settings varied one at a time, on a separate seed range
+    reinforcement   continuous reinforcement (time to the first 600 s trial) and
+                    goal reinforcement (share of seeds that learn to reach the goal)
+"""

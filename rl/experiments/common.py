@@ -1,0 +1,149 @@
+"""What the SVIC experiments share: learners run to their end, per-seed failures under
+both judgements, quartiles with censored seeds, the check of the chapter's claim,
+and rows of trial records."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+
+from rl.svic import SVIC, SVICConfig, TrialRecord, summarize
+from tasks.cartpole_logic import CONTROL_TIMESTEP
+
+CLAIM_FAILURES = 38          # "The system was able to learn to balance the pendulum with only 38 failures."
+JUDGEMENTS = {"learning": "", "greedy": "greedy_"}
+JUDGEMENT_NAMES = {"learning": "(a) the learning trial lasts the time limit",
+                   "greedy": "(b) a greedy trial after it lasts the time limit"}
+TRIAL_FIELDS = TrialRecord._fields
+
+
+def svic_overrides(text):
+    """Parses a JSON object of `SVICConfig` fields (the experiments' `learner` flag);
+    "" is none. Raises ValueError naming what is wrong."""
+    if not text:
+        return {}
+    try:
+        data = json.loads(text)
+    except ValueError as error:
+        raise ValueError(f"learner must be a JSON object of SVICConfig fields, got "
+                         f"{text!r}: {error}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"learner must be a JSON object of SVICConfig fields, got {text!r}")
+    names = {field.name for field in dataclasses.fields(SVICConfig)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ValueError(f"learner: unknown SVICConfig fields {unknown}")
+    return data
+
+
+def train(config, seeds, progress=None):
+    """Runs SVIC with `config` on `seeds` (one batch, one thread) to its end.
+
+    Returns:
+      (learner, records); `progress` (a callable on each record) if given.
+    """
+    learner = SVIC(config, seeds, nthread=1)
+    for record in learner.train():
+        if progress is not None:
+            progress(record)
+    return learner, list(learner.records)
+
+
+def failures(records, seeds, judgement):
+    """Per seed: (failures before the first balanced trial, balanced) under `judgement`
+    ("learning" or "greedy"); an unbalanced seed's count is all its failures."""
+    prefix = JUDGEMENTS[judgement]
+    rows = summarize(records, seeds)
+    count = np.array([row[f"{prefix}failures"] for row in rows], dtype=float)
+    balanced = np.array([row[f"{prefix}balanced_trial"] is not None for row in rows])
+    return count, balanced
+
+
+def censored_quantiles(count, balanced, qs=(0.25, 0.5, 0.75)):
+    """Quantiles of failures before balance, an unbalanced seed counting as more than
+    any budget (+inf): order statistics (no interpolation), so a quantile is a
+    measured count or inf where fewer seeds than that balanced."""
+    values = np.where(balanced, count, np.inf)
+    return tuple(float(np.quantile(values, q, method="inverted_cdf")) for q in qs)
+
+
+def claim_verdict(quartiles, claim=CLAIM_FAILURES):
+    """Whether the chapter's "balances after `claim` failures" holds for these
+    (Q1, median, Q3): "holds" when the claim lies in the interquartile range;
+    "holds (fewer failures)" when three quarters of seeds need fewer; else
+    "does not hold" (the median needs more, or fewer than half balance)."""
+    q1, median, q3 = quartiles
+    if q1 <= claim <= q3:
+        return "holds"
+    if q3 < claim:
+        return "holds (fewer failures)"
+    return "does not hold"
+
+
+def fmt(value, digits=3):
+    """A number for a report: inf as "—" (not reached), ints plainly."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "—"
+    if isinstance(value, float) and math.isinf(value):
+        return "—"
+    if float(value).is_integer():
+        return str(int(value))
+    return f"{value:.{digits}g}"
+
+
+def judgement_stats(records, seeds, judgement, speed_bound=None):
+    """The headline numbers of one judgement: quartiles of failures before balance,
+    share balanced, the verdict on the claim, and the balanced trials' median peak
+    |ẋ| and final |x| (and the share within `speed_bound`, the box's ẋ bound)."""
+    count, balanced = failures(records, seeds, judgement)
+    quartiles = censored_quantiles(count, balanced)
+    prefix = JUDGEMENTS[judgement]
+    rows = summarize(records, seeds)
+    peaks = np.array([r[f"{prefix}peak_speed"] for r in rows if r[f"{prefix}balanced_trial"]],
+                     dtype=float)
+    finals = np.array([r[f"{prefix}final_position"] for r in rows
+                       if r[f"{prefix}balanced_trial"]], dtype=float)
+    stats = {"judgement": judgement, "seeds": len(seeds), "q1": quartiles[0],
+             "median": quartiles[1], "q3": quartiles[2], "balanced": float(balanced.mean()),
+             "verdict": claim_verdict(quartiles),
+             "median_peak_speed": float(np.median(peaks)) if peaks.size else math.nan,
+             "max_peak_speed": float(np.max(peaks)) if peaks.size else math.nan,
+             "median_final_position": float(np.median(finals)) if finals.size else math.nan,
+             "max_final_position": float(np.max(finals)) if finals.size else math.nan}
+    if speed_bound is not None:
+        stats["within_speed_bound"] = (float(np.mean(peaks <= speed_bound)) if peaks.size
+                                       else math.nan)
+    return stats
+
+
+def speed_bound(config):
+    """The CMAC box's ẋ bound: the smaller of |lower|, |upper| of ẋ [m/s]."""
+    return float(min(abs(config.lower[2]), abs(config.upper[2])))
+
+
+def record_rows(records, **extra):
+    """Trial records as CSV rows (extra columns first), NaN as ""."""
+    header = [*extra, *TRIAL_FIELDS]
+    rows = []
+    for record in records:
+        values = [("" if isinstance(v, float) and math.isnan(v) else
+                   (int(v) if isinstance(v, bool) else v)) for v in record]
+        rows.append([*extra.values(), *values])
+    return header, rows
+
+
+def time_til_failure(records, seeds, max_trials, time_limit):
+    """Time-til-failure [s] of each seed's learning trials, (seeds, max_trials): a seed
+    that stopped balanced holds the time limit after its last trial; one that ran
+    out of trials (or had fewer) is NaN after its last."""
+    out = np.full((len(seeds), max_trials), np.nan)
+    index = {seed: i for i, seed in enumerate(seeds)}
+    last = {}
+    for r in records:
+        out[index[r.seed], r.trial - 1] = r.steps * CONTROL_TIMESTEP
+        last[r.seed] = r
+    for seed, r in last.items():
+        if r.balanced and r.trial < max_trials:
+            out[index[seed], r.trial:] = time_limit
+    return out

@@ -1,0 +1,350 @@
+"""Figure 1-4 over many seeds: SVIC's time-til-failure against trial, failures before balance.
+
+The chapter ran SVIC (Figure 1-3) once: trials 1-38 lasted under 10 s (trial 29 about
+16 s) and trial 39 over ten minutes, "with only 38 failures". Here every seed of one
+batch learns with the chapter's settings (`SVICConfig()`, failure-only reinforcement,
+an unbounded track) until it balances or the trial budget runs out, and balance is
+judged two ways: (a) the learning trial itself lasts the time limit (600 s), (b) a
+greedy trial (no exploration, no learning) after it does. The same seeds rerun on a
+±2.4 m track. Every balanced trial reports how fast (peak |ẋ|) and how far (final |x|)
+the cart went. A value picture shows one trained seed's greedy action and
+max_i CMAC_i over a (θ, θ̇) slice at ẋ = 0 beside the failure boundary.
+
+    results = run(Figure14Config(seeds=8, max_trials=20))
+    write(results, "out/figure_1_4")     # trials.csv, seeds.csv, figures, report.md
+"""
+
+import dataclasses
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from rl import io
+from rl.experiments import common
+from rl.svic import SVICConfig, summarize
+from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES
+from tasks.checks import check_count, is_real
+
+CHAPTER_BALANCED_TRIAL = 39         # trial 39 lasted over ten minutes
+CHAPTER_LONG_TRIAL = (29, 16.0)     # trial 29 lasted about 16 s
+CHAPTER_SHORT_SECONDS = 10.0        # trials 1-38 (but 29) lasted under 10 s
+
+
+@dataclasses.dataclass(frozen=True)
+class Figure14Config:
+    """The experiment; the learner's settings are `SVICConfig`'s (the chapter's).
+
+    Attributes:
+      seeds, first_seed: the seeds first_seed, ..., first_seed + seeds - 1, one batch.
+      max_trials: the trial budget per seed.
+      time_limit: s a trial must last to balance (the chapter's 600).
+      rerun_track_limit: |x| [m] of the rerun's track (Barto's 2.4); 0 for no rerun.
+      learner: a JSON object of SVICConfig fields to change ("" for none).
+      value_points: grid points per axis of the value picture.
+    """
+
+    seeds: int = 64
+    first_seed: int = 0
+    max_trials: int = 300
+    time_limit: float = 600.0
+    rerun_track_limit: float = 2.4
+    learner: str = ""
+    value_points: int = 61
+
+    def __post_init__(self):
+        check_count("seeds", self.seeds)
+        check_count("first_seed", self.first_seed, minimum=0)
+        check_count("max_trials", self.max_trials)
+        check_count("value_points", self.value_points, minimum=2)
+        if not is_real(self.rerun_track_limit) or self.rerun_track_limit < 0:
+            raise ValueError(f"rerun_track_limit must be a real number >= 0, "
+                             f"got {self.rerun_track_limit!r}")
+        self.svic_config()              # validates time_limit and learner
+
+    @property
+    def seed_list(self):
+        return list(range(self.first_seed, self.first_seed + self.seeds))
+
+    def svic_config(self, track_limit=None) -> SVICConfig:
+        """The learner's config; `track_limit` for the rerun."""
+        overrides = common.svic_overrides(self.learner)
+        return SVICConfig(**{"max_trials": self.max_trials, "time_limit": self.time_limit,
+                             **overrides,
+                             **({"track_limit": track_limit} if track_limit else {})})
+
+    def runs(self):
+        """(name, SVICConfig) of each run: the chapter's track, then the rerun's."""
+        out = [("unbounded", self.svic_config())]
+        if self.rerun_track_limit:
+            out.append((f"track ±{self.rerun_track_limit:g} m",
+                        self.svic_config(self.rerun_track_limit)))
+        return out
+
+
+def run(config, progress=None):
+    """Runs every seed under each track setting; returns a dict of results.
+
+    Args:
+      config: a `Figure14Config`.
+      progress: None, or a callable on each `TrialRecord` as it completes.
+    """
+    seeds = config.seed_list
+    results = {"config": config, "seeds": seeds, "runs": [], "wall_s": {}}
+    trained = None
+    for name, svic in config.runs():
+        start = time.perf_counter()
+        learner, records = common.train(svic, seeds, progress)
+        results["wall_s"][name] = time.perf_counter() - start
+        bound = common.speed_bound(svic)
+        results["runs"].append({
+            "name": name, "svic": svic, "records": records,
+            "stats": {j: common.judgement_stats(records, seeds, j, bound)
+                      for j in common.JUDGEMENTS},
+            "time_til_failure": common.time_til_failure(records, seeds, svic.max_trials,
+                                                        svic.time_limit)})
+        if trained is None:
+            trained = learner
+    results["value"] = value_picture(trained, config.value_points)
+    return results
+
+
+def value_picture(learner, points=61):
+    """The greedy action and max_i CMAC_i of one trained seed over (θ, θ̇) at ẋ = 0
+    (and x = 0): the first seed balanced by a greedy trial, else the first seed."""
+    rows = learner.summary()
+    run = next((i for i, row in enumerate(rows) if row["greedy_balanced_trial"]), 0)
+    policy = learner.policy(run)
+    limit = math.radians(FAILURE_ANGLE_DEGREES)
+    theta = np.linspace(-1.25 * limit, 1.25 * limit, points)
+    theta_dot = np.linspace(-2.5, 2.5, points)
+    values = np.empty((points, points, 3))
+    for i, rate in enumerate(theta_dot):
+        for j, angle in enumerate(theta):
+            values[i, j] = policy.action_values(
+                {"state": np.array([angle, rate, 0.0]), "cart_position": 0.0})
+    return {"seed": learner.seeds[run], "theta": theta, "theta_dot": theta_dot,
+            "action": np.argmax(values, axis=-1), "value": values.max(axis=-1)}
+
+
+# -- the report -------------------------------------------------------------------------
+
+
+def report(results):
+    """The markdown section: the claim checked under both judgements, the cart's drift."""
+    config = results["config"]
+    first = results["runs"][0]
+    svic = first["svic"]
+    bound = common.speed_bound(svic)
+    lines = []
+    for entry in results["runs"]:
+        for judgement, stats in entry["stats"].items():
+            within = stats["within_speed_bound"]
+            lines.append(
+                f"| {entry['name']} | {common.JUDGEMENT_NAMES[judgement]} "
+                f"| {stats['balanced']:.0%} | {common.fmt(stats['q1'])} "
+                f"| {common.fmt(stats['median'])} | {common.fmt(stats['q3'])} "
+                f"| **{stats['verdict']}** | {common.fmt(stats['median_peak_speed'])} "
+                f"| {common.fmt(stats['median_final_position'])} "
+                f"| {'—' if math.isnan(within) else f'{within:.0%}'} |")
+    plain = []
+    for entry in results["runs"]:
+        for judgement, stats in entry["stats"].items():
+            median = ("beyond the budget (fewer than half the seeds balanced)"
+                      if math.isinf(stats["median"]) else common.fmt(stats["median"]))
+            plain.append(
+                f"- {entry['name']}, judgement {common.JUDGEMENT_NAMES[judgement]}: median "
+                f"failures before balance {median}, quartiles {common.fmt(stats['q1'])} and "
+                f"{common.fmt(stats['q3'])} (— is beyond the budget); {stats['balanced']:.0%} "
+                f"balance within {svic.max_trials} trials. \"Balances after 38 failures\" "
+                f"**{stats['verdict']}**.")
+    value = results["value"]
+    wall = ", ".join(f"{name} {seconds:.0f} s" for name, seconds in results["wall_s"].items())
+    budget_note = ("" if config.max_trials >= 300 else
+                   f" (a trial budget of {config.max_trials}, below the default 300, "
+                   "to keep the reproduction within its time)")
+    return f"""## Figure 1-4 over {config.seeds} seeds: does SVIC balance after 38 failures?
+
+`scripts/figure_1_4.py`: SVIC (Figure 1-3) with the chapter's settings (ξ = {svic.greedy_probability},
+β = {svic.learning_rate}, γ = {svic.discount}, {svic.num_storage} storage elements per CMAC,
+{svic.num_partitions} partitions of {"×".join(map(str, svic.resolution))} regions over
+(θ, θ̇, ẋ) in ±({svic.upper[0]:.3g} rad, {svic.upper[1]:g} rad/s, {svic.upper[2]:g} m/s),
+failure-only reinforcement), seeds {config.first_seed}–{config.first_seed + config.seeds - 1} in
+one batch, at most {svic.max_trials} trials each{budget_note}; a seed stops at its first trial
+balanced by both judgements. Balance is a trial lasting {svic.time_limit:g} s. The chapter's run
+balanced on trial 39, after 38 failures. Quartiles are order statistics over all seeds, an
+unbalanced seed counting as more than any budget (— where a quartile is not reached). The
+velocity bound is the CMAC box's ẋ bound, ±{bound:g} m/s: a balanced seed whose cart went faster
+balanced with its velocity input clipped at the box's edge. Times: {wall}.
+
+![time-til-failure](figure_1_4.png)
+
+| track | balance judged by | balanced | Q1 | median failures | Q3 | "after 38 failures" | median peak \\|ẋ\\| [m/s] | median final \\|x\\| [m] | within ±{bound:g} m/s |
+|---|---|---|---|---|---|---|---|---|---|
+{chr(10).join(lines)}
+
+{chr(10).join(plain)}
+
+![ECDF of failures before balance](ecdf.png)
+
+The chapter's track is unbounded, so a balanced trial may run the cart far away; the table gives
+how fast and how far for the first balanced trial of each seed (both judgements), the figure
+below every one of them.
+
+![cart drift](cart.png)
+
+Value picture: seed {value['seed']}'s greedy action and max_i CMAC_i over (θ, θ̇) at ẋ = 0 after
+training, with the failure boundary |θ| = 12° dashed.
+
+![value picture](value.png)
+"""
+
+
+# -- the figures --------------------------------------------------------------------------
+
+
+def plot_time_til_failure(results, path, individual=5):
+    """Median and interquartile band of time-til-failure against trial, per run, a few
+    seeds drawn thin, and the chapter's run marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, len(results["runs"]), figsize=(6 * len(results["runs"]), 4.2),
+                                squeeze=False, sharey=True)
+    for ax, entry in zip(axes[0], results["runs"]):
+        ttf = entry["time_til_failure"]
+        trials = np.arange(1, ttf.shape[1] + 1)
+        for row in ttf[:individual]:
+            ax.plot(trials, row, lw=0.5, alpha=0.5, color="grey")
+        with np.errstate(all="ignore"):
+            import warnings
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                q1, median, q3 = np.nanpercentile(ttf, [25, 50, 75], axis=0)
+        ax.fill_between(trials, q1, q3, alpha=0.3, color="C0", label="interquartile band")
+        ax.plot(trials, median, color="C0", lw=2, label=f"median over {ttf.shape[0]} seeds")
+        ax.fill_between([1, CHAPTER_BALANCED_TRIAL - 1], 0.02, CHAPTER_SHORT_SECONDS,
+                        color="C3", alpha=0.12, label="chapter: trials 1–38 under 10 s")
+        ax.plot(*CHAPTER_LONG_TRIAL, "v", color="C3", label="chapter: trial 29, about 16 s")
+        ax.plot(CHAPTER_BALANCED_TRIAL, entry["svic"].time_limit, "^", color="C3", ms=9,
+                label="chapter: trial 39, over 600 s")
+        ax.set_yscale("log")
+        ax.set_xlabel("trial")
+        ax.set_title(entry["name"])
+    axes[0, 0].set_ylabel("time-til-failure [s]")
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    figure.suptitle("Figure 1-4 over seeds (balanced seeds stay at the time limit)")
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    plt.close(figure)
+
+
+def plot_ecdf(results, path):
+    """The ECDF of failures before balance, both judgements, each run."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, ax = plt.subplots(figsize=(6, 4))
+    seeds = results["seeds"]
+    for i, entry in enumerate(results["runs"]):
+        for judgement, style in (("learning", "-"), ("greedy", "--")):
+            count, balanced = common.failures(entry["records"], seeds, judgement)
+            values = np.sort(count[balanced])
+            share = np.arange(1, values.size + 1) / len(seeds)
+            ax.step(np.concatenate([[0], values]), np.concatenate([[0], share]), style,
+                    where="post", color=f"C{i}",
+                    label=f"{entry['name']}, {judgement} ({balanced.mean():.0%})")
+    ax.axvline(common.CLAIM_FAILURES, color="C3", lw=1, ls=":", label="chapter: 38")
+    ax.set_xlabel("failures before balance")
+    ax.set_ylabel("share of seeds balanced")
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=7)
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    plt.close(figure)
+
+
+def plot_cart(results, path):
+    """Peak |ẋ| against final |x| of every balanced trial, each run."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, ax = plt.subplots(figsize=(6, 4))
+    for i, entry in enumerate(results["runs"]):
+        for judgement, marker in (("learning", "o"), ("greedy", "x")):
+            prefix = common.JUDGEMENTS[judgement]
+            points = [(getattr(r, f"{prefix}peak_speed"), getattr(r, f"{prefix}final_position"))
+                      for r in entry["records"] if getattr(r, f"{prefix}balanced")]
+            if points:
+                speed, position = np.array(points).T
+                ax.scatter(position + 1e-3, speed, marker=marker, s=14, color=f"C{i}",
+                           label=f"{entry['name']}, {judgement}")
+    bound = common.speed_bound(results["runs"][0]["svic"])
+    ax.axhline(bound, color="k", lw=0.8, ls=":", label=f"CMAC's ẋ bound {bound:g} m/s")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("final |x| [m]")
+    ax.set_ylabel("peak |ẋ| [m/s]")
+    ax.set_title("balanced trials: how far and how fast the cart went")
+    ax.legend(fontsize=7)
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    plt.close(figure)
+
+
+def plot_value(results, path):
+    """The value picture: greedy action and max_i CMAC_i over (θ, θ̇) at ẋ = 0."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    value = results["value"]
+    degrees = np.degrees(value["theta"])
+    extent = (degrees[0], degrees[-1], value["theta_dot"][0], value["theta_dot"][-1])
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    image = axes[0].imshow(value["action"], origin="lower", aspect="auto", extent=extent,
+                           cmap=ListedColormap(["C0", "C1", "lightgrey"]), vmin=-0.5, vmax=2.5)
+    bar = figure.colorbar(image, ax=axes[0], ticks=[0, 1, 2])
+    bar.ax.set_yticklabels(["+20 N", "−20 N", "0 N"])
+    axes[0].set_title(f"greedy action, seed {value['seed']}")
+    image = axes[1].imshow(value["value"], origin="lower", aspect="auto", extent=extent,
+                           cmap="viridis")
+    figure.colorbar(image, ax=axes[1])
+    axes[1].set_title("max_i CMAC_i(θ, θ̇, ẋ = 0)")
+    for ax in axes:
+        for sign in (-1, 1):
+            ax.axvline(sign * FAILURE_ANGLE_DEGREES, color="r", ls="--", lw=1)
+        ax.set_xlabel("θ [°]")
+        ax.set_ylabel("θ̇ [rad/s]")
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    plt.close(figure)
+
+
+def write(results, out):
+    """Writes trials.csv, seeds.csv, the figures and report.md into `out`; returns it."""
+    out = pathlib.Path(out)
+    header, rows = None, []
+    for entry in results["runs"]:
+        header, part = common.record_rows(entry["records"], run=entry["name"])
+        rows += part
+    io.write_csv_atomic(out / "trials.csv", header, rows)
+    summary_rows, summary_header = [], None
+    for entry in results["runs"]:
+        for row in summarize(entry["records"], results["seeds"]):
+            summary_header = ["run", *row]
+            summary_rows.append([entry["name"], *("" if v is None else v for v in row.values())])
+    io.write_csv_atomic(out / "seeds.csv", summary_header, summary_rows)
+    io.write_json_atomic(out / "learner.json",
+                         {entry["name"]: entry["svic"].to_dict() for entry in results["runs"]})
+    plot_time_til_failure(results, out / "figure_1_4.png")
+    plot_ecdf(results, out / "ecdf.png")
+    plot_cart(results, out / "cart.png")
+    plot_value(results, out / "value.png")
+    io.write_text_atomic(out / "report.md", report(results))
+    return out

@@ -1,0 +1,27 @@
+"""Figure 1-4 over many seeds: SVIC's failures before balance, judged two ways.
+
+Runs `rl.experiments.figure_1_4` (the chapter's settings, seeds 0-63 in one batch,
+up to 300 trials, then again on a ±2.4 m track) and writes into the run directory:
+trials.csv (one row per trial and seed), seeds.csv, figure_1_4.png, ecdf.png,
+cart.png, value.png, config.json and report.md, which checks "balances after 38
+failures" against the measured quartiles.
+"""
+
+from tqdm import tqdm
+
+import cli
+from rl.experiments import figure_1_4
+
+
+def main(argv=None):
+    config, out = cli.parse_config(figure_1_4.Figure14Config, __doc__, "out/figure_1_4", argv)
+    total = config.seeds * config.max_trials * len(config.runs())
+    with tqdm(total=total, desc="trials (at most)", unit="trial", leave=False) as bar:
+        results = figure_1_4.run(config, progress=lambda record: bar.update())
+    figure_1_4.write(results, out)
+    print(f"wrote {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
