@@ -1,0 +1,241 @@
+"""Continuous and goal reinforcement (section 5's last experiments), over seeds.
+
+Continuous: on `balance_continuous` (reward −|θ|/12° each step, −1 on failure) the
+chapter's controller "was able to learn to balance the pendulum in just a few seconds
+of simulated time"; here, per seed, the simulated time of learning before its first
+600 s trial, under both judgements ((a) that learning trial, (b) a greedy trial after
+it). Goal: on `goal` (−0.001 each step, +10 on reaching |x − 1 m| < 0.1 m, |θ| < 3°,
+|ẋ| < 0.2 m/s, which ends the trial, −1 on failure) every seed runs a fixed number
+of trials (a trial ends at the goal, at failure or at the goal trial's time limit);
+it has learned to reach the goal when at least 8 of its last 10 trials reach it.
+
+    results = run(ReinforcementConfig(seeds=4, continuous_trials=10, goal_trials=10))
+    write(results, "out/reinforcement")
+"""
+
+import dataclasses
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from rl import io
+from rl.experiments import common
+from rl.svic import SVICConfig, summarize
+from tasks.cartpole_logic import CONTROL_TIMESTEP
+from tasks.checks import check_count, is_real
+
+FEW_SECONDS = 10.0          # "a few seconds of simulated time", read generously
+LEARNED_WINDOW, LEARNED_HITS = 10, 8
+
+
+@dataclasses.dataclass(frozen=True)
+class ReinforcementConfig:
+    """The two experiments.
+
+    Attributes:
+      seeds, first_seed: the seeds of both, one batch each.
+      continuous_trials: trial budget on balance_continuous.
+      goal_trials: trials per seed on goal (all of them run).
+      goal_time_limit: s before a goal trial that neither fails nor reaches the goal ends.
+      learner: a JSON object of SVICConfig fields to change ("" for none).
+    """
+
+    seeds: int = 32
+    first_seed: int = 0
+    continuous_trials: int = 100
+    goal_trials: int = 100
+    goal_time_limit: float = 60.0
+    learner: str = ""
+
+    def __post_init__(self):
+        check_count("seeds", self.seeds)
+        check_count("first_seed", self.first_seed, minimum=0)
+        check_count("continuous_trials", self.continuous_trials)
+        check_count("goal_trials", self.goal_trials, minimum=LEARNED_WINDOW)
+        if not is_real(self.goal_time_limit) or not self.goal_time_limit > 0:
+            raise ValueError(f"goal_time_limit must be a positive number, "
+                             f"got {self.goal_time_limit!r}")
+        self.continuous_config()
+        self.goal_config()
+
+    @property
+    def seed_list(self):
+        return list(range(self.first_seed, self.first_seed + self.seeds))
+
+    def continuous_config(self):
+        return SVICConfig(**{"max_trials": self.continuous_trials, **common.svic_overrides(
+            self.learner), "task": "balance_continuous"})
+
+    def goal_config(self):
+        return SVICConfig(**{"max_trials": self.goal_trials, **common.svic_overrides(
+            self.learner), "task": "goal", "time_limit": self.goal_time_limit,
+            "stop_when_balanced": False, "greedy_trials": False})
+
+
+def reached_goal(record, time_limit):
+    """Whether a goal trial ended at the goal: neither failed nor cut at the time limit."""
+    return not record.failed and not record.balanced
+
+
+def learning_time(records, seeds):
+    """Per seed and judgement: the simulated seconds of learning before the first
+    balanced trial (NaN if none), and whether it balanced."""
+    out = {}
+    for judgement, prefix in common.JUDGEMENTS.items():
+        seconds, balanced = [], []
+        for row in summarize(records, seeds):
+            trial = row[f"{prefix}balanced_trial"]
+            own = [r for r in records if r.seed == row["seed"]]
+            if trial is None:
+                seconds.append(math.nan)
+            else:
+                # (a) the trials before the balanced one; (b) up to and including the
+                # learning trial after which the greedy trial balanced
+                upto = trial - 1 if judgement == "learning" else trial
+                seconds.append(sum(r.steps for r in own[:upto]) * CONTROL_TIMESTEP)
+            balanced.append(trial is not None)
+        out[judgement] = (np.array(seconds), np.array(balanced))
+    return out
+
+
+def goal_outcomes(records, seeds, config):
+    """Per seed: trials that reached the goal, the first such trial, and whether
+    it learned (at least 8 of its last 10 trials reached it)."""
+    rows = []
+    for seed in seeds:
+        own = [r for r in records if r.seed == seed]
+        hits = [reached_goal(r, config.goal_time_limit) for r in own]
+        first = next((r.trial for r, hit in zip(own, hits) if hit), None)
+        rows.append({"seed": seed, "trials": len(own), "reached": int(sum(hits)),
+                     "first_reached": first,
+                     "learned": sum(hits[-LEARNED_WINDOW:]) >= LEARNED_HITS,
+                     "failed": int(sum(r.failed for r in own)),
+                     "timed_out": int(sum(r.balanced for r in own))})
+    return rows
+
+
+def run(config, progress=None):
+    """Runs both experiments; returns a dict of results."""
+    seeds = config.seed_list
+    start = time.perf_counter()
+    _, continuous = common.train(config.continuous_config(), seeds, progress)
+    middle = time.perf_counter()
+    _, goal = common.train(config.goal_config(), seeds, progress)
+    end = time.perf_counter()
+    times = learning_time(continuous, seeds)
+    stats = {}
+    for judgement, (seconds, balanced) in times.items():
+        values = np.where(balanced, seconds, np.inf)
+        q = [float(np.quantile(values, p, method="inverted_cdf")) for p in (0.25, 0.5, 0.75)]
+        stats[judgement] = {"q1": q[0], "median": q[1], "q3": q[2],
+                            "balanced": float(balanced.mean()),
+                            "failures": common.judgement_stats(continuous, seeds, judgement)}
+    return {"config": config, "seeds": seeds, "continuous": continuous, "goal": goal,
+            "times": times, "continuous_stats": stats,
+            "goal_rows": goal_outcomes(goal, seeds, config),
+            "wall_s": {"continuous": middle - start, "goal": end - middle}}
+
+
+def report(results):
+    """The markdown section."""
+    config = results["config"]
+    lines, verdicts = [], []
+    for judgement, stats in results["continuous_stats"].items():
+        failures = stats["failures"]
+        lines.append(f"| {common.JUDGEMENT_NAMES[judgement]} | {stats['balanced']:.0%} "
+                     f"| {common.fmt(stats['q1'])} | {common.fmt(stats['median'])} "
+                     f"| {common.fmt(stats['q3'])} | {common.fmt(failures['median'])} "
+                     f"({common.fmt(failures['q1'])}–{common.fmt(failures['q3'])}) "
+                     f"| {common.fmt(failures['median_peak_speed'])} |")
+        holds = stats["median"] <= FEW_SECONDS
+        verdicts.append(f"- {common.JUDGEMENT_NAMES[judgement]}: median "
+                        f"{common.fmt(stats['median'])} s of simulated learning — "
+                        f"\"a few seconds\" **{'holds' if holds else 'does not hold'}** "
+                        f"(read as ≤ {FEW_SECONDS:g} s).")
+    goal = results["goal_rows"]
+    learned = [r for r in goal if r["learned"]]
+    ever = [r for r in goal if r["reached"]]
+    firsts = [r["first_reached"] for r in ever]
+    wall = ", ".join(f"{k} {v:.0f} s" for k, v in results["wall_s"].items())
+    first_text = (f"the first reach came at trial {np.median(firsts):g} (median; quartiles "
+                  f"{np.percentile(firsts, 25):g}–{np.percentile(firsts, 75):g})"
+                  if firsts else "no seed reached it")
+    return f"""## Continuous and goal reinforcement
+
+`scripts/reinforcement.py`: SVIC with the chapter's settings on seeds
+{config.first_seed}–{config.first_seed + config.seeds - 1}. Times: {wall}.
+
+**Continuous reinforcement** (`balance_continuous`: −|θ|/12° each step, −1 on failure), at most
+{config.continuous_trials} trials: simulated seconds of learning before the first 600 s trial
+(quartiles over all seeds; — is beyond the budget), and failures before it.
+
+| balance judged by | balanced | Q1 [s] | median [s] | Q3 [s] | failures, median (quartiles) | median peak \\|ẋ\\| [m/s] |
+|---|---|---|---|---|---|---|
+{chr(10).join(lines)}
+
+The chapter: "learn to balance the pendulum in just a few seconds of simulated time".
+{chr(10).join(verdicts)}
+
+**Goal reinforcement** (`goal`: −0.001 each step, +10 on reaching |x − 1 m| < 0.1 m, |θ| < 3°,
+|ẋ| < 0.2 m/s, −1 on failure; the chapter gives these only in words, the numbers are ours),
+{config.goal_trials} trials per seed, each ending at the goal, at failure or after
+{config.goal_time_limit:g} s. {len(learned) / len(goal):.0%} of seeds learned to reach the goal
+(at least {LEARNED_HITS} of their last {LEARNED_WINDOW} trials reached it); {len(ever) / len(goal):.0%}
+reached it at least once, and {first_text}. Trials that reached it: median
+{np.median([r['reached'] for r in goal]):g} of {config.goal_trials} per seed.
+
+![continuous and goal](reinforcement.png)
+"""
+
+
+def plot(results, path):
+    """Left: ECDF of learning time before the first 600 s trial; right: goal reaches."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    n = len(results["seeds"])
+    for judgement, style in (("learning", "-"), ("greedy", "--")):
+        seconds, balanced = results["times"][judgement]
+        values = np.sort(seconds[balanced])
+        axes[0].step(np.concatenate([[0], values]),
+                     np.concatenate([[0], np.arange(1, values.size + 1) / n]), style,
+                     where="post", label=common.JUDGEMENT_NAMES[judgement])
+    axes[0].axvline(FEW_SECONDS, color="C3", ls=":", label=f"'a few seconds' ({FEW_SECONDS:g} s)")
+    axes[0].set_xscale("symlog", linthresh=1.0)
+    axes[0].set_xlabel("simulated learning time before the first 600 s trial [s]")
+    axes[0].set_ylabel("share of seeds")
+    axes[0].set_ylim(0, 1)
+    axes[0].legend(fontsize=7)
+    axes[0].set_title("continuous reinforcement")
+    trials = results["config"].goal_trials
+    hits = np.zeros(trials)
+    for r in results["goal"]:
+        hits[r.trial - 1] += reached_goal(r, results["config"].goal_time_limit)
+    axes[1].plot(np.arange(1, trials + 1), hits / n)
+    axes[1].set_xlabel("trial")
+    axes[1].set_ylabel("share of seeds reaching the goal")
+    axes[1].set_ylim(0, 1)
+    axes[1].set_title("goal reinforcement")
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    plt.close(figure)
+
+
+def write(results, out):
+    """Writes continuous.csv, goal.csv (one row per trial and seed), goal_seeds.csv,
+    the figure and report.md."""
+    out = pathlib.Path(out)
+    for name in ("continuous", "goal"):
+        header, rows = common.record_rows(results[name])
+        io.write_csv_atomic(out / f"{name}.csv", header, rows)
+    goal = results["goal_rows"]
+    io.write_csv_atomic(out / "goal_seeds.csv", list(goal[0]),
+                        [["" if v is None else (int(v) if isinstance(v, bool) else v)
+                          for v in row.values()] for row in goal])
+    plot(results, out / "reinforcement.png")
+    io.write_text_atomic(out / "report.md", report(results))
+    return out

@@ -1,0 +1,291 @@
+"""SVIC's settings, varied one at a time against the chapter's, over failures to balance.
+
+Every variant changes one thing of `SVICConfig()` (the chapter's settings) — the CMAC's
+partitions, resolution, bounds and storage, β, γ, ξ, and each option (exploration
+decay in steps or in trials, Watkins' λ, collision-free storage, the cart position
+in the state, multiresolution CMACs, experience replay, a track limit) — plus a few
+combinations, and runs on seeds 1000-1031, a range apart from Figure 1-4's 0-63, so no
+number is tuned on the seeds the figure reports. Each variant reports the quartiles
+of failures before balance and the share balanced under both judgements, and the
+median peak |ẋ| of its balanced greedy trials.
+
+    results = run(StudyConfig(seeds=4, max_trials=10, variants="defaults,trace 0.8"))
+    write(results, "out/svic_study")
+"""
+
+import concurrent.futures
+import dataclasses
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from rl import io
+from rl.experiments import common
+from rl.svic import SVICConfig, TrialRecord
+from tasks.checks import check_count
+
+_BASE = SVICConfig()
+_THETA = _BASE.upper[0]
+
+# (name, what it varies, overrides of SVICConfig()); "defaults" first.
+VARIANTS = (
+    ("defaults", "the chapter's", {}),
+    ("partitions 2", "partitions", {"num_partitions": 2}),
+    ("partitions 8", "partitions", {"num_partitions": 8}),
+    ("resolution 3", "resolution", {"resolution": (3, 3, 3)}),
+    ("resolution 6", "resolution", {"resolution": (6, 6, 6)}),
+    ("ẋ bound ±1.5", "bounds", {"lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}),
+    ("θ̇, ẋ bounds ×2", "bounds", {"lower": (-_THETA, -4.0, -6.0), "upper": (_THETA, 4.0, 6.0)}),
+    ("β 0.2", "β", {"learning_rate": 0.2}),
+    ("β 0.9", "β", {"learning_rate": 0.9}),
+    ("γ 0.9", "γ", {"discount": 0.9}),
+    ("γ 0.999", "γ", {"discount": 0.999}),
+    ("ξ 0.95", "ξ", {"greedy_probability": 0.95}),
+    ("storage 32", "storage", {"num_storage": 32}),
+    ("storage 256", "storage", {"num_storage": 256}),
+    ("collision-free", "storage", {"collision_free": True}),
+    ("decay steps τ 1000", "exploration decay", {"exploration_decay": 1000.0}),
+    ("decay trials τ 10", "exploration decay",
+     {"exploration_decay": 10.0, "decay_unit": "trials"}),
+    ("trace 0.8", "trace λ", {"trace": 0.8}),
+    ("cart position in state", "state", {"include_cart_position": True,
+                                         "resolution": (4, 4, 4, 4)}),
+    ("multiresolution staged", "multiresolution", {"multiresolution": "staged"}),
+    ("multiresolution parallel", "multiresolution", {"multiresolution": "parallel"}),
+    ("replay 1000", "replay", {"replay_size": 1000}),
+    ("track ±2.4 m", "track limit", {"track_limit": 2.4}),
+    ("decay trials τ 10 + trace 0.8", "combination",
+     {"exploration_decay": 10.0, "decay_unit": "trials", "trace": 0.8}),
+    ("decay trials τ 10 + trace 0.8 + ẋ ±1.5", "combination",
+     {"exploration_decay": 10.0, "decay_unit": "trials", "trace": 0.8,
+      "lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}),
+)
+
+# What the study would vary but SVICConfig has no field for (for the learner's owner).
+NOT_AVAILABLE = (
+    ("initial weights", "SVICConfig has no initial-weight field (the CMACs start at 0)"),
+    ("offsets", "SVICConfig does not pass CMACConfig.offsets (asymmetric or uniform) through"),
+    ("Dyna", "SVICConfig has no Dyna (model-based planning updates) option yet"),
+)
+
+
+def available_variants():
+    """The variants whose fields this SVICConfig has (options not yet in it are left out)."""
+    names = {field.name for field in dataclasses.fields(SVICConfig)}
+    return tuple(v for v in VARIANTS if set(v[2]) <= names)
+
+
+@dataclasses.dataclass(frozen=True)
+class StudyConfig:
+    """The study.
+
+    Attributes:
+      seeds, first_seed: seeds first_seed, ..., first_seed + seeds - 1 (1000-1031,
+        apart from Figure 1-4's).
+      max_trials: the trial budget per seed and variant.
+      time_limit: s a trial must last to balance (the chapter's 600).
+      workers: processes running variants side by side (results do not depend on it).
+      variants: comma-separated names of the variants to run ("" for all).
+    """
+
+    seeds: int = 32
+    first_seed: int = 1000
+    max_trials: int = 60
+    time_limit: float = 600.0
+    workers: int = 2
+    variants: str = ""
+
+    def __post_init__(self):
+        check_count("seeds", self.seeds)
+        check_count("first_seed", self.first_seed, minimum=0)
+        check_count("max_trials", self.max_trials)
+        check_count("workers", self.workers)
+        known = [v[0] for v in available_variants()]
+        unknown = [n for n in self.names if n not in known]
+        if unknown:
+            raise ValueError(f"variants {unknown} are not among {known}")
+        for name, _, _ in self.selected():
+            self.svic_config(name)
+
+    @property
+    def names(self):
+        return [n.strip() for n in self.variants.split(",") if n.strip()]
+
+    @property
+    def seed_list(self):
+        return list(range(self.first_seed, self.first_seed + self.seeds))
+
+    def selected(self):
+        chosen = self.names
+        return [v for v in available_variants() if not chosen or v[0] in chosen]
+
+    def svic_config(self, name):
+        overrides = next(v[2] for v in VARIANTS if v[0] == name)
+        return SVICConfig(**{"max_trials": self.max_trials, "time_limit": self.time_limit,
+                             **overrides})
+
+
+def _run_variant(args):
+    name, svic, seeds = args
+    start = time.perf_counter()
+    _, records = common.train(svic, seeds)
+    return name, [tuple(r) for r in records], time.perf_counter() - start
+
+
+def run(config, progress=None):
+    """Runs every selected variant on the study's seeds; returns a dict of results.
+
+    Args:
+      progress: None, or a callable on each finished variant's name.
+    """
+    seeds = config.seed_list
+    jobs = [(name, config.svic_config(name), seeds) for name, _, _ in config.selected()]
+    done = {}
+    start = time.perf_counter()
+    if config.workers == 1 or len(jobs) == 1:
+        outcomes = map(_run_variant, jobs)
+    else:
+        pool = concurrent.futures.ProcessPoolExecutor(min(config.workers, len(jobs)))
+        outcomes = pool.map(_run_variant, jobs)
+    try:
+        for name, records, seconds in outcomes:
+            done[name] = ([TrialRecord(*r) for r in records], seconds)
+            if progress is not None:
+                progress(name)
+    finally:
+        if config.workers > 1 and len(jobs) > 1:
+            pool.shutdown()
+    rows = []
+    for name, varies, _ in config.selected():
+        svic = config.svic_config(name)
+        records, seconds = done[name]
+        stats = {j: common.judgement_stats(records, seeds, j, common.speed_bound(svic))
+                 for j in common.JUDGEMENTS}
+        rows.append({"name": name, "varies": varies, "svic": svic, "records": records,
+                     "stats": stats, "wall_s": seconds})
+    return {"config": config, "seeds": seeds, "rows": rows,
+            "wall_s": time.perf_counter() - start}
+
+
+def _key(row, judgement):
+    """Rank: median failures (inf last), then share balanced (more first), then Q3."""
+    stats = row["stats"][judgement]
+    return (stats["median"], -stats["balanced"], stats["q3"])
+
+
+def best(results, judgement):
+    """The variants ranked by `judgement`'s median failures before balance."""
+    return sorted(results["rows"], key=lambda row: _key(row, judgement))
+
+
+def recommendation(results):
+    """Plain sentences: which variants beat the defaults, which reach 38."""
+    rows = results["rows"]
+    base = next((r for r in rows if r["name"] == "defaults"), None)
+    out = []
+    for judgement in common.JUDGEMENTS:
+        ranked = best(results, judgement)
+        reach = [r["name"] for r in ranked if r["stats"][judgement]["median"] <= 38]
+        top = ranked[0]
+        text = (f"- Judgement {common.JUDGEMENT_NAMES[judgement]}: best is **{top['name']}** "
+                f"(median {common.fmt(top['stats'][judgement]['median'])}, "
+                f"{top['stats'][judgement]['balanced']:.0%} balanced)")
+        if base is not None:
+            text += (f"; the defaults: median {common.fmt(base['stats'][judgement]['median'])}, "
+                     f"{base['stats'][judgement]['balanced']:.0%} balanced")
+        text += (". Median ≤ 38 failures: " + (", ".join(reach) if reach else "none") + ".")
+        out.append(text)
+    return "\n".join(out)
+
+
+def report(results):
+    """The markdown section: one table, the plot, the recommendation."""
+    config = results["config"]
+    lines = []
+    for row in results["rows"]:
+        a, b = row["stats"]["learning"], row["stats"]["greedy"]
+        lines.append(
+            f"| {row['name']} | {row['varies']} | {common.fmt(a['median'])} "
+            f"({common.fmt(a['q1'])}–{common.fmt(a['q3'])}) | {a['balanced']:.0%} "
+            f"| {common.fmt(b['median'])} ({common.fmt(b['q1'])}–{common.fmt(b['q3'])}) "
+            f"| {b['balanced']:.0%} | {common.fmt(b['median_peak_speed'])} "
+            f"| {common.fmt(a['median_peak_speed'])} | {row['wall_s']:.0f} |")
+    missing = "\n".join(f"- {name}: {why}." for name, why in NOT_AVAILABLE)
+    skipped = [v[0] for v in VARIANTS if v not in available_variants()]
+    if skipped:
+        missing += "\n- not in this SVICConfig yet, skipped: " + ", ".join(skipped) + "."
+    return f"""## SVIC parameter study: what does it take to balance after 38 failures?
+
+`scripts/svic_study.py`: each variant changes one setting of the chapter's (`SVICConfig()`;
+the last rows combine the best), on seeds {config.first_seed}–{config.first_seed + config.seeds - 1}
+(apart from Figure 1-4's), at most {config.max_trials} trials per seed, balance = a trial of
+{config.time_limit:g} s. Cells: median failures before balance (quartiles; — is beyond the
+budget), share of seeds balanced, for (a) the learning trial and (b) a greedy trial after it;
+peak |ẋ| is the median over balanced seeds' first balanced trial. Total {results['wall_s']:.0f} s
+on {config.workers} worker(s).
+
+| variant | varies | (a) failures | (a) balanced | (b) failures | (b) balanced | (b) peak \\|ẋ\\| [m/s] | (a) peak \\|ẋ\\| [m/s] | s |
+|---|---|---|---|---|---|---|---|---|
+{chr(10).join(lines)}
+
+![study](svic_study.png)
+
+{recommendation(results)}
+
+Not varied:
+{missing}
+"""
+
+
+def plot(results, path):
+    """Median and quartiles of failures before balance per variant, both judgements."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = results["rows"]
+    budget = results["config"].max_trials
+    figure, ax = plt.subplots(figsize=(8, 0.32 * len(rows) + 1.5))
+    y = np.arange(len(rows))
+    for offset, (judgement, color) in zip((-0.18, 0.18), (("learning", "C0"), ("greedy", "C1"))):
+        stats = [row["stats"][judgement] for row in rows]
+        clip = lambda v: min(v, budget * 1.05)  # noqa: E731
+        median = np.array([clip(s["median"]) for s in stats])
+        low = median - np.array([clip(s["q1"]) for s in stats])
+        high = np.array([clip(s["q3"]) for s in stats]) - median
+        ax.errorbar(median, y + offset, xerr=[low, high], fmt="o", color=color, ms=4,
+                    capsize=2, label=f"{common.JUDGEMENT_NAMES[judgement]}")
+    ax.axvline(common.CLAIM_FAILURES, color="C3", ls=":", label="chapter: 38")
+    ax.axvline(budget, color="grey", lw=0.8, label=f"budget {budget} (beyond: not balanced)")
+    ax.set_yticks(y, [row["name"] for row in rows], fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("failures before balance (median and quartiles)")
+    ax.legend(fontsize=7, loc="lower right")
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    plt.close(figure)
+
+
+def write(results, out):
+    """Writes study.csv (one row per variant), trials.csv, the plot and report.md."""
+    out = pathlib.Path(out)
+    header = ["variant", "varies"] + [f"{j}_{k}" for j in common.JUDGEMENTS
+                                      for k in ("q1", "median", "q3", "balanced",
+                                                "median_peak_speed")] + ["wall_s"]
+    rows = [[row["name"], row["varies"]]
+            + [row["stats"][j][k] for j in common.JUDGEMENTS
+               for k in ("q1", "median", "q3", "balanced", "median_peak_speed")]
+            + [round(row["wall_s"], 2)] for row in results["rows"]]
+    io.write_csv_atomic(out / "study.csv", header, rows)
+    trial_rows = []
+    for row in results["rows"]:
+        header_t, part = common.record_rows(row["records"], variant=row["name"])
+        trial_rows += part
+    io.write_csv_atomic(out / "trials.csv", header_t, trial_rows)
+    io.write_json_atomic(out / "variants.json",
+                         {row["name"]: row["svic"].to_dict() for row in results["rows"]})
+    plot(results, out / "svic_study.png")
+    io.write_text_atomic(out / "report.md", report(results))
+    return out
