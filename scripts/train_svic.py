@@ -1,0 +1,113 @@
+"""Trains SVIC controllers into a run directory; resumes a killed run; evaluates one.
+
+    train_svic.py --runs 4 --trials 50 --out runs/svic          # seeds 0-3
+    train_svic.py --seeds 10-13 --task balance_continuous --trace 0.8
+    train_svic.py --resume runs/svic                             # after a kill
+    train_svic.py --evaluate runs/svic --episodes 2
+
+The run directory holds config.json, trials.csv (one row per trial and seed, written
+as each ends), checkpoint.json (+ .npz), policies.json (+ .npz: every seed's greedy
+policy) and training.png. Every SVICConfig field is a flag (bools true/false,
+tuples as comma lists, none for None).
+"""
+
+import argparse
+import pathlib
+import sys
+
+from tqdm import tqdm
+
+import cli
+from rl import io
+from rl.experiments import training
+from rl.svic import SVICConfig
+
+
+def seed_list(text):
+    """ "0-3" (inclusive), "0,4,9" or a mix: the seeds."""
+    seeds = []
+    try:
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            low, _, high = part.partition("-")
+            seeds += list(range(int(low), int(high) + 1)) if high else [int(low)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds must look like 0-3 or 0,4,9, got {text!r}")
+    if not seeds:
+        raise argparse.ArgumentTypeError("seeds must name at least one seed")
+    return seeds
+
+
+def parser():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("runs/svic"),
+                   help="run directory (default: runs/svic)")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--seeds", type=seed_list, help="seeds, e.g. 0-3 or 0,4,9")
+    which.add_argument("--runs", type=int, help="seeds 0..N-1 (default 1)")
+    p.add_argument("--trials", type=int, help="trials per seed at most (max_trials)")
+    p.add_argument("--checkpoint-every", type=int, default=1000,
+                   help="ticks between checkpoints (default: 1000)")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--resume", type=pathlib.Path, metavar="RUN_DIR",
+                      help="continue the killed run in RUN_DIR")
+    mode.add_argument("--evaluate", type=pathlib.Path, metavar="RUN_DIR",
+                      help="run RUN_DIR's greedy policies on tasks.load environments")
+    p.add_argument("--episodes", type=int, default=1, help="--evaluate: trials per policy")
+    p.add_argument("--eval-time-limit", type=float,
+                   help="--evaluate: s per trial (default: the run's time_limit)")
+    cli.add_config_flags(p, SVICConfig, skip=("max_trials",))
+    return p
+
+
+def main(argv=None):
+    p = parser()
+    args = p.parse_args(argv)
+    try:
+        if args.evaluate:
+            return evaluate(args)
+        if args.resume:
+            out = args.resume
+            learner, log = training.resume(out)
+        else:
+            overrides = {} if args.trials is None else {"max_trials": args.trials}
+            config = cli.config_from_args(p, args, SVICConfig, **overrides)
+            if args.runs is not None and args.runs < 1:
+                p.error(f"--runs must be at least 1, got {args.runs}")
+            seeds = args.seeds or list(range(args.runs or 1))
+            out = args.out
+            learner, log = training.start(out, config, seeds)
+    except ValueError as error:
+        p.error(str(error))
+    total = learner.num_runs * learner.config.max_trials
+    balanced = set()
+    with tqdm(total=total, initial=len(learner.records), desc="trials", unit="trial") as bar:
+        def progress(record):
+            if record.balanced or record.greedy_balanced:
+                balanced.add(record.seed)
+            bar.set_postfix(balanced=f"{len(balanced)}/{learner.num_runs}", refresh=False)
+            bar.update()
+        training.train(out, learner, log, checkpoint_every=args.checkpoint_every,
+                       progress=progress)
+    for row in learner.summary():
+        print(f"seed {row['seed']}: failures before balance {row['failures']} (learning), "
+              f"{row['greedy_failures']} (greedy); balanced at trial "
+              f"{row['balanced_trial']} / {row['greedy_balanced_trial']}")
+    print(f"wrote {out}")
+    return out
+
+
+def evaluate(args):
+    policies = training.load_policies(args.evaluate / training.POLICIES)
+    config = next(iter(policies.values())).config
+    rows = training.evaluate(policies, config, episodes=args.episodes,
+                             time_limit=args.eval_time_limit)
+    io.write_csv_atomic(args.evaluate / "evaluation.csv", list(rows[0]),
+                        [list(r.values()) for r in rows])
+    for r in rows:
+        print(f"seed {r['seed']} episode {r['episode']}: {r['seconds']:g} s "
+              f"({'balanced' if r['balanced'] else 'ended early'})")
+    return args.evaluate
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() else 1)
