@@ -70,10 +70,13 @@ def censored_quantiles(count, balanced, qs=(0.25, 0.5, 0.75)):
 
 def claim_verdict(quartiles, claim=CLAIM_FAILURES):
     """Whether the chapter's "balances after `claim` failures" holds for these
-    (Q1, median, Q3): "holds" when the claim lies in the interquartile range;
-    "holds (fewer failures)" when three quarters of seeds need fewer; else
-    "does not hold" (the median needs more, or fewer than half balance)."""
+    (Q1, median, Q3): "does not hold" when fewer than half the seeds balance (the
+    median is beyond the budget) or a quarter need more; "holds" when the claim lies
+    in the interquartile range; "holds (fewer failures)" when three quarters of the
+    seeds need fewer."""
     q1, median, q3 = quartiles
+    if math.isinf(median):
+        return "does not hold"
     if q1 <= claim <= q3:
         return "holds"
     if q3 < claim:

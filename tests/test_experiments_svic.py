@@ -1,0 +1,142 @@
+"""The SVIC experiments (rl.experiments): claim checks on constructed records, small
+real runs of each experiment and their scripts."""
+
+import csv
+import math
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rl.experiments import common, figure_1_4, reinforcement, svic_study
+from rl.svic import TrialRecord
+
+SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
+
+
+def seed_records(seed, failures, balanced=True, greedy_after=None, peak=1.0):
+    """`failures` failed trials, then (if balanced) one 600 s trial; the greedy trial
+    balances after learning trial `greedy_after` (None: never)."""
+    out = []
+    for trial in range(1, failures + 2 if balanced else failures + 1):
+        last = balanced and trial == failures + 1
+        greedy = greedy_after is not None and trial >= greedy_after
+        out.append(TrialRecord(seed, trial, 30000 if last else 100, not last, last,
+                               peak, 5.0, 30000 if greedy else 50, greedy,
+                               peak if greedy else 0.5, 3.0, 0))
+    return out
+
+
+def test_claim_holds_when_the_median_is_38():
+    counts = [30, 34, 38, 38, 38, 42, 45]
+    records = [r for s, n in enumerate(counts) for r in seed_records(s, n)]
+    stats = common.judgement_stats(records, range(len(counts)), "learning", 3.0)
+    assert (stats["q1"], stats["median"], stats["q3"]) == (34, 38, 42)
+    assert stats["verdict"] == "holds" and stats["balanced"] == 1.0
+    assert stats["median_peak_speed"] == 1.0 and stats["within_speed_bound"] == 1.0
+
+
+def test_claim_verdicts():
+    assert common.claim_verdict((10, 20, 30)) == "holds (fewer failures)"
+    assert common.claim_verdict((39, 60, 90)) == "does not hold"
+    assert common.claim_verdict((20, math.inf, math.inf)) == "does not hold"
+    assert common.claim_verdict((38, 38, 38)) == "holds"
+
+
+def test_unbalanced_seeds_count_beyond_the_budget():
+    records = (seed_records(0, 5) + seed_records(1, 100, balanced=False)
+               + seed_records(2, 100, balanced=False))
+    count, balanced = common.failures(records, [0, 1, 2], "learning")
+    assert list(count) == [5, 100, 100] and list(balanced) == [True, False, False]
+    q1, median, q3 = common.censored_quantiles(count, balanced)
+    assert q1 == 5 and math.isinf(median) and math.isinf(q3)
+
+
+def test_greedy_judgement_counts_failures_before_the_greedy_balance():
+    records = seed_records(0, 50, greedy_after=12, peak=7.0)
+    stats = common.judgement_stats(records, [0], "greedy", 3.0)
+    assert stats["median"] == 11 and stats["within_speed_bound"] == 0.0
+    assert common.judgement_stats(records, [0], "learning")["median"] == 50
+
+
+def test_record_rows_and_time_til_failure():
+    records = seed_records(0, 2)
+    header, rows = common.record_rows(records, run="x")
+    assert header[:3] == ["run", "seed", "trial"] and rows[0][:5] == ["x", 0, 1, 100, 1]
+    ttf = common.time_til_failure(records, [0], 5, 600.0)
+    assert list(ttf[0]) == [2.0, 2.0, 600.0, 600.0, 600.0]
+
+
+def test_figure_1_4_small_run_writes_everything(tmp_path):
+    config = figure_1_4.Figure14Config(seeds=3, max_trials=4, time_limit=1.0, value_points=5)
+    results = figure_1_4.run(config)
+    out = figure_1_4.write(results, tmp_path)
+    with open(out / "trials.csv") as f:
+        trials = list(csv.DictReader(f))
+    assert {row["run"] for row in trials} == {"unbounded", "track ±2.4 m"}
+    per_run = sum(r["run"] == "unbounded" for r in trials)
+    assert per_run == len(results["runs"][0]["records"]) and 3 <= per_run <= 12
+    assert len(list(csv.reader(open(out / "seeds.csv")))) == 1 + 2 * 3
+    report = (out / "report.md").read_text()
+    assert "balances after 38 failures" in report.lower() and report.count("**") >= 8
+    for name in ("figure_1_4.png", "ecdf.png", "cart.png", "value.png"):
+        assert (out / name).read_bytes()[:4] == b"\x89PNG"
+    assert results["value"]["action"].shape == (5, 5)
+    again = figure_1_4.run(config)
+    assert again["runs"][1]["records"] == results["runs"][1]["records"]
+
+
+def test_study_runs_variants_on_its_own_seeds(tmp_path):
+    config = svic_study.StudyConfig(seeds=2, max_trials=3, time_limit=1.0, workers=1,
+                                    variants="defaults,trace 0.8")
+    assert config.seed_list == [1000, 1001]
+    results = svic_study.run(config)
+    assert [row["name"] for row in results["rows"]] == ["defaults", "trace 0.8"]
+    assert results["rows"][1]["svic"].trace == 0.8
+    out = svic_study.write(results, tmp_path)
+    assert len(list(csv.reader(open(out / "study.csv")))) == 3
+    assert "Not varied" in (out / "report.md").read_text()
+    with pytest.raises(ValueError, match="not among"):
+        svic_study.StudyConfig(variants="no such variant")
+
+
+def test_every_study_variant_is_a_valid_config():
+    config = svic_study.StudyConfig(seeds=1, max_trials=1)
+    assert len(config.selected()) >= 20 and config.selected()[0][0] == "defaults"
+
+
+def test_reinforcement_small_run(tmp_path):
+    config = reinforcement.ReinforcementConfig(seeds=2, continuous_trials=3, goal_trials=10,
+                                               goal_time_limit=0.5)
+    results = reinforcement.run(config)
+    assert len(results["goal"]) == 20          # every goal trial runs
+    assert all(r["trials"] == 10 for r in results["goal_rows"])
+    out = reinforcement.write(results, tmp_path)
+    assert "a few seconds" in (out / "report.md").read_text()
+    assert (out / "reinforcement.png").exists()
+
+
+def test_learning_time_sums_the_trials_before_balance():
+    records = seed_records(0, 3, greedy_after=2)
+    times = reinforcement.learning_time(records, [0])
+    assert times["learning"][0][0] == pytest.approx(3 * 100 * 0.02)
+    assert times["greedy"][0][0] == pytest.approx(2 * 100 * 0.02)
+
+
+@pytest.mark.parametrize("script", ["figure_1_4.py", "svic_study.py", "reinforcement.py"])
+def test_scripts_help_and_bad_flags(script, tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPTS / script), "--help"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and "usage" in result.stdout
+    result = subprocess.run([sys.executable, str(SCRIPTS / script), "--out", str(tmp_path / "x"),
+                             "--seeds", "0"], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "seeds" in result.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / "x").exists()
+
+
+def test_learner_overrides_are_checked():
+    with pytest.raises(ValueError, match="unknown SVICConfig fields"):
+        figure_1_4.Figure14Config(learner='{"nope": 1}')
+    assert figure_1_4.Figure14Config(learner='{"trace": 0.8}').svic_config().trace == 0.8

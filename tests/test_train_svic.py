@@ -1,0 +1,81 @@
+"""scripts/train_svic.py as a real subprocess: rows, policies, resume after SIGKILL."""
+
+import csv
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "train_svic.py"
+ENV = {**os.environ, "MUJOCO_GL": "egl"}
+# 2 seeds, 2 s trials: a few seconds of work that a kill can interrupt.
+ARGS = ["--runs", "2", "--trials", "25", "--time-limit", "2", "--checkpoint-every", "40"]
+
+
+def train(*args, timeout=180):
+    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True,
+                          text=True, timeout=timeout, env=ENV)
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.reader(f))
+
+
+def test_help_and_bad_flags():
+    result = train("--help")
+    assert result.returncode == 0 and "--resume" in result.stdout and "--trace" in result.stdout
+    for bad in (["--learning-rate", "2"], ["--seeds", "x"], ["--collision-free", "maybe"],
+                ["--no-such-flag"]):
+        result = train(*bad)
+        assert result.returncode == 2, bad
+        assert len(result.stderr.strip().splitlines()[-1]) > 0
+        assert "error:" in result.stderr.strip().splitlines()[-1]
+
+
+def test_killed_run_resumes_to_the_uninterrupted_rows(tmp_path):
+    whole = train("--out", str(tmp_path / "whole"), *ARGS)
+    assert whole.returncode == 0, whole.stderr
+    expected = rows(tmp_path / "whole" / "trials.csv")
+    assert expected[0][:2] == ["seed", "trial"] and len(expected) > 10
+
+    killed = tmp_path / "killed"
+    process = subprocess.Popen([sys.executable, str(SCRIPT), "--out", str(killed), *ARGS],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if (killed / "checkpoint.json").exists() and (killed / "trials.csv").exists() and \
+                len(rows(killed / "trials.csv")) > 4:
+            break
+        time.sleep(0.02)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    written = rows(killed / "trials.csv")
+    assert len(written) < len(expected), "the kill came too late to test resuming"
+    again = train("--resume", str(killed))
+    assert again.returncode == 0, again.stderr
+    assert rows(killed / "trials.csv") == expected
+
+
+def test_policies_load_and_evaluate(tmp_path):
+    sys.path.insert(0, str(ROOT))
+    from rl.experiments import training
+
+    out = tmp_path / "run"
+    result = train("--out", str(out), "--seeds", "3,5", "--trials", "3", "--time-limit", "1")
+    assert result.returncode == 0, result.stderr
+    policies = training.load_policies(out / "policies")
+    assert sorted(policies) == [3, 5]
+    evaluation = train("--evaluate", str(out), "--eval-time-limit", "0.5")
+    assert evaluation.returncode == 0, evaluation.stderr
+    assert "seed 3 episode 0" in evaluation.stdout
+    assert len(rows(out / "evaluation.csv")) == 3
+    assert (out / "training.png").read_bytes()[:4] == b"\x89PNG"
+    # a finished run refuses a fresh start into it
+    again = train("--out", str(out), "--runs", "1")
+    assert again.returncode == 2 and "--resume" in again.stderr
