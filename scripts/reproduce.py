@@ -21,12 +21,34 @@ import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
+from rl.experiments import figure_1_4, reinforcement, svic_study  # noqa: E402
+
+# The SVIC experiments at the reproduction's sizes (64-seed figure, 32-seed study),
+# chosen so that they take at most about 8 minutes together on 2 cores; the scripts'
+# defaults are larger where noted in their reports.
+SVIC_SIZES = {
+    figure_1_4: figure_1_4.Figure14Config(max_trials=100),
+    svic_study: svic_study.StudyConfig(max_trials=30),
+    reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60, goal_trials=30),
+}
+
+
+def experiment(module):
+    """`module`'s run and write at its reproduction size, as a `main(["--out", dir])`."""
+    def main(argv):
+        out = io.prepare_run_dir(argv[argv.index("--out") + 1], SVIC_SIZES[module])
+        return module.write(module.run(SVIC_SIZES[module]), out)
+    return main
+
 
 EXPERIMENTS = {
     "planning": planning_table.main,
     "figure_1_2": figure_1_2.main,
     "explicit_model": explicit_model.main,
     "cmac": cmac_demo.main,
+    "figure_1_4": experiment(figure_1_4),
+    "svic_study": experiment(svic_study),
+    "reinforcement": experiment(reinforcement),
 }
 
 

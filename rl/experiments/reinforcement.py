@@ -45,8 +45,8 @@ class ReinforcementConfig:
     seeds: int = 32
     first_seed: int = 0
     continuous_trials: int = 100
-    goal_trials: int = 100
-    goal_time_limit: float = 60.0
+    goal_trials: int = 50
+    goal_time_limit: float = 30.0
     learner: str = ""
 
     def __post_init__(self):

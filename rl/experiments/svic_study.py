@@ -92,7 +92,7 @@ class StudyConfig:
 
     seeds: int = 32
     first_seed: int = 1000
-    max_trials: int = 60
+    max_trials: int = 40
     time_limit: float = 600.0
     workers: int = 2
     variants: str = ""
