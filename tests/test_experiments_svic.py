@@ -140,3 +140,19 @@ def test_learner_overrides_are_checked():
     with pytest.raises(ValueError, match="unknown SVICConfig fields"):
         figure_1_4.Figure14Config(learner='{"nope": 1}')
     assert figure_1_4.Figure14Config(learner='{"trace": 0.8}').svic_config().trace == 0.8
+
+
+def test_greedy_time_til_failure_holds_after_the_greedy_balance():
+    records = seed_records(0, 4, greedy_after=3)
+    ttf = common.time_til_failure(records, [0], 6, 600.0, "greedy")
+    assert list(ttf[0]) == [1.0, 1.0, 600.0, 600.0, 600.0, 600.0]
+
+
+def test_reproduce_sizes_keep_seeds_apart():
+    sys.path.insert(0, str(SCRIPTS))
+    import reproduce
+
+    figure = reproduce.SVIC_SIZES[figure_1_4]
+    study = reproduce.SVIC_SIZES[svic_study]
+    assert figure.seeds >= 64 and study.seeds >= 32
+    assert not set(figure.seed_list) & set(study.seed_list)

@@ -79,3 +79,21 @@ def test_policies_load_and_evaluate(tmp_path):
     # a finished run refuses a fresh start into it
     again = train("--out", str(out), "--runs", "1")
     assert again.returncode == 2 and "--resume" in again.stderr
+
+
+def test_config_flags_parse_every_kind():
+    import argparse
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import cli
+    from rl.svic import SVICConfig
+
+    parser = argparse.ArgumentParser()
+    cli.add_config_flags(parser, SVICConfig)
+    args = parser.parse_args(["--resolution", "3,5,7", "--collision-free", "true",
+                              "--track-limit", "2.4", "--exploration-decay", "none",
+                              "--learning-rate", "0.25", "--task", "goal"])
+    config = cli.config_from_args(parser, args, SVICConfig)
+    assert config.resolution == (3, 5, 7) and config.collision_free is True
+    assert config.track_limit == 2.4 and config.exploration_decay is None
+    assert config.learning_rate == 0.25 and config.task == "goal"
+    assert cli.config_from_args(parser, parser.parse_args([]), SVICConfig) == SVICConfig()

@@ -136,17 +136,22 @@ def record_rows(records, **extra):
     return header, rows
 
 
-def time_til_failure(records, seeds, max_trials, time_limit):
-    """Time-til-failure [s] of each seed's learning trials, (seeds, max_trials): a seed
-    that stopped balanced holds the time limit after its last trial; one that ran
-    out of trials (or had fewer) is NaN after its last."""
+def time_til_failure(records, seeds, max_trials, time_limit, judgement="learning"):
+    """Time-til-failure [s] of each seed's trials, (seeds, max_trials): the learning
+    trials, or ("greedy") the greedy trial after each. Once a seed has balanced by
+    that judgement its later trials hold the time limit (it stopped, or its greedy
+    trials did); a seed that ran out of trials is NaN after its last."""
     out = np.full((len(seeds), max_trials), np.nan)
     index = {seed: i for i, seed in enumerate(seeds)}
     last = {}
     for r in records:
-        out[index[r.seed], r.trial - 1] = r.steps * CONTROL_TIMESTEP
+        steps = r.steps if judgement == "learning" else r.greedy_steps
+        if steps >= 0:
+            out[index[r.seed], r.trial - 1] = steps * CONTROL_TIMESTEP
         last[r.seed] = r
-    for seed, r in last.items():
-        if r.balanced and r.trial < max_trials:
-            out[index[seed], r.trial:] = time_limit
+    balanced = "balanced" if judgement == "learning" else "greedy_balanced"
+    for seed in last:
+        own = [r for r in records if r.seed == seed and getattr(r, balanced)]
+        if own:
+            out[index[seed], own[0].trial:] = time_limit
     return out

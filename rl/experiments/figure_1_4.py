@@ -18,6 +18,7 @@ import dataclasses
 import math
 import pathlib
 import time
+import warnings
 
 import numpy as np
 
@@ -218,13 +219,19 @@ def plot_time_til_failure(results, path, individual=5):
         trials = np.arange(1, ttf.shape[1] + 1)
         for row in ttf[:individual]:
             ax.plot(trials, row, lw=0.5, alpha=0.5, color="grey")
-        with np.errstate(all="ignore"):
-            import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            q1, median, q3 = np.nanpercentile(ttf, [25, 50, 75], axis=0)
+        ax.fill_between(trials, q1, q3, alpha=0.3, color="C0", label="interquartile band")
+        ax.plot(trials, median, color="C0", lw=2,
+                label=f"learning trials: median over {ttf.shape[0]} seeds")
+        greedy = common.time_til_failure(entry["records"], results["seeds"], ttf.shape[1],
+                                         entry["svic"].time_limit, "greedy")
+        if np.isfinite(greedy).any():
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                q1, median, q3 = np.nanpercentile(ttf, [25, 50, 75], axis=0)
-        ax.fill_between(trials, q1, q3, alpha=0.3, color="C0", label="interquartile band")
-        ax.plot(trials, median, color="C0", lw=2, label=f"median over {ttf.shape[0]} seeds")
+                ax.plot(trials, np.nanmedian(greedy, axis=0), color="C2", lw=1.5, ls="--",
+                        label="greedy trial after each: median")
         ax.fill_between([1, CHAPTER_BALANCED_TRIAL - 1], 0.02, CHAPTER_SHORT_SECONDS,
                         color="C3", alpha=0.12, label="chapter: trials 1–38 under 10 s")
         ax.plot(*CHAPTER_LONG_TRIAL, "v", color="C3", label="chapter: trial 29, about 16 s")
@@ -235,7 +242,7 @@ def plot_time_til_failure(results, path, individual=5):
         ax.set_title(entry["name"])
     axes[0, 0].set_ylabel("time-til-failure [s]")
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    figure.suptitle("Figure 1-4 over seeds (balanced seeds stay at the time limit)")
+    figure.suptitle("Figure 1-4 over seeds (a seed balanced by a judgement holds the time limit after)")
     figure.tight_layout()
     io.write_figure_atomic(path, figure)
     plt.close(figure)
