@@ -211,6 +211,7 @@ def report(results):
             f"({common.fmt(a['q1'])}–{common.fmt(a['q3'])}) | {a['balanced']:.0%} "
             f"| {common.fmt(b['median'])} ({common.fmt(b['q1'])}–{common.fmt(b['q3'])}) "
             f"| {b['balanced']:.0%} | {common.fmt(b['median_peak_speed'])} "
+            f"| {common.fmt(b['median_final_position'])} "
             f"| {common.fmt(a['median_peak_speed'])} | {row['wall_s']:.0f} |")
     missing = "\n".join(f"- {name}: {why}." for name, why in NOT_AVAILABLE)
     skipped = [v[0] for v in VARIANTS if v not in available_variants()]
@@ -223,11 +224,11 @@ the last rows combine the best), on seeds {config.first_seed}–{config.first_se
 (apart from Figure 1-4's), at most {config.max_trials} trials per seed, balance = a trial of
 {config.time_limit:g} s. Cells: median failures before balance (quartiles; — is beyond the
 budget), share of seeds balanced, for (a) the learning trial and (b) a greedy trial after it;
-peak |ẋ| is the median over balanced seeds' first balanced trial. Total {results['wall_s']:.0f} s
+peak |ẋ| and final |x| are medians over balanced seeds' first balanced trial. Total {results['wall_s']:.0f} s
 on {config.workers} worker(s).
 
-| variant | varies | (a) failures | (a) balanced | (b) failures | (b) balanced | (b) peak \\|ẋ\\| [m/s] | (a) peak \\|ẋ\\| [m/s] | s |
-|---|---|---|---|---|---|---|---|---|
+| variant | varies | (a) failures | (a) balanced | (b) failures | (b) balanced | (b) peak \\|ẋ\\| [m/s] | (b) final \\|x\\| [m] | (a) peak \\|ẋ\\| [m/s] | s |
+|---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(lines)}
 
 ![study](svic_study.png)
@@ -273,10 +274,11 @@ def write(results, out):
     out = pathlib.Path(out)
     header = ["variant", "varies"] + [f"{j}_{k}" for j in common.JUDGEMENTS
                                       for k in ("q1", "median", "q3", "balanced",
-                                                "median_peak_speed")] + ["wall_s"]
+                                                "median_peak_speed", "median_final_position")] + ["wall_s"]
     rows = [[row["name"], row["varies"]]
             + [row["stats"][j][k] for j in common.JUDGEMENTS
-               for k in ("q1", "median", "q3", "balanced", "median_peak_speed")]
+               for k in ("q1", "median", "q3", "balanced", "median_peak_speed",
+                         "median_final_position")]
             + [round(row["wall_s"], 2)] for row in results["rows"]]
     io.write_csv_atomic(out / "study.csv", header, rows)
     trial_rows = []
