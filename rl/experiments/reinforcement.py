@@ -45,7 +45,7 @@ class ReinforcementConfig:
     seeds: int = 32
     first_seed: int = 0
     continuous_trials: int = 100
-    goal_trials: int = 50
+    goal_trials: int = 200
     goal_time_limit: float = 30.0
     learner: str = ""
 
@@ -111,6 +111,7 @@ def goal_outcomes(records, seeds, config):
         rows.append({"seed": seed, "trials": len(own), "reached": int(sum(hits)),
                      "first_reached": first,
                      "learned": sum(hits[-LEARNED_WINDOW:]) >= LEARNED_HITS,
+                     "reached_late": sum(hits[-LEARNED_WINDOW:]),
                      "failed": int(sum(r.failed for r in own)),
                      "timed_out": int(sum(r.balanced for r in own))})
     return rows
@@ -184,7 +185,9 @@ The chapter: "learn to balance the pendulum in just a few seconds of simulated t
 {config.goal_time_limit:g} s. {len(learned) / len(goal):.0%} of seeds learned to reach the goal
 (at least {LEARNED_HITS} of their last {LEARNED_WINDOW} trials reached it); {len(ever) / len(goal):.0%}
 reached it at least once, and {first_text}. Trials that reached it: median
-{np.median([r['reached'] for r in goal]):g} of {config.goal_trials} per seed.
+{np.median([r['reached'] for r in goal]):g} of {config.goal_trials} per seed;
+{np.mean([r['reached_late'] > 0 for r in goal]):.0%} of seeds reached it at least once in their
+last {LEARNED_WINDOW} trials.
 
 ![continuous and goal](reinforcement.png)
 """
