@@ -43,9 +43,11 @@ VARIANTS = (
     ("γ 0.9", "γ", {"discount": 0.9}),
     ("γ 0.999", "γ", {"discount": 0.999}),
     ("ξ 0.95", "ξ", {"greedy_probability": 0.95}),
+    ("ξ 1 (no exploration)", "ξ", {"greedy_probability": 1.0}),
     ("storage 32", "storage", {"num_storage": 32}),
     ("storage 256", "storage", {"num_storage": 256}),
     ("collision-free", "storage", {"collision_free": True}),
+    ("decay steps τ 100", "exploration decay", {"exploration_decay": 100.0}),
     ("decay steps τ 1000", "exploration decay", {"exploration_decay": 1000.0}),
     ("decay trials τ 10", "exploration decay",
      {"exploration_decay": 10.0, "decay_unit": "trials"}),
@@ -197,6 +199,23 @@ def recommendation(results):
                      f"{base['stats'][judgement]['balanced']:.0%} balanced")
         text += (". Median ≤ 38 failures: " + (", ".join(reach) if reach else "none") + ".")
         out.append(text)
+    sane = [r for r in rows if r["stats"]["greedy"]["balanced"] >= 0.5]
+    if sane:
+        tame = min(sane, key=lambda r: r["stats"]["greedy"]["median_final_position"])
+        slow = min(sane, key=lambda r: r["stats"]["greedy"]["median_peak_speed"])
+        g = tame["stats"]["greedy"]
+        out.append(
+            f"- The cart: of the variants that balance at least half their seeds (b), "
+            f"**{tame['name']}** keeps it nearest (median final |x| "
+            f"{common.fmt(g['median_final_position'])} m, median {common.fmt(g['median'])} "
+            f"failures, {g['balanced']:.0%} balanced) and **{slow['name']}** slowest (median "
+            f"peak |ẋ| {common.fmt(slow['stats']['greedy']['median_peak_speed'])} m/s).")
+    for name in ("track ±2.4 m", "cart position in state"):
+        row = next((r for r in rows if r["name"] == name), None)
+        if row is not None:
+            g = row["stats"]["greedy"]
+            out.append(f"- {name}: median final |x| {common.fmt(g['median_final_position'])} m "
+                       f"but {g['balanced']:.0%} of seeds balanced (b) within the budget.")
     return "\n".join(out)
 
 
