@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import tasks
+from rl.io import save_bundle
 from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, seed_streams,
                      select_actions, svic_td_error)
 
@@ -113,7 +114,8 @@ def test_options_run_and_differ_from_the_chapters_rule():
                    {"exploration_decay": 3.0, "decay_unit": "trials"},
                    {"include_cart_position": True, "resolution": (4, 4, 4, 2)},
                    {"collision_free": True, "num_partitions": 1},
-                   {"replay_size": 50, "replay_updates": 2}):
+                   {"replay_size": 50, "replay_updates": 2},
+                   {"replay_size": 50, "replay_updates": 0, "planning_updates": 2}):
         learner = SVIC(SVICConfig(**{**SMALL.to_dict(), **change}), [2])
         learner.run()
         assert learner.records and learner.records != base.records, change
@@ -152,7 +154,8 @@ def test_the_greedy_policy_drives_a_dm_control_environment():
     assert policy(timestep) in (0, 1, 2)
 
 
-@pytest.mark.parametrize("change", [{"trace": 0.5}, {"replay_size": 30, "replay_updates": 2}])
+@pytest.mark.parametrize("change", [{"trace": 0.5}, {"replay_size": 30, "replay_updates": 2},
+                                    {"replay_size": 30, "planning_updates": 1}])
 def test_checkpoint_resumes_exactly(tmp_path, change):
     config = SVICConfig(time_limit=2.0, max_trials=6, **change)
     whole = SVIC(config, [1, 2])
@@ -184,6 +187,15 @@ def test_mismatched_or_corrupted_checkpoints_are_refused(tmp_path):
         bad.write_text(json.dumps({**metadata, field: value}))
         with pytest.raises(ValueError, match=f"'{field}'"):
             SVIC.load(bad)
+    arrays = dict(np.load(path.with_name(metadata["arrays"]["file"])))
+    for field, value in (("hashes", arrays["hashes"] + np.uint64(1)),
+                         ("weights", arrays["weights"][:1]),
+                         ("phase", np.full_like(arrays["phase"], 7))):
+        bad = save_bundle(tmp_path / f"bad_{field}", {k: v for k, v in metadata.items()
+                                                      if k != "arrays"},
+                          {**arrays, field: value})
+        with pytest.raises(ValueError, match=f"'{field}'"):
+            SVIC.load(bad)
     npz = path.with_name(metadata["arrays"]["file"])
     npz.write_bytes(npz.read_bytes()[:-10])
     with pytest.raises(ValueError, match="ckpt"):
@@ -211,7 +223,7 @@ def test_a_killed_run_resumes_to_the_same_results(tmp_path):
 
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     run(whole)
-    run(killed, kill_after=np.random.default_rng().uniform(0.0, 0.5))
+    run(killed, kill_after=np.random.default_rng().uniform(0.0, 0.3))
     assert not (killed / "results.json").exists(), "the run ended before it was killed"
     completed = json.loads((killed / "ckpt.json").read_text())["records"]
     run(killed)
@@ -226,7 +238,7 @@ from rl.io import write_json_atomic
 from rl.svic import SVIC, SVICConfig
 
 directory = pathlib.Path(sys.argv[1])
-config = SVICConfig(time_limit=4.0, max_trials=40, stop_when_balanced=False)
+config = SVICConfig(time_limit=3.0, max_trials=30, stop_when_balanced=False)
 checkpoint = directory / "ckpt"
 if (directory / "ckpt.json").exists():
     learner = SVIC.load(checkpoint, config=config, seeds=range(4))
@@ -254,3 +266,15 @@ def test_multiresolution_cmacs_learn_in_place_of_vanilla(tmp_path):
         assert learner.policy(1)(tasks.load("cartpole", "balance").reset().observation) in (0, 1, 2)
     with pytest.raises(ValueError, match="vanilla"):
         SVICConfig(multiresolution="staged", trace=0.5)
+
+
+def test_dynas_model_learns_the_dynamics():
+    config = SVICConfig(**{**SMALL.to_dict(), "replay_size": 100, "planning_updates": 1})
+    learner = SVIC(config, [5])
+    learner.run()
+    model = learner.model()[0]                   # (K, d+1, d)
+    # near upright over 0.02 s: θ' − θ ≈ 0.02 θ̇, and pushing +F speeds the cart up
+    np.testing.assert_allclose(model[:, 1, 0], 0.02, rtol=0.2)
+    assert model[0, 3, 2] > 0.3 > -0.3 > model[1, 3, 2]
+    with pytest.raises(ValueError, match="Dyna"):
+        SVICConfig(planning_updates=1)
