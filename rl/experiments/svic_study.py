@@ -3,7 +3,7 @@
 Every variant changes one thing of `SVICConfig()` (the chapter's settings) — the CMAC's
 partitions, resolution, bounds and storage, β, γ, ξ, and each option (exploration
 decay in steps or in trials, Watkins' λ, collision-free storage, the cart position
-in the state, multiresolution CMACs, experience replay, a track limit) — plus a few
+in the state, multiresolution CMACs, experience replay, Dyna, a track limit) — plus a few
 combinations, and runs on seeds 1000-1031, a range apart from Figure 1-4's 0-63, so no
 number is tuned on the seeds the figure reports. Each variant reports the quartiles
 of failures before balance and the share balanced under both judgements, and the
@@ -57,6 +57,7 @@ VARIANTS = (
     ("multiresolution staged", "multiresolution", {"multiresolution": "staged"}),
     ("multiresolution parallel", "multiresolution", {"multiresolution": "parallel"}),
     ("replay 1000", "replay", {"replay_size": 1000}),
+    ("Dyna 5", "Dyna", {"replay_size": 1000, "replay_updates": 0, "planning_updates": 5}),
     ("track ±2.4 m", "track limit", {"track_limit": 2.4}),
     ("decay trials τ 10 + trace 0.8", "combination",
      {"exploration_decay": 10.0, "decay_unit": "trials", "trace": 0.8}),
@@ -69,7 +70,6 @@ VARIANTS = (
 NOT_AVAILABLE = (
     ("initial weights", "SVICConfig has no initial-weight field (the CMACs start at 0)"),
     ("offsets", "SVICConfig does not pass CMACConfig.offsets (asymmetric or uniform) through"),
-    ("Dyna", "SVICConfig has no Dyna (model-based planning updates) option yet"),
 )
 
 
