@@ -66,6 +66,9 @@ def main(argv=None):
         if args.evaluate:
             return evaluate(args)
         if args.resume:
+            given = [f"--{n}" for n in ("seeds", "runs", "trials") if getattr(args, n) is not None]
+            if given:
+                p.error(f"--resume goes on with the run's own settings; drop {', '.join(given)}")
             out = args.resume
             learner, log = training.resume(out)
         else:

@@ -97,3 +97,10 @@ def test_config_flags_parse_every_kind():
     assert config.track_limit == 2.4 and config.exploration_decay is None
     assert config.learning_rate == 0.25 and config.task == "goal"
     assert cli.config_from_args(parser, parser.parse_args([]), SVICConfig) == SVICConfig()
+
+
+def test_resume_refuses_new_settings(tmp_path):
+    result = train("--resume", str(tmp_path), "--runs", "3")
+    assert result.returncode == 2 and "drop --runs" in result.stderr
+    result = train("--resume", str(tmp_path / "none"))
+    assert result.returncode == 2 and "config.json" in result.stderr

@@ -188,17 +188,24 @@ def recommendation(results):
     base = next((r for r in rows if r["name"] == "defaults"), None)
     out = []
     for judgement in common.JUDGEMENTS:
-        ranked = best(results, judgement)
-        reach = [r["name"] for r in ranked if r["stats"][judgement]["median"] <= 38]
-        top = ranked[0]
+        top = best(results, judgement)[0]
         text = (f"- Judgement {common.JUDGEMENT_NAMES[judgement]}: best is **{top['name']}** "
                 f"(median {common.fmt(top['stats'][judgement]['median'])}, "
                 f"{top['stats'][judgement]['balanced']:.0%} balanced)")
         if base is not None:
             text += (f"; the defaults: median {common.fmt(base['stats'][judgement]['median'])}, "
                      f"{base['stats'][judgement]['balanced']:.0%} balanced")
-        text += (". Median ≤ 38 failures: " + (", ".join(reach) if reach else "none") + ".")
-        out.append(text)
+        out.append(text + ".")
+    top_a, top_b = best(results, "learning")[0], best(results, "greedy")[0]
+    out.append(
+        f"- Recommended for the learner's defaults, by this study: **{top_b['name']}** for "
+        f"failures before a greedy trial balances (b); for the learning trial itself (a) to "
+        f"last, **{top_a['name']}** ({top_a['stats']['learning']['balanced']:.0%} of seeds "
+        f"within the budget).")
+    for judgement in common.JUDGEMENTS:
+        reach = [r["name"] for r in rows if r["stats"][judgement]["median"] <= 38]
+        out.append(f"- A median of at most 38 failures under {common.JUDGEMENT_NAMES[judgement]}: "
+                   + (", ".join(reach) if reach else "no variant, within the budget") + ".")
     sane = [r for r in rows if r["stats"]["greedy"]["balanced"] >= 0.5]
     if sane:
         tame = min(sane, key=lambda r: r["stats"]["greedy"]["median_final_position"])
