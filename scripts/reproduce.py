@@ -23,13 +23,14 @@ import planning_table  # noqa: E402
 from rl import io  # noqa: E402
 from rl.experiments import figure_1_4, reinforcement, svic_study  # noqa: E402
 
-# The SVIC experiments at the reproduction's sizes (64-seed figure, 32-seed study),
-# chosen so that they take at most about 8 minutes together on 2 cores; the scripts'
-# defaults are larger where noted in their reports.
+# The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
+# per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
+# study with 30 instead of 40, continuous reinforcement with 60 instead of 100; about
+# 8 minutes together on 2 cores (the study is most of it). Their reports name the budget.
 SVIC_SIZES = {
-    figure_1_4: figure_1_4.Figure14Config(max_trials=100),
+    figure_1_4: figure_1_4.Figure14Config(max_trials=60),
     svic_study: svic_study.StudyConfig(max_trials=30),
-    reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60, goal_trials=30),
+    reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
 }
 
 
