@@ -239,6 +239,9 @@ def report(results):
             f"| {b['balanced']:.0%} | {common.fmt(b['median_peak_speed'])} "
             f"| {common.fmt(b['median_final_position'])} "
             f"| {common.fmt(a['median_peak_speed'])} | {row['wall_s']:.0f} |")
+    budget_note = ("" if config.max_trials >= StudyConfig().max_trials else
+                   f" (below the default {StudyConfig().max_trials}, to keep the "
+                   "reproduction within its time)")
     missing = "\n".join(f"- {name}: {why}." for name, why in NOT_AVAILABLE)
     skipped = [v[0] for v in VARIANTS if v not in available_variants()]
     if skipped:
@@ -247,7 +250,7 @@ def report(results):
 
 `scripts/svic_study.py`: each variant changes one setting of the chapter's (`SVICConfig()`;
 the last rows combine the best), on seeds {config.first_seed}–{config.first_seed + config.seeds - 1}
-(apart from Figure 1-4's), at most {config.max_trials} trials per seed, balance = a trial of
+(apart from Figure 1-4's), at most {config.max_trials} trials per seed{budget_note}, balance = a trial of
 {config.time_limit:g} s. Cells: median failures before balance (quartiles; — is beyond the
 budget), share of seeds balanced, for (a) the learning trial and (b) a greedy trial after it;
 peak |ẋ| and final |x| are medians over balanced seeds' first balanced trial. Total {results['wall_s']:.0f} s
