@@ -71,6 +71,9 @@ def test_policies_load_and_evaluate(tmp_path):
     assert result.returncode == 0, result.stderr
     policies = training.load_policies(out / "policies")
     assert sorted(policies) == [3, 5]
+    records = training.read_trials(out / "trials.csv")
+    assert {r.seed for r in records} == {3, 5} and len(records) == len(rows(out / "trials.csv")) - 1
+    assert all(isinstance(r.failed, bool) and r.trial >= 1 for r in records)
     evaluation = train("--evaluate", str(out), "--eval-time-limit", "0.5")
     assert evaluation.returncode == 0, evaluation.stderr
     assert "seed 3 episode 0" in evaluation.stdout
