@@ -210,6 +210,7 @@ class SVICConfig:
                              f"got {self.multiresolution!r}")
         object.__setattr__(self, "num_levels", check_count("num_levels", self.num_levels))
         object.__setattr__(self, "level_steps", check_count("level_steps", self.level_steps))
+        Parallel(1.0, self.level_ratio)     # validates level_ratio in (0, 1)
         if self.multiresolution is not None:
             if self.trace > 0 or self.collision_free:
                 raise ValueError("trace λ > 0 and collision_free need vanilla CMACs "
@@ -474,7 +475,8 @@ class SVIC:
       backend: "batch" (a `CartPoleBatch` for learning trials and one for greedy
         trials) or "environments" (two `tasks.load` environments per seed);
         trials are bit-identical either way. Checkpoints need "batch".
-      nthread: the batches' physics threads (0: one per CPU).
+      nthread: the batches' physics threads (0: one per CPU; see
+        `CartPoleBatch` for the measured default, 1).
 
     Attributes:
       config, seeds, backend: as given.
@@ -491,7 +493,7 @@ class SVIC:
     (Dyna's learned model).
     """
 
-    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=0):
+    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=1):
         if not isinstance(config, SVICConfig):
             raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
         if backend not in BACKENDS:
@@ -842,7 +844,7 @@ class SVIC:
         return save_bundle(path, metadata, arrays)
 
     @classmethod
-    def load(cls, path, config=None, seeds=None, nthread=0):
+    def load(cls, path, config=None, seeds=None, nthread=1):
         """Resumes a run that `save` wrote.
 
         Args:
