@@ -25,8 +25,9 @@ from rl.experiments import figure_1_4, reinforcement, svic_study  # noqa: E402
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
-# study with 30 instead of 40, continuous reinforcement with 60 instead of 100; about
-# 8 minutes together on 2 cores (the study is most of it). Their reports name the budget.
+# study with 30 instead of 40, continuous reinforcement with 60 instead of 100. Measured
+# on 2 cores: 324 s together (503 s with other jobs on the cores), the study most of it.
+# Their reports name the budget.
 SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
     svic_study: svic_study.StudyConfig(max_trials=30),
