@@ -121,6 +121,10 @@ class SVICConfig:
         outside clip to its edge.
       cart_bounds: the box's (lower, upper) for x [m] with include_cart_position.
       hash_seed: seed of the CMACs' hash functions (shared by all seeds).
+      offsets: how the partitions are displaced, "asymmetric" (tiles3's, the
+        default) or "uniform" (`rl.cmac.CMACConfig.offsets`).
+      initial_value: every storage element's initial weight, so each
+        CMAC_i(x) starts there (0: optimistic, as the rewards are -1 or 0).
       collision_free: give every region its own storage element (M becomes
         the number of regions) instead of hashing onto num_storage.
       include_cart_position: the state is (θ, θ̇, ẋ, x) instead of the chapter's.
@@ -163,6 +167,8 @@ class SVICConfig:
     upper: tuple = (math.radians(12.0), 2.0, 3.0)
     cart_bounds: tuple = (-2.4, 2.4)
     hash_seed: int = 0
+    offsets: str = "asymmetric"
+    initial_value: float = 0.0
     collision_free: bool = False
     include_cart_position: bool = False
     task: str = "balance"
@@ -197,6 +203,11 @@ class SVICConfig:
                 raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
             object.__setattr__(self, name, bool(getattr(self, name)))
         object.__setattr__(self, "max_trials", check_count("max_trials", self.max_trials))
+        if not is_real(self.initial_value):
+            raise TypeError(f"initial_value must be a real number, got {self.initial_value!r}")
+        if not abs(self.initial_value) <= 1e6:
+            raise ValueError(f"initial_value must lie in [-1e6, 1e6], got {self.initial_value!r}")
+        object.__setattr__(self, "initial_value", float(self.initial_value))
         if self.exploration_decay is not None:
             if not is_real(self.exploration_decay):
                 raise TypeError(f"exploration_decay τ must be None or a real number, "
@@ -212,9 +223,9 @@ class SVICConfig:
         object.__setattr__(self, "level_steps", check_count("level_steps", self.level_steps))
         Parallel(1.0, self.level_ratio)     # validates level_ratio in (0, 1)
         if self.multiresolution is not None:
-            if self.trace > 0 or self.collision_free:
-                raise ValueError("trace λ > 0 and collision_free need vanilla CMACs "
-                                 "(multiresolution=None)")
+            if self.trace > 0 or self.collision_free or self.initial_value:
+                raise ValueError("trace λ > 0, collision_free and initial_value need vanilla "
+                                 "CMACs (multiresolution=None)")
             self.level_schedule()       # validates learning_rate and level_ratio
         object.__setattr__(self, "replay_size", check_count("replay_size", self.replay_size, 0))
         object.__setattr__(self, "replay_updates",
@@ -268,7 +279,7 @@ class SVICConfig:
                 f"{resolution!r}, {self.lower!r}, {self.upper!r}")
         fields = dict(lower=lower, upper=upper, resolution=resolution,
                       num_partitions=self.num_partitions, num_storage=self.num_storage,
-                      hash_seed=self.hash_seed)
+                      offsets=self.offsets, hash_seed=self.hash_seed)
         config = CMACConfig(**fields)
         if self.collision_free:
             config = CMACConfig(**{**fields, "num_storage": config.num_regions})
@@ -282,7 +293,7 @@ class SVICConfig:
             fields = dict(lower=base.lower, upper=base.upper,
                           resolution=tuple(r * 2**level for r in base.resolution),
                           num_partitions=base.num_partitions, num_storage=self.num_storage,
-                          hash_seed=self.hash_seed + level)
+                          offsets=self.offsets, hash_seed=self.hash_seed + level)
             levels.append(CMACConfig(**fields))
         return MultiresolutionConfig(tuple(levels))
 
@@ -295,7 +306,8 @@ class SVICConfig:
     def approximator(self, num_runs):
         """Fresh CMACs, one per action: a `CMAC`, or a `MultiresolutionCMAC`."""
         if self.multiresolution is None:
-            return CMAC(self.cmac_config(), num_runs=num_runs, num_outputs=NUM_ACTIONS)
+            return CMAC(self.cmac_config(), num_runs=num_runs, num_outputs=NUM_ACTIONS,
+                        initial_value=self.initial_value)
         return MultiresolutionCMAC(self.multiresolution_config(), num_runs=num_runs,
                                    num_outputs=NUM_ACTIONS)
 

@@ -294,3 +294,19 @@ def test_greedy_trials_leave_the_learning_trials_unchanged():
         assert greedy or all(r.greedy_steps == -1 for r in learner.records)
     assert runs[True][0] == runs[False][0]
     np.testing.assert_array_equal(runs[True][1], runs[False][1])
+
+
+def test_initial_weights_and_offsets_reach_the_cmacs():
+    learner = SVIC(SVICConfig(initial_value=-0.5, offsets="uniform", time_limit=1.0), [3])
+    np.testing.assert_allclose(learner.cmac.predict(np.zeros((1, 3))), -0.5)
+    assert learner.cmac.config.offsets == "uniform"
+    assert SVICConfig.from_dict(SVICConfig(initial_value=-1.0).to_dict()).initial_value == -1.0
+
+
+@pytest.mark.parametrize("change, error", [
+    ({"initial_value": "0"}, TypeError), ({"initial_value": float("nan")}, ValueError),
+    ({"initial_value": 1e300}, ValueError), ({"offsets": "diagonal"}, ValueError),
+    ({"initial_value": -1.0, "multiresolution": "staged"}, ValueError)])
+def test_bad_initial_weights_or_offsets_are_refused(change, error):
+    with pytest.raises(error):
+        SVICConfig(**change)

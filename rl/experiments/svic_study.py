@@ -44,6 +44,9 @@ VARIANTS = (
     ("γ 0.999", "γ", {"discount": 0.999}),
     ("ξ 0.95", "ξ", {"greedy_probability": 0.95}),
     ("ξ 1 (no exploration)", "ξ", {"greedy_probability": 1.0}),
+    ("initial weights −1", "initial weights", {"initial_value": -1.0}),
+    ("initial weights +1", "initial weights", {"initial_value": 1.0}),
+    ("offsets uniform", "offsets", {"offsets": "uniform"}),
     ("storage 32", "storage", {"num_storage": 32}),
     ("storage 256", "storage", {"num_storage": 256}),
     ("collision-free", "storage", {"collision_free": True}),
@@ -65,13 +68,6 @@ VARIANTS = (
      {"exploration_decay": 10.0, "decay_unit": "trials", "trace": 0.8,
       "lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}),
 )
-
-# What the study would vary but SVICConfig has no field for (for the learner's owner).
-NOT_AVAILABLE = (
-    ("initial weights", "SVICConfig has no initial-weight field (the CMACs start at 0)"),
-    ("offsets", "SVICConfig does not pass CMACConfig.offsets (asymmetric or uniform) through"),
-)
-
 
 def available_variants():
     """The variants whose fields this SVICConfig has (options not yet in it are left out)."""
@@ -242,10 +238,9 @@ def report(results):
     budget_note = ("" if config.max_trials >= StudyConfig().max_trials else
                    f" (below the default {StudyConfig().max_trials}, to keep the "
                    "reproduction within its time)")
-    missing = "\n".join(f"- {name}: {why}." for name, why in NOT_AVAILABLE)
     skipped = [v[0] for v in VARIANTS if v not in available_variants()]
-    if skipped:
-        missing += "\n- not in this SVICConfig yet, skipped: " + ", ".join(skipped) + "."
+    missing = ("- not in this SVICConfig, skipped: " + ", ".join(skipped) + "."
+               if skipped else "- nothing: every variant ran.")
     return f"""## SVIC parameter study: what does it take to balance after 38 failures?
 
 `scripts/svic_study.py`: each variant changes one setting of the chapter's (`SVICConfig()`;
