@@ -2,7 +2,7 @@
 
 The chapter ran SVIC (Figure 1-3) once: trials 1-38 lasted under 10 s (trial 29 about
 16 s) and trial 39 over ten minutes, "with only 38 failures". Here every seed of one
-batch learns with the chapter's settings (`SVICConfig()`, failure-only reinforcement,
+batch learns with `SVICConfig()`'s settings (the chapter's where it gives them, failure-only reinforcement,
 an unbounded track) until it balances or the trial budget runs out, and balance is
 judged two ways: (a) the learning trial itself lasts the time limit (600 s), (b) a
 greedy trial (no exploration, no learning) after it does. The same seeds rerun on a
@@ -167,11 +167,11 @@ def report(results):
                    "to keep the reproduction within its time)")
     return f"""## Figure 1-4 over {config.seeds} seeds: does SVIC balance after 38 failures?
 
-`scripts/figure_1_4.py`: SVIC (Figure 1-3) with the chapter's settings (ξ = {svic.greedy_probability},
-β = {svic.learning_rate}, γ = {svic.discount}, {svic.num_storage} storage elements per CMAC,
+`scripts/figure_1_4.py`: SVIC (Figure 1-3) with `SVICConfig()`'s settings: the chapter's ξ = {svic.greedy_probability}
+and {svic.num_storage} storage elements per CMAC; β = {svic.learning_rate} and γ = {svic.discount}, which the chapter does not give,
 {svic.num_partitions} partitions of {"×".join(map(str, svic.resolution))} regions over
 (θ, θ̇, ẋ) in ±({svic.upper[0]:.3g} rad, {svic.upper[1]:g} rad/s, {svic.upper[2]:g} m/s),
-failure-only reinforcement), seeds {config.first_seed}–{config.first_seed + config.seeds - 1} in
+failure-only reinforcement; seeds {config.first_seed}–{config.first_seed + config.seeds - 1} in
 one batch, at most {svic.max_trials} trials each{budget_note}; a seed stops at its first trial
 balanced by both judgements. Balance is a trial lasting {svic.time_limit:g} s. The chapter's run
 balanced on trial 39, after 38 failures. Quartiles are order statistics over all seeds, an
