@@ -110,6 +110,18 @@ def select_actions(q, xi, draws):
 class SVICConfig:
     """SVIC's settings; the defaults are the chapter's inverted-pendulum experiment.
 
+    Where the chapter is silent the defaults come from `rl.experiments.svic_study`, run on
+    seeds 1000-1031 (never Figure 1-4's), one setting varied at a time, judged by
+    failures before a greedy trial lasts 600 s: 3×3×3 regions (median 19 failures,
+    quartiles 11-21, 91-100% of seeds balanced within 30-40 trials) beat 4×4×4 (24,
+    15-34, 62-84%) and 6×6×6 (44% balanced); 4 partitions, β = 0.5, γ = 0.99 and the
+    box ±(12°, 2 rad/s, 3 m/s) stay: 8 partitions (21 failures, the slowest cart),
+    β 0.9 (23) and γ 0.999 (22) were within a few failures of them, inside the spread
+    of 32 seeds, and 2 partitions, β 0.2, γ 0.9, storage 32 and narrower or wider
+    bounds balanced fewer seeds; the CMACs start at 0 (optimistic: the
+    rewards are -1 or 0) with tiles3's asymmetric offsets. The options (decay, traces,
+    replay, Dyna, multiresolution) are off, as the chapter's Figure 1-3 has none.
+
     Attributes:
       greedy_probability: ξ (the chapter's 0.85: 15% exploration).
       learning_rate: β.
@@ -162,7 +174,7 @@ class SVICConfig:
     discount: float = 0.99
     num_storage: int = 64
     num_partitions: int = 4
-    resolution: tuple = (4, 4, 4)
+    resolution: tuple = (3, 3, 3)
     lower: tuple = (-math.radians(12.0), -2.0, -3.0)
     upper: tuple = (math.radians(12.0), 2.0, 3.0)
     cart_bounds: tuple = (-2.4, 2.4)

@@ -136,7 +136,8 @@ def test_inputs_outside_the_box_clip_to_its_edge():
 
 
 def test_the_greedy_policy_drives_a_dm_control_environment():
-    config = SVICConfig(time_limit=20.0, max_trials=5)
+    # a layout whose greedy trials all fail within 20 s: the last one ran on the final weights
+    config = SVICConfig(time_limit=20.0, max_trials=5, resolution=(4, 4, 4))
     learner = SVIC(config, [9])
     learner.run()
     last = learner.records[-1]

@@ -31,10 +31,10 @@ _THETA = _BASE.upper[0]
 
 # (name, what it varies, overrides of SVICConfig()); "defaults" first.
 VARIANTS = (
-    ("defaults", "the chapter's", {}),
+    ("defaults", "SVICConfig()", {}),
     ("partitions 2", "partitions", {"num_partitions": 2}),
     ("partitions 8", "partitions", {"num_partitions": 8}),
-    ("resolution 3", "resolution", {"resolution": (3, 3, 3)}),
+    ("resolution 4", "resolution", {"resolution": (4, 4, 4)}),
     ("resolution 6", "resolution", {"resolution": (6, 6, 6)}),
     ("ẋ bound ±1.5", "bounds", {"lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}),
     ("θ̇, ẋ bounds ×2", "bounds", {"lower": (-_THETA, -4.0, -6.0), "upper": (_THETA, 4.0, 6.0)}),
@@ -243,7 +243,7 @@ def report(results):
                if skipped else "- nothing: every variant ran.")
     return f"""## SVIC parameter study: what does it take to balance after 38 failures?
 
-`scripts/svic_study.py`: each variant changes one setting of the chapter's (`SVICConfig()`;
+`scripts/svic_study.py`: each variant changes one setting of the defaults (`SVICConfig()`;
 the last rows combine the best), on seeds {config.first_seed}–{config.first_seed + config.seeds - 1}
 (apart from Figure 1-4's), at most {config.max_trials} trials per seed{budget_note}, balance = a trial of
 {config.time_limit:g} s. Cells: median failures before balance (quartiles; — is beyond the
