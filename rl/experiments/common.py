@@ -18,6 +18,14 @@ JUDGEMENT_NAMES = {"learning": "(a) the learning trial lasts the time limit",
 TRIAL_FIELDS = TrialRecord._fields
 
 
+def pyplot():
+    """matplotlib.pyplot on the off-screen Agg backend, imported when a figure is drawn."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
 def svic_overrides(text):
     """Parses a JSON object of `SVICConfig` fields (the experiments' `learner` flag);
     "" is none. Raises ValueError naming what is wrong."""

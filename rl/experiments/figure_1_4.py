@@ -208,9 +208,7 @@ training, with the failure boundary |θ| = 12° dashed.
 def plot_time_til_failure(results, path, individual=5):
     """Median and interquartile band of time-til-failure against trial, per run, a few
     seeds drawn thin, and the chapter's run marked."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     figure, axes = plt.subplots(1, len(results["runs"]), figsize=(6 * len(results["runs"]), 4.2),
                                 squeeze=False, sharey=True)
@@ -250,9 +248,7 @@ def plot_time_til_failure(results, path, individual=5):
 
 def plot_ecdf(results, path):
     """The ECDF of failures before balance, both judgements, each run."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     figure, ax = plt.subplots(figsize=(6, 4))
     seeds = results["seeds"]
@@ -276,9 +272,7 @@ def plot_ecdf(results, path):
 
 def plot_cart(results, path):
     """Peak |ẋ| against final |x| of every balanced trial, each run."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     figure, ax = plt.subplots(figsize=(6, 4))
     for i, entry in enumerate(results["runs"]):
@@ -305,9 +299,7 @@ def plot_cart(results, path):
 
 def plot_value(results, path):
     """The value picture: greedy action and max_i CMAC_i over (θ, θ̇) at ẋ = 0."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
     from matplotlib.colors import ListedColormap
 
     value = results["value"]

@@ -195,9 +195,7 @@ last {LEARNED_WINDOW} trials.
 
 def plot(results, path):
     """Left: ECDF of learning time before the first 600 s trial; right: goal reaches."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     n = len(results["seeds"])

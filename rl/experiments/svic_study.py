@@ -266,9 +266,7 @@ Not varied:
 
 def plot(results, path):
     """Median and quartiles of failures before balance per variant, both judgements."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     rows = results["rows"]
     budget = results["config"].max_trials

@@ -188,9 +188,7 @@ def evaluate(policies, config, episodes=1, time_limit=None, first_seed=10_000):
 
 def plot(records, seeds, config, path, individual=8):
     """Time-til-failure against trial of each seed (thin) and the median."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = common.pyplot()
 
     seeds = list(seeds)
     ttf = common.time_til_failure(records, seeds, config.max_trials, config.time_limit)
