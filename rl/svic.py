@@ -119,7 +119,9 @@ class SVICConfig:
     β 0.9 (23) and γ 0.999 (22) were within a few failures of them, inside the spread
     of 32 seeds, and 2 partitions, β 0.2, γ 0.9, storage 32 and narrower or wider
     bounds balanced fewer seeds; the CMACs start at 0 (optimistic: the
-    rewards are -1 or 0) with tiles3's asymmetric offsets. The options (decay, traces,
+    rewards are -1 or 0; -1 gave 25 failures, +1 21). Uniform offsets, at 3×3×3
+    with 4 partitions, took 9 failures (5-15, all seeds balanced) against tiles3's
+    asymmetric ones' 19 (11-21, 91%), so they are the default here. The options (decay, traces,
     replay, Dyna, multiresolution) are off, as the chapter's Figure 1-3 has none.
 
     Attributes:
@@ -133,8 +135,8 @@ class SVICConfig:
         outside clip to its edge.
       cart_bounds: the box's (lower, upper) for x [m] with include_cart_position.
       hash_seed: seed of the CMACs' hash functions (shared by all seeds).
-      offsets: how the partitions are displaced, "asymmetric" (tiles3's, the
-        default) or "uniform" (`rl.cmac.CMACConfig.offsets`).
+      offsets: how the partitions are displaced, "uniform" (the default) or
+        "asymmetric" (tiles3's; `rl.cmac.CMACConfig.offsets`).
       initial_value: every storage element's initial weight, so each
         CMAC_i(x) starts there (0: optimistic, as the rewards are -1 or 0).
       collision_free: give every region its own storage element (M becomes
@@ -179,7 +181,7 @@ class SVICConfig:
     upper: tuple = (math.radians(12.0), 2.0, 3.0)
     cart_bounds: tuple = (-2.4, 2.4)
     hash_seed: int = 0
-    offsets: str = "asymmetric"
+    offsets: str = "uniform"
     initial_value: float = 0.0
     collision_free: bool = False
     include_cart_position: bool = False

@@ -17,7 +17,8 @@ from rl.io import save_bundle
 from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, seed_streams,
                      select_actions, svic_td_error)
 
-SMALL = SVICConfig(time_limit=2.0, max_trials=8)
+# a layout under which greedy trials keep failing within the budget, so every trial has one
+SMALL = SVICConfig(time_limit=2.0, max_trials=8, offsets="asymmetric")
 
 
 def _own(records, seed):
@@ -298,9 +299,9 @@ def test_greedy_trials_leave_the_learning_trials_unchanged():
 
 
 def test_initial_weights_and_offsets_reach_the_cmacs():
-    learner = SVIC(SVICConfig(initial_value=-0.5, offsets="uniform", time_limit=1.0), [3])
+    learner = SVIC(SVICConfig(initial_value=-0.5, offsets="asymmetric", time_limit=1.0), [3])
     np.testing.assert_allclose(learner.cmac.predict(np.zeros((1, 3))), -0.5)
-    assert learner.cmac.config.offsets == "uniform"
+    assert learner.cmac.config.offsets == "asymmetric"
     assert SVICConfig.from_dict(SVICConfig(initial_value=-1.0).to_dict()).initial_value == -1.0
 
 

@@ -46,7 +46,7 @@ VARIANTS = (
     ("ξ 1 (no exploration)", "ξ", {"greedy_probability": 1.0}),
     ("initial weights −1", "initial weights", {"initial_value": -1.0}),
     ("initial weights +1", "initial weights", {"initial_value": 1.0}),
-    ("offsets uniform", "offsets", {"offsets": "uniform"}),
+    ("offsets asymmetric", "offsets", {"offsets": "asymmetric"}),
     ("storage 32", "storage", {"num_storage": 32}),
     ("storage 256", "storage", {"num_storage": 256}),
     ("collision-free", "storage", {"collision_free": True}),
