@@ -110,19 +110,18 @@ def select_actions(q, xi, draws):
 class SVICConfig:
     """SVIC's settings; the defaults are the chapter's inverted-pendulum experiment.
 
-    Where the chapter is silent the defaults come from `rl.experiments.svic_study`, run on
-    seeds 1000-1031 (never Figure 1-4's), one setting varied at a time, judged by
-    failures before a greedy trial lasts 600 s: 3×3×3 regions (median 19 failures,
-    quartiles 11-21, 91-100% of seeds balanced within 30-40 trials) beat 4×4×4 (24,
-    15-34, 62-84%) and 6×6×6 (44% balanced); 4 partitions, β = 0.5, γ = 0.99 and the
-    box ±(12°, 2 rad/s, 3 m/s) stay: 8 partitions (21 failures, the slowest cart),
-    β 0.9 (23) and γ 0.999 (22) were within a few failures of them, inside the spread
-    of 32 seeds, and 2 partitions, β 0.2, γ 0.9, storage 32 and narrower or wider
-    bounds balanced fewer seeds; the CMACs start at 0 (optimistic: the
-    rewards are -1 or 0; -1 gave 25 failures, +1 21). Uniform offsets, at 3×3×3
-    with 4 partitions, took 9 failures (5-15, all seeds balanced) against tiles3's
-    asymmetric ones' 19 (11-21, 91%), so they are the default here. The options (decay, traces,
-    replay, Dyna, multiresolution) are off, as the chapter's Figure 1-3 has none.
+    Where the chapter is silent the defaults come from `rl.experiments.svic_study`
+    (seeds 1000-1031, never Figure 1-4's; one setting varied at a time; judged by the
+    failures before a greedy trial lasts 600 s, within 30 trials). From 4×4×4 regions
+    with tiles3's asymmetric offsets (median 24 failures, 62% of seeds balanced) it
+    moved to 3×3×3 (19, quartiles 11-21, 91%), then to uniform offsets (9, 5-15,
+    100%). Around these, 4 partitions, β = 0.5, γ = 0.99 and the box ±(12°, 2 rad/s,
+    3 m/s) stay: their variants came within a few failures (β 0.2: 10, γ 0.9: 9,
+    γ 0.999: 10, bounds ×2: 15) or balanced fewer seeds (2 or 8 partitions: 84%,
+    4×4×4: 38%, initial weights -1: 41%); the CMACs start at 0, optimistic as the
+    rewards are -1 or 0. The options (decay, traces, replay, Dyna, multiresolution)
+    are off, as Figure 1-3 has none; with a constant ξ = 0.85 no learning trial lasts
+    600 s, which only ξ = 1 (88% of seeds) or decay with τ = 100 steps (75%) achieved.
 
     Attributes:
       greedy_probability: ξ (the chapter's 0.85: 15% exploration).
