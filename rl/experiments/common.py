@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from rl import io
 from rl.svic import SVIC, SVICConfig, TrialRecord, summarize
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
@@ -24,6 +25,13 @@ def pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def save_figure(figure, path):
+    """Lays out `figure`, writes it to `path` atomically and closes it."""
+    figure.tight_layout()
+    io.write_figure_atomic(path, figure)
+    pyplot().close(figure)
 
 
 def svic_overrides(text):

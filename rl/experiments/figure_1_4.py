@@ -241,9 +241,7 @@ def plot_time_til_failure(results, path, individual=5):
     axes[0, 0].set_ylabel("time-til-failure [s]")
     axes[0, 0].legend(fontsize=7, loc="lower right")
     figure.suptitle("Figure 1-4 over seeds (a seed balanced by a judgement holds the time limit after)")
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
 
 
 def plot_ecdf(results, path):
@@ -265,9 +263,7 @@ def plot_ecdf(results, path):
     ax.set_ylabel("share of seeds balanced")
     ax.set_ylim(0, 1)
     ax.legend(fontsize=7)
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
 
 
 def plot_cart(results, path):
@@ -292,9 +288,7 @@ def plot_cart(results, path):
     ax.set_ylabel("peak |ẋ| [m/s]")
     ax.set_title("balanced trials: how far and how fast the cart went")
     ax.legend(fontsize=7)
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
 
 
 def plot_value(results, path):
@@ -320,9 +314,7 @@ def plot_value(results, path):
             ax.axvline(sign * FAILURE_ANGLE_DEGREES, color="r", ls="--", lw=1)
         ax.set_xlabel("θ [°]")
         ax.set_ylabel("θ̇ [rad/s]")
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
 
 
 def write(results, out):

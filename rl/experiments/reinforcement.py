@@ -221,9 +221,7 @@ def plot(results, path):
     axes[1].set_ylabel("share of seeds reaching the goal")
     axes[1].set_ylim(0, 1)
     axes[1].set_title("goal reinforcement")
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
 
 
 def write(results, out):

@@ -15,7 +15,6 @@ median peak |ẋ| of its balanced greedy trials.
 
 import concurrent.futures
 import dataclasses
-import math
 import pathlib
 import time
 
@@ -286,9 +285,7 @@ def plot(results, path):
     ax.invert_yaxis()
     ax.set_xlabel("failures before balance (median and quartiles)")
     ax.legend(fontsize=7, loc="lower right")
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
 
 
 def write(results, out):

@@ -206,6 +206,4 @@ def plot(records, seeds, config, path, individual=8):
     ax.set_xlabel("trial")
     ax.set_ylabel("time-til-failure [s]")
     ax.legend(fontsize=7)
-    figure.tight_layout()
-    io.write_figure_atomic(path, figure)
-    plt.close(figure)
+    common.save_figure(figure, path)
