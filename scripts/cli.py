@@ -54,6 +54,18 @@ def parse_config(config_type, doc, default_out, argv=None):
     return config, io.prepare_run_dir(args.out, config)
 
 
+def run_experiment(experiment, config, out, total, unit):
+    """Runs an `rl.experiments` module's `run(config, progress)` under a progress bar of
+    `total` `unit`s, then its `write(results, out)`; returns the run directory."""
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=f"{unit}s (at most)", unit=unit, leave=False) as bar:
+        results = experiment.run(config, progress=lambda _: bar.update())
+    experiment.write(results, out)
+    print(f"wrote {out}")
+    return out
+
+
 def _blamed(message, names):
     """The first of `names` that `message` mentions, by position; None if none."""
     found = [(match.start(), name) for name in names

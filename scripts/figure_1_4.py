@@ -7,8 +7,6 @@ cart.png, value.png, config.json and report.md, which checks "balances after 38
 failures" against the measured quartiles.
 """
 
-from tqdm import tqdm
-
 import cli
 from rl.experiments import figure_1_4
 
@@ -16,11 +14,7 @@ from rl.experiments import figure_1_4
 def main(argv=None):
     config, out = cli.parse_config(figure_1_4.Figure14Config, __doc__, "out/figure_1_4", argv)
     total = config.seeds * config.max_trials * len(config.runs())
-    with tqdm(total=total, desc="trials (at most)", unit="trial", leave=False) as bar:
-        results = figure_1_4.run(config, progress=lambda record: bar.update())
-    figure_1_4.write(results, out)
-    print(f"wrote {out}")
-    return out
+    return cli.run_experiment(figure_1_4, config, out, total, "trial")
 
 
 if __name__ == "__main__":

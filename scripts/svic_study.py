@@ -5,19 +5,13 @@ into the run directory: study.csv (one row per variant), trials.csv (one row per
 trial, seed and variant), svic_study.png, variants.json, config.json and report.md.
 """
 
-from tqdm import tqdm
-
 import cli
 from rl.experiments import svic_study
 
 
 def main(argv=None):
     config, out = cli.parse_config(svic_study.StudyConfig, __doc__, "out/svic_study", argv)
-    with tqdm(total=len(config.selected()), desc="variants", leave=False) as bar:
-        results = svic_study.run(config, progress=lambda name: bar.update())
-    svic_study.write(results, out)
-    print(f"wrote {out}")
-    return out
+    return cli.run_experiment(svic_study, config, out, len(config.selected()), "variant")
 
 
 if __name__ == "__main__":

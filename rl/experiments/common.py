@@ -2,13 +2,13 @@
 both judgements, quartiles with censored seeds, the check of the chapter's claim,
 and rows of trial records."""
 
-import dataclasses
 import json
 import math
 
 import numpy as np
 
 from rl import io
+from rl.cmac import _known_fields
 from rl.svic import SVIC, SVICConfig, TrialRecord, summarize
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
@@ -46,11 +46,10 @@ def svic_overrides(text):
                          f"{text!r}: {error}") from None
     if not isinstance(data, dict):
         raise ValueError(f"learner must be a JSON object of SVICConfig fields, got {text!r}")
-    names = {field.name for field in dataclasses.fields(SVICConfig)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise ValueError(f"learner: unknown SVICConfig fields {unknown}")
-    return data
+    try:
+        return _known_fields(SVICConfig, data)
+    except ValueError as error:
+        raise ValueError(f"learner: {error}") from None
 
 
 def train(config, seeds, progress=None):
