@@ -67,3 +67,11 @@ def positive_number(name, value, allow_inf=False):
         allowed = "positive (inf allowed)" if allow_inf else "positive and finite"
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
     return number
+
+
+def nonnegative_number(name, value):
+    """`value` as a float, checked to be a finite real number ≥ 0; TypeError or
+    ValueError naming `name` otherwise."""
+    if value == 0 and is_real(value):
+        return 0.0
+    return positive_number(name, value)
