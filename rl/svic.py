@@ -74,6 +74,30 @@ def svic_td_error(q_tm1_k, r_t, discount_t, q_t):
             * np.max(q_t, axis=-1) - np.asarray(q_tm1_k, dtype=float))
 
 
+def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
+    """Section 4's n-step return with Watkins' cut, of each run's oldest transition.
+
+    With the run's `count` transitions queued oldest first (x_j, k_j, r_j, x_{j+1}):
+    B_count = bootstrap, B_j = r_j + discount_j · B_{j+1} if k_j was greedy at x_j
+    and B_j = values_j if it was exploratory (the cut), and G = r_0 + discount_0 · B_1.
+
+    Args:
+      rewards, discounts: r_j and γ·discount_j, (B, n).
+      greedy: whether k_j was a greedy action, bool (B, n) (k_0's is not used).
+      values: max_i CMAC_i(x_j), (B, n).
+      bootstrap: max_i CMAC_i(x') after the newest transition, (B,).
+      count: the transitions queued, int (B,), each in [1, n].
+
+    Returns:
+      G, float64 (B,).
+    """
+    backup = np.asarray(bootstrap, dtype=float)
+    for j in range(np.shape(rewards)[1] - 1, 0, -1):
+        through = rewards[:, j] + discounts[:, j] * backup
+        backup = np.where(j < count, np.where(greedy[:, j], through, values[:, j]), backup)
+    return rewards[:, 0] + discounts[:, 0] * backup
+
+
 def greedy_probability(xi, decay, t):
     """ξ_t: ξ itself without decay, else 1 − ξ_t = (1 − ξ) τ / (τ + t) (τ = `decay`)."""
     t = np.asarray(t, dtype=float)
@@ -152,6 +176,13 @@ class SVICConfig:
       decay_unit: what t counts: "steps" (learning steps) or "trials".
       trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
         action); 0 is Figure 1-3's one-step rule.
+      return_steps: n of Section 4's n-step return with Watkins' cut (1 is
+        Figure 1-3's rule): the update of (x_t, k_t) waits n steps and moves
+        CMAC_k(x_t) toward G = r_t + γ B_{t+1}, B_j = r_j + γ B_{j+1} after a
+        greedy action at x_j and B_j = max_i CMAC_i(x_j) after an exploratory
+        one (the cut), B_{t+n} = max_i CMAC_i(x_{t+n}); a trial's end updates
+        what it holds at once, a failure bootstrapping nothing. It is the
+        forward view of the traces' backward one, so it needs trace = 0.
       multiresolution: None (vanilla CMACs), or "staged" or "parallel": each
         action's CMAC is a multiresolution stack of num_levels levels, the
         coarsest at `resolution`, each next one twice as fine, each of
@@ -193,6 +224,7 @@ class SVICConfig:
     exploration_decay: float | None = None
     decay_unit: str = "steps"
     trace: float = 0.0
+    return_steps: int = 1
     multiresolution: str | None = None
     num_levels: int = 3
     level_steps: int = 20_000
@@ -216,6 +248,11 @@ class SVICConfig:
                 raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
             object.__setattr__(self, name, bool(getattr(self, name)))
         object.__setattr__(self, "max_trials", check_count("max_trials", self.max_trials))
+        object.__setattr__(self, "return_steps",
+                           check_count("return_steps", self.return_steps, 1, 1000))
+        if self.return_steps > 1 and self.trace > 0:
+            raise ValueError("n-step returns (return_steps > 1) and Q(λ) traces (trace > 0) "
+                             "are the forward and backward views of one idea: choose one")
         if not is_real(self.initial_value):
             raise TypeError(f"initial_value must be a real number, got {self.initial_value!r}")
         if not abs(self.initial_value) <= 1e6:
@@ -572,6 +609,14 @@ class SVIC:
         self._model_gram = np.zeros((size, NUM_ACTIONS, d + 1, d + 1))
         self._model_cross = np.zeros((size, NUM_ACTIONS, d + 1, d))
         self._replay_cursor = np.full(size, _BLOCK, np.int64)
+        # the n-step returns' queue of transitions awaiting their update, oldest first
+        n = config.return_steps - 1
+        self._queue_x = np.zeros((size, n + 1, d))
+        self._queue_action = np.zeros((size, n + 1), np.int64)
+        self._queue_reward = np.zeros((size, n + 1))
+        self._queue_discount = np.zeros((size, n + 1))
+        self._queue_greedy = np.zeros((size, n + 1), bool)
+        self._queue_count = np.zeros(size, np.int64)
         self.records = []
         self.ticks = 0
         first = self._sim.reset()
@@ -630,8 +675,12 @@ class SVIC:
                                  config.discount * config.trace, 0.0)
                 kwargs = {"traces": self._traces, "trace_decay": decay}
             discount = config.discount * step.discount
-            q_next, clipped = self._td(self._x, actions, step.reward, discount, x_next,
-                                       learning, **kwargs)
+            if config.return_steps > 1:
+                q_next, clipped = self._n_step(actions, was_greedy, step.reward, discount,
+                                               x_next, learning, learning & step.last())
+            else:
+                q_next, clipped = self._td(self._x, actions, step.reward, discount, x_next,
+                                           learning, **kwargs)
             if config.replay_size:
                 self._remember(learning, actions, step.reward, discount, x_next)
                 self._replay(learning)
@@ -673,12 +722,55 @@ class SVIC:
             return q_next, clipped
         # multiresolution: the same step, level by level (rl.multiresolution)
         target = svic_td_error(0.0, reward, discount, self.cmac.predict(x_next))
+        self._move_toward(x, actions, target, active)
+        return self.cmac.predict(x_next), self._clipped(x_next)
+
+    def _move_toward(self, x, actions, target, active):
+        """w_k += β [target − CMAC_k(x)] φ_k(x) for the seeds `active` (by level,
+        at the schedule's rates, for multiresolution CMACs)."""
+        if self.config.multiresolution is None:
+            self.cmac.update(x, target, self.config.learning_rate * active, output=actions)
+            return
         schedule = self.config.level_schedule()
         rates = np.stack([schedule.rates(int(t), len(self.cmac.levels))
                           for t in self._learn_steps])
         self.cmac.update(x, target, rates * active[:, None], output=actions)
-        clipped = self.cmac.levels[0].count_clipped(x_next[:, None]) > 0
-        return self.cmac.predict(x_next), clipped
+
+    def _clipped(self, x):
+        """Whether each seed's x lies outside the CMAC's box, bool (B,)."""
+        cmac = self.cmac if self.config.multiresolution is None else self.cmac.levels[0]
+        return cmac.count_clipped(x[:, None]) > 0
+
+    def _n_step(self, actions, was_greedy, reward, discount, x_next, learning, ended):
+        """Section 4's n-step returns with Watkins' cut (`SVICConfig.return_steps`):
+        queues each learning seed's transition; a seed holding n updates its oldest
+        toward the return, and a seed whose trial `ended` all it holds, oldest first.
+        Returns (q', x' clipped) as `_td`."""
+        ids = np.flatnonzero(learning)
+        slot = self._queue_count[ids]
+        self._queue_x[ids, slot] = self._x[ids]
+        self._queue_action[ids, slot] = actions[ids]
+        self._queue_reward[ids, slot] = reward[ids]
+        self._queue_discount[ids, slot] = discount[ids]
+        self._queue_greedy[ids, slot] = was_greedy[ids]
+        self._queue_count[ids] += 1
+        due = learning & ((self._queue_count == self.config.return_steps) | ended)
+        while due.any():
+            self._move_toward(self._queue_x[:, 0], self._queue_action[:, 0],
+                              self._n_step_return(x_next), due)
+            for queue in (self._queue_x, self._queue_action, self._queue_reward,
+                          self._queue_discount, self._queue_greedy):
+                queue[due] = np.roll(queue[due], -1, axis=1)
+            self._queue_count -= due
+            due = ended & (self._queue_count > 0)
+        return self.cmac.predict(x_next), self._clipped(x_next)
+
+    def _n_step_return(self, x_next):
+        """`n_step_return` of each seed's queue, with the CMACs as they are now."""
+        values = np.stack([self.cmac.predict(self._queue_x[:, j]).max(axis=1)
+                           for j in range(self.config.return_steps)], axis=1)
+        return n_step_return(self._queue_reward, self._queue_discount, self._queue_greedy,
+                             values, self.cmac.predict(x_next).max(axis=1), self._queue_count)
 
     def _remember(self, learning, actions, reward, discount, x_next):
         """Stores each learning seed's transition in its ring buffer of replay_size."""
@@ -839,7 +931,8 @@ class SVIC:
                "peak", "greedy_peak", "pending", "balanced", "greedy_balanced", "clipped",
                "x", "q", "greedy_x", "replay_x", "replay_next", "replay_action",
                "replay_reward", "replay_discount", "replay_count", "replay_draws",
-               "replay_cursor", "model_gram", "model_cross")
+               "replay_cursor", "model_gram", "model_cross", "queue_x", "queue_action",
+               "queue_reward", "queue_discount", "queue_greedy", "queue_count")
 
     def _arrays(self):
         arrays = {name: getattr(self, "_" + name) for name in self._ARRAYS

@@ -1,5 +1,6 @@
 """SVIC (Figure 1-3) on the cart-pole: the rule, the learner's determinism, policy, checkpoints."""
 
+import dataclasses
 import json
 import math
 import os
@@ -14,8 +15,8 @@ import pytest
 
 import tasks
 from rl.io import save_bundle
-from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, seed_streams,
-                     select_actions, svic_td_error)
+from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, n_step_return,
+                     seed_streams, select_actions, svic_td_error)
 
 # a layout under which greedy trials keep failing within the budget, so every trial has one
 SMALL = SVICConfig(time_limit=2.0, max_trials=8, offsets="asymmetric")
@@ -30,6 +31,36 @@ def test_td_error_bootstraps_except_after_failure():
     error = svic_td_error(np.array([-0.1, -0.1]), np.array([-1.0, 0.0]),
                           np.array([0.0, 0.9]), q_t - 0.2)
     np.testing.assert_allclose(error, [-1.0 + 0.1, 0.9 * -0.2 + 0.1])
+
+
+def test_n_step_return_follows_greedy_actions_and_cuts_after_exploratory_ones():
+    rewards = np.array([[0.0, 0.0, -1.0], [0.5, 1.0, 2.0], [0.5, 1.0, 2.0], [1.0, 7.0, 7.0]])
+    discounts = np.array([[0.9, 0.9, 0.0], [0.9, 0.9, 0.9], [0.9, 0.9, 0.9], [0.9, 0.9, 0.9]])
+    greedy = np.array([[True, True, True], [True, True, True], [True, False, True],
+                       [True, True, True]])
+    values = np.array([[5.0, 5.0, 5.0], [5.0, 4.0, 3.0], [5.0, 4.0, 3.0], [5.0, 4.0, 3.0]])
+    bootstrap = np.array([10.0, 10.0, 10.0, 10.0])
+    count = np.array([3, 3, 3, 1])
+    np.testing.assert_allclose(n_step_return(rewards, discounts, greedy, values, bootstrap,
+                                             count), [
+        0.9 * 0.9 * -1.0,                       # a failure bootstraps nothing
+        0.5 + 0.9 * (1.0 + 0.9 * (2.0 + 0.9 * 10.0)),
+        0.5 + 0.9 * 4.0,                        # cut: k_1 explored, B_1 = max_i CMAC_i(x_1)
+        1.0 + 0.9 * 10.0])                      # one queued: the one-step target
+
+
+def test_n_step_updates_wait_for_n_steps_of_a_trial():
+    config = SVICConfig(return_steps=5, initial_value=-0.5, greedy_trials=False)
+    learner = SVIC(config, [3])
+    start = learner.cmac.weights.copy()
+    for _ in range(4):
+        learner.step()
+    np.testing.assert_array_equal(learner.cmac.weights, start)
+    learner.step()      # the fifth: (x_0, k_0) moves toward γ^5 · (-0.5)
+    assert (learner.cmac.weights != start).sum() == config.num_partitions
+    one_step = SVIC(dataclasses.replace(config, return_steps=1), [3])
+    one_step.step()
+    assert (one_step.cmac.weights != start).sum() == config.num_partitions
 
 
 def test_action_choice():
@@ -63,12 +94,28 @@ def test_config_defaults_are_the_chapters_and_round_trip_as_json():
     ({"lower": (0.0, -2.0, -3.0), "upper": (0.0, 2.0, 3.0)}, ValueError),
     ({"level_ratio": 1.0}, ValueError), ({"multiresolution": "fine"}, ValueError),
     ({"replay_size": -1}, ValueError), ({"replay_size": 10, "trace": 0.5}, ValueError),
+    ({"return_steps": 0}, ValueError), ({"return_steps": 2.0}, TypeError),
+    ({"return_steps": 3, "trace": 0.5}, ValueError),
 ])
 def test_config_validates(change, error):
     with pytest.raises(error):
         SVICConfig(**change)
     with pytest.raises(ValueError, match="unknown"):
         SVICConfig.from_dict({"xi": 0.85})
+
+
+def test_n_step_seeds_are_the_same_alone_in_a_batch_and_on_dm_control():
+    config = dataclasses.replace(SMALL, return_steps=4)
+    alone = SVIC(config, [7])
+    alone.run()
+    for learner in (SVIC(config, [3, 7]), SVIC(config, [7], backend="environments")):
+        learner.run()
+        assert _own(learner.records, 7) == alone.records
+        np.testing.assert_array_equal(learner.cmac.weights[learner.seeds.index(7)],
+                                      alone.cmac.weights[0])
+    one_step = SVIC(SMALL, [7])
+    one_step.run()
+    assert alone.records != one_step.records and any(r.failed for r in alone.records)
 
 
 def test_a_seed_gives_the_same_trials_alone_in_any_batch_and_on_dm_control():
@@ -158,7 +205,8 @@ def test_the_greedy_policy_drives_a_dm_control_environment():
     assert policy(timestep) in (0, 1, 2)
 
 
-@pytest.mark.parametrize("change", [{"trace": 0.5}, {"replay_size": 30, "replay_updates": 2},
+@pytest.mark.parametrize("change", [{"trace": 0.5}, {"return_steps": 4},
+                                    {"replay_size": 30, "replay_updates": 2},
                                     {"replay_size": 30, "planning_updates": 1}])
 def test_checkpoint_resumes_exactly(tmp_path, change):
     config = SVICConfig(time_limit=2.0, max_trials=6, **change)

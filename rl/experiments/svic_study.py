@@ -54,6 +54,7 @@ VARIANTS = (
     ("decay trials τ 10", "exploration decay",
      {"exploration_decay": 10.0, "decay_unit": "trials"}),
     ("trace 0.8", "trace λ", {"trace": 0.8}),
+    ("n-step 4", "n-step returns", {"return_steps": 4}),
     ("cart position in state", "state", {"include_cart_position": True,
                                          "resolution": (4, 4, 4, 4)}),
     ("multiresolution staged", "multiresolution", {"multiresolution": "staged"}),
