@@ -119,6 +119,14 @@ def add_config_flags(parser, config_type, skip=()):
                             metavar=field.name.upper(), help=f"default: {shown}")
 
 
+def changed_config_flags(args, config_type):
+    """The fields of `config_type` whose flags (`add_config_flags`) were set to other
+    values than the defaults."""
+    defaults = config_type()
+    return [f.name for f in dataclasses.fields(config_type)
+            if hasattr(args, f.name) and getattr(args, f.name) != getattr(defaults, f.name)]
+
+
 def config_from_args(parser, args, config_type, **overrides):
     """The `config_type` the flags of `add_config_flags` name; an invalid setting
     exits through `parser.error` (one line, status 2) naming the flag at fault,
@@ -128,7 +136,6 @@ def config_from_args(parser, args, config_type, **overrides):
     try:
         return config_type(**{**values, **overrides})
     except (TypeError, ValueError) as error:
-        defaults = config_type()
-        changed = [name for name, value in values.items() if value != getattr(defaults, name)]
+        changed = changed_config_flags(args, config_type)
         flag = _blamed(str(error), changed) or _blamed(str(error), list(values))
         parser.error(f"argument --{flag.replace('_', '-')}: {error}" if flag else str(error))

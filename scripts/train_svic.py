@@ -67,6 +67,8 @@ def main(argv=None):
             return evaluate(args)
         if args.resume:
             given = [f"--{n}" for n in ("seeds", "runs", "trials") if getattr(args, n) is not None]
+            given += [f"--{name.replace('_', '-')}" for name in cli.changed_config_flags(
+                args, SVICConfig)]
             if given:
                 p.error(f"--resume goes on with the run's own settings; drop {', '.join(given)}")
             out = args.resume

@@ -105,5 +105,7 @@ def test_config_flags_parse_every_kind():
 def test_resume_refuses_new_settings(tmp_path):
     result = train("--resume", str(tmp_path), "--runs", "3")
     assert result.returncode == 2 and "drop --runs" in result.stderr
+    result = train("--resume", str(tmp_path), "--learning-rate", "0.2", "--return-steps", "4")
+    assert result.returncode == 2 and "drop --learning-rate, --return-steps" in result.stderr
     result = train("--resume", str(tmp_path / "none"))
     assert result.returncode == 2 and "config.json" in result.stderr
