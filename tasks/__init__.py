@@ -21,20 +21,27 @@ ALL_TASKS = tuple(
 )
 
 
-def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None):
+def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None,
+         visualize_reward=False):
     """Returns the environment `task_name` of domain `domain_name`.
 
     Mirrors `dm_control.suite.load`: `task_kwargs` go to the task factory (for
-    instance `{"random": seed}`), `environment_kwargs` to the environment.
+    instance `{"random": seed}`), `environment_kwargs` to the environment, and
+    `visualize_reward` to the task: the cart-pole's colours then show how far it
+    is from failing (`tasks.cartpole`); the tabular tasks are not rendered and
+    take only False.
 
     Raises:
-      ValueError: for an unknown domain or task; the message lists those that exist.
-      TypeError: for a name that is not a string, or keyword arguments that are not
-        a dict of them, naming the argument.
+      ValueError: for an unknown domain or task (the message lists those that
+        exist), or visualize_reward=True for a tabular task.
+      TypeError: for a name that is not a string, keyword arguments that are not
+        a dict of them, or a visualize_reward that is not a bool, naming the argument.
     """
     for name, value in (("domain_name", domain_name), ("task_name", task_name)):
         if not isinstance(value, str):
             raise TypeError(f"{name} must be a string, got {value!r}")
+    if not isinstance(visualize_reward, bool):
+        raise TypeError(f"visualize_reward must be a bool, got {visualize_reward!r}")
     if domain_name not in _DOMAINS:
         raise ValueError(
             f"unknown domain {domain_name!r}; domains are {sorted(_DOMAINS)}"
@@ -59,4 +66,11 @@ def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None):
         inspect.signature(factory).bind(**task_kwargs)
     except TypeError as error:
         raise TypeError(f"task_kwargs of {domain_name}/{task_name}: {error}") from None
-    return factory(**task_kwargs)
+    env = factory(**task_kwargs)
+    if visualize_reward:
+        if not hasattr(env, "task"):        # not a dm_control environment
+            raise ValueError(f"visualize_reward must be False for {domain_name}/{task_name}, "
+                             "which is not rendered")
+        env.task.visualize_reward = True
+    return env
+

@@ -14,6 +14,13 @@ Every factory takes `time_limit` (s), `random` (a seed or a RandomState),
 is 2.4) and `force` (N) as task_kwargs, and `environment_kwargs` for
 `dm_control.rl.control.Environment` (control_timestep defaults to 0.02 s).
 Divergent physics ends the episode as a failure instead of raising.
+
+With `visualize_reward` (`tasks.load(..., visualize_reward=True)`), the cart and
+pole are coloured by `tasks.cartpole_logic.failure_margin` m ∈ [0, 1], blended
+linearly from their default colours at failure (m = 0) to the highlight (green)
+upright at the centre (m = 1), and the goal pad turns green on the step that
+reaches the goal. dm_control's own colouring shows the reward clipped to [0, 1],
+which for these rewards (≤ 0 but the goal's) never changes.
 """
 
 import functools
@@ -196,6 +203,8 @@ class CartPoleTask(base.Task):
         """θ uniform in ±0.1° from `self.random`; x, ẋ and θ̇ zero."""
         physics.data.qpos[1] = logic.initial_angle(self.random)
         super().initialize_episode(physics)
+        if self.visualize_reward:
+            _set_margin_colors(physics, self.config, reached_goal=False)
 
     def before_step(self, action, physics):
         """Holds the action's force on the cart; an invalid action raises ValueError."""
@@ -205,7 +214,9 @@ class CartPoleTask(base.Task):
         reward, ended = logic.outcome(self.config, physics.data.qpos, physics.data.qvel,
                                       physics.diverged())
         self._reward, self._ended = float(reward), bool(ended)
-        super().after_step(physics)
+        if self.visualize_reward:       # instead of base.Task's clipped-reward colours
+            _set_margin_colors(physics, self.config,
+                               reached_goal=self._reward == logic.GOAL_REWARD)
 
     def get_observation(self, physics):
         return logic.observation(physics.data.qpos, physics.data.qvel)
@@ -215,3 +226,17 @@ class CartPoleTask(base.Task):
 
     def get_termination(self, physics):
         return 0.0 if self._ended else None
+
+
+def _set_margin_colors(physics, config, reached_goal):
+    """Blends the cart ("self") and pole ("effector") materials from `_default` to
+    `_highlight` by the failure margin, and the goal pad ("target") by whether the
+    goal was reached: the materials dm_control's reward colouring uses."""
+    colors = physics.named.model.mat_rgba
+    margin = float(logic.failure_margin(config, physics.data.qpos))
+    if physics.diverged():
+        margin = 0.0
+    for material, blend in (("self", margin), ("effector", margin),
+                            ("target", float(reached_goal))):
+        colors[material] = (blend * colors[material + "_highlight"]
+                            + (1.0 - blend) * colors[material + "_default"])

@@ -163,6 +163,18 @@ def failed(config, qpos, diverged=False):
     return failure | diverged
 
 
+def failure_margin(config, qpos):
+    """How far each trial is from failing, in [0, 1]: 1 - max(|θ|/θ_fail, |x|/track
+    limit) (the angle term alone on an unbounded track); 1 upright at x = 0, 0 at
+    failure (wherever `failed` is true). For balance_continuous, without a track
+    limit, it is the reward + 1 before failure."""
+    qpos = np.asarray(qpos, dtype=np.float64)
+    closeness = np.abs(qpos[..., 1]) / config.failure_angle
+    if config.track_limit is not None:
+        closeness = np.maximum(closeness, np.abs(qpos[..., 0]) / config.track_limit)
+    return np.clip(np.nan_to_num(1.0 - closeness, nan=0.0), 0.0, 1.0)
+
+
 def reached_goal(qpos, qvel):
     """Whether each cart-pole is in the goal configuration (see the module docstring)."""
     qpos, qvel = np.asarray(qpos), np.asarray(qvel)

@@ -43,6 +43,31 @@ def test_failure_at_the_angle_and_the_track_limit():
                                   [True, True, True, False, False])
 
 
+def test_failure_margin_is_one_upright_at_the_centre_and_zero_at_failure():
+    qpos = np.array([[0.0, 0.0], [5.0, -6 * DEG], [1.2, 3 * DEG], [0.0, 13 * DEG],
+                     [3.0, 0.0], [0.0, np.nan], [np.nan, 0.0]])
+    np.testing.assert_allclose(logic.failure_margin(logic.TaskConfig(), qpos),
+                               [1.0, 0.5, 0.75, 0.0, 1.0, 0.0, 1.0], atol=1e-12)
+    barto = logic.TaskConfig(track_limit=2.4)       # the nearer of the two failures counts
+    np.testing.assert_allclose(logic.failure_margin(barto, qpos),
+                               [1.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0], atol=1e-12)
+    margins = logic.failure_margin(barto, qpos.reshape(7, 1, 2))
+    assert margins.shape == (7, 1)
+    # where it fails, the margin is 0, as it is nowhere else
+    np.testing.assert_array_equal(logic.failure_margin(barto, qpos) == 0,
+                                  logic.failed(barto, qpos))
+
+
+def test_failure_margin_is_the_continuous_reward_plus_one_before_failure():
+    config = logic.TaskConfig(task="balance_continuous")
+    rng = np.random.default_rng(0)
+    qpos = np.stack([rng.normal(0, 50, 200), rng.uniform(-0.3, 0.3, 200)], axis=-1)
+    reward, ended = logic.outcome(config, qpos, np.zeros_like(qpos))
+    np.testing.assert_allclose(logic.failure_margin(config, qpos)[~ended],
+                               reward[~ended] + 1, atol=1e-12)
+    assert ended.any() and (logic.failure_margin(config, qpos)[ended] == 0).all()
+
+
 def test_goal_configuration():
     qpos = np.array([[1.0, 0.0], [0.91, 2.9 * DEG], [1.11, 0.0], [1.0, 3.1 * DEG], [1.0, 0.0]])
     qvel = np.array([[0.0, 5.0], [-0.19, 0.0], [0.0, 0.0], [0.0, 0.0], [0.21, 0.0]])

@@ -200,15 +200,67 @@ def test_track_limit_fails_at_barto_track_end():
     assert bounded[-1].reward == -1.0 and bounded[-1].discount == 0.0
 
 
-def test_reward_colours_show_the_goal():
-    env = tasks.load("cartpole", "goal", task_kwargs={"random": 0})
-    env.task.visualize_reward = True
+def _blend(colours, material, weight):
+    return (weight * colours[material + "_highlight"]
+            + (1 - weight) * colours[material + "_default"])
+
+
+@pytest.mark.parametrize("track_limit", [None, 0.1])     # 0.1 m: x fails first
+def test_visualize_reward_colours_the_cart_and_pole_by_the_margin_to_failure(track_limit):
+    env = tasks.load("cartpole", "balance", visualize_reward=True,
+                     task_kwargs={"random": 0, "track_limit": track_limit})
+    assert env.task.visualize_reward is True
+    colours = env.physics.named.model.mat_rgba
+    reds, margins = [], []
+    step = env.reset()
+    while True:
+        # the margin from the state, independently of tasks.cartpole_logic
+        x, theta = env.physics.cart_position(), env.physics.pole_angle()
+        closeness = abs(theta) / (12 * DEG)
+        if track_limit is not None:
+            closeness = max(closeness, abs(x) / track_limit)
+        margin = 0.0 if step.last() else 1 - closeness
+        for material in ("self", "effector"):
+            np.testing.assert_allclose(colours[material], _blend(colours, material, margin),
+                                       atol=1e-6)
+        np.testing.assert_array_equal(colours["target"], colours["target_default"])
+        reds.append(colours["self"][0])
+        margins.append(margin)
+        if step.last():
+            break
+        step = env.step(0)
+    # from nearly the highlight (green) upright to the default colour at failure
+    assert margins[0] > 0.99 and margins[-1] == 0.0 and len(reds) > 5
+    assert reds[0] < 0.01 and reds[-1] == colours["self_default"][0]
+    assert (np.diff(reds) >= -1e-6).all()           # reddens as the pole falls
+
+
+def test_visualize_reward_shows_the_goal_on_the_pad():
+    env = tasks.load("cartpole", "goal", task_kwargs={"random": 0}, visualize_reward=True)
     env.reset()
     colours = env.physics.named.model.mat_rgba
-    np.testing.assert_array_equal(colours["self"], colours["self_default"])
-    env.physics.data.qpos[:] = 1.0, 0.0
+    np.testing.assert_array_equal(colours["target"], colours["target_default"])
+    env.physics.data.qpos[:] = 1.0, 0.0                 # at the goal, upright
     assert env.step(2).reward == 10.0
-    np.testing.assert_array_equal(colours["self"], colours["self_highlight"])
+    for material in ("self", "effector", "target"):
+        np.testing.assert_array_equal(colours[material], colours[material + "_highlight"])
+
+
+def test_colours_stay_the_models_without_visualize_reward():
+    env = tasks.load("cartpole", "balance", task_kwargs={"random": 0})
+    assert env.task.visualize_reward is False
+    model_colours = env.physics.named.model.mat_rgba.copy()
+    _run_until_last(env, action=0)
+    np.testing.assert_array_equal(env.physics.named.model.mat_rgba, model_colours)
+
+
+@pytest.mark.parametrize("domain, task, value, error", [
+    ("cartpole", "balance", 1, TypeError), ("cartpole", "balance", "yes", TypeError),
+    ("cartpole", "balance", None, TypeError), ("howard", "taxicab", True, ValueError)])
+def test_visualize_reward_is_validated(domain, task, value, error):
+    with pytest.raises(error, match="visualize_reward"):
+        tasks.load(domain, task, visualize_reward=value)
+    assert tasks.load("howard", "taxicab", visualize_reward=False).reset().first()
 
 
 def test_physics_accessors():
