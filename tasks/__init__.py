@@ -3,7 +3,9 @@
     env = tasks.load("howard", "taxicab", task_kwargs={"random": 0})
 
 Each domain is a module with a `SUITE` (`dm_control.utils.containers.TaggedTasks`)
-of factory functions; `ALL_TASKS` lists every `(domain, task)` pair.
+of factory functions; `ALL_TASKS` lists every `(domain, task)` pair. Where
+Gymnasium is installed, importing the package registers every task as a
+Gymnasium id (`tasks.gym`).
 """
 
 # dm_control.utils.containers uses collections.abc without importing it.
@@ -74,3 +76,11 @@ def load(domain_name, task_name, task_kwargs=None, environment_kwargs=None,
         env.task.visualize_reward = True
     return env
 
+
+try:
+    from tasks import gym
+except ModuleNotFoundError as error:    # Gymnasium, the `gym` extra, is not installed
+    if error.name != "gymnasium":
+        raise
+else:
+    gym.register()
