@@ -19,8 +19,9 @@ control step.
 
 Tabular ids (`TabularEnv`): `Discrete` states and actions, and the mask of the
 actions available in the new state as `info["action_mask"]` (int8, Gymnasium's
-convention: `env.action_space.sample(mask=info["action_mask"])`). The MDP is
-continuing; `gymnasium.make(id, max_episode_steps=N)` truncates it.
+convention: `env.action_space.sample(mask=info["action_mask"])`; `action_masks()`
+for sb3-contrib's MaskablePPO). An unavailable action raises ValueError. The MDP
+is continuing; `gymnasium.make(id, max_episode_steps=N)` truncates it.
 
 `reset(seed=s)` seeds the task as `tasks.load(..., task_kwargs={"random": s})`
 does, so both give the same episodes; an unseeded first reset draws a seed from
@@ -171,8 +172,13 @@ class TabularEnv(gymnasium.Env):
         """The `tasks.tabular.TabularMDP` underneath (its transitions, rewards, names)."""
         return self._env
 
+    def action_masks(self):
+        """The actions available in the current state, as booleans: the method
+        sb3-contrib's MaskablePPO asks for."""
+        return self._env.available[self._env.state]
+
     def _info(self):
-        return {"action_mask": self._env.available[self._env.state].astype(np.int8)}
+        return {"action_mask": self.action_masks().astype(np.int8)}
 
     def reset(self, *, seed=None, options=None):
         _check_options(options)

@@ -269,6 +269,8 @@ def test_tabular_observations_actions_and_the_action_mask():
         mask = info["action_mask"]
         assert mask.dtype == np.int8 and mask.shape == (3,)
         np.testing.assert_array_equal(mask, howard.TAXICAB_AVAILABLE[state])
+        masks = env.unwrapped.action_masks()                 # sb3-contrib's convention
+        assert masks.dtype == bool and (masks == mask).all()
         action = env.action_space.sample(mask=mask)          # Gymnasium's masked sampling
         visits[state, action] += 1
         state, reward, terminated, truncated, info = env.step(action)
