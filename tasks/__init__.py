@@ -6,6 +6,9 @@ Each domain is a module with a `SUITE` (`dm_control.utils.containers.TaggedTasks
 of factory functions; `ALL_TASKS` lists every `(domain, task)` pair.
 """
 
+# First: chooses MUJOCO_GL (an off-screen backend) before dm_control and mujoco read it.
+from tasks import gl  # noqa: F401, I001
+
 # dm_control.utils.containers uses collections.abc without importing it.
 import collections.abc
 import inspect
