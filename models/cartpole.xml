@@ -49,11 +49,15 @@ bound that any friction force in [-mu_c, mu_c] allows (6.3e-7 m, 1.2e-6 rad,
        far planes are in units of the extent -->
   <statistic extent="2" center="0 0 .5"/>
 
+  <!-- frames up to 1920x1080. One light casts shadows, with a 1024 map: each
+       shadow-casting light is a whole extra pass, which a software rasteriser
+       pays in full, so tasks.cartpole.Physics.render draws shadows only on a GPU
+       (the measurements are in tasks/rendering.py) -->
   <visual>
-    <global offwidth="1280" offheight="720"/>
+    <global offwidth="1920" offheight="1080"/>
     <headlight ambient=".4 .4 .4" diffuse=".8 .8 .8" specular=".1 .1 .1"/>
     <map znear=".01"/>
-    <quality shadowsize="2048"/>
+    <quality shadowsize="1024"/>
   </visual>
 
   <asset>
@@ -81,7 +85,8 @@ bound that any friction force in [-mu_c, mu_c] allows (6.3e-7 m, 1.2e-6 rad,
   </default>
 
   <worldbody>
-    <light name="sun" directional="true" pos="0 0 5" dir="0 .3 -1" diffuse=".4 .4 .4"/>
+    <light name="sun" directional="true" pos="0 0 5" dir="0 .3 -1" diffuse=".4 .4 .4"
+           castshadow="false"/>
     <camera name="fixed" pos="0 -5 1.2" xyaxes="1 0 0 0 0 1"/>
     <geom name="floor" type="plane" size="0 0 .05" material="grid"/>
     <geom name="track_end_left" type="box" pos="-2.4 0 .25" size=".02 .15 .25" material="decoration"/>

@@ -29,6 +29,7 @@ import numpy as np
 
 from tasks import cartpole_logic as logic
 from tasks import checks
+from tasks import gl
 
 SUITE = containers.TaggedTasks()
 
@@ -143,15 +144,20 @@ class Physics(mujoco.Physics):
         super().reset(keyframe_id)
 
     def render(self, *args, scene_callback=None, **kwargs):
-        """dm_control's `render`, with the infinite floor drawn around the camera.
+        """dm_control's `render`, with the infinite floor drawn around the camera,
+        and shadows only on a GPU (`render_flag_overrides={"shadow": True}` forces them).
 
         MuJoCo centres an infinite plane on the camera of the scene's previous
         frame; dm_control draws each frame in a new scene, whose floor would
         end 100 m (the far plane) from x = 0. This moves it, as MuJoCo would,
-        by whole texture periods, so that the checkers stay put.
+        by whole texture periods, so that the checkers stay put. A shadow costs
+        a whole extra pass on a software rasteriser (see `tasks.rendering`).
         """
+        gl.require()
+
         def callback(physics, scene):
             _centre_floor(physics, scene)
+            scene.flags[enums.mjtRndFlag.mjRND_SHADOW] = not gl.software(physics)
             if scene_callback is not None:
                 scene_callback(physics, scene)
 
