@@ -502,6 +502,9 @@ class SVIC:
         trials are bit-identical either way. Checkpoints need "batch".
       nthread: the batches' physics threads (0: one per CPU; see
         `CartPoleBatch` for the measured default, 1).
+      load: with backend="environments", what builds each member's environment,
+        called as `tasks.load("cartpole", task, task_kwargs)` (the default) is:
+        a wrapper that records the states, say.
 
     Attributes:
       config, seeds, backend: as given.
@@ -518,11 +521,14 @@ class SVIC:
     (Dyna's learned model).
     """
 
-    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=1):
+    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=1,
+                 load=None):
         if not isinstance(config, SVICConfig):
             raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if load is not None and (backend != "environments" or not callable(load)):
+            raise ValueError(f'load must be a callable, with backend="environments", got {load!r}')
         seeds = list(seeds) if not isinstance(seeds, (str, bytes)) else seeds
         if not isinstance(seeds, list) or not seeds or not all(
                 is_integer(s) and s >= 0 for s in seeds):
@@ -544,7 +550,7 @@ class SVIC:
         else:
             def simulator(members):
                 return EnvironmentBatch(
-                    tasks.load("cartpole", config.task, {**task_kwargs, "random": m})
+                    (load or tasks.load)("cartpole", config.task, {**task_kwargs, "random": m})
                     for m in members)
         self._sim = simulator([s[0] for s in streams])
         self._greedy_sim = simulator([s[1] for s in streams])
