@@ -1,0 +1,30 @@
+"""The learning montage: one seed's SVIC trials, first failures to first balance, as a video.
+
+Runs `rl.experiments.montage` (SVIC with the chapter's settings on one seed, its
+learning trials recorded step by step) and writes into the run directory the montage
+(a title card before each trial, long trials cut to their first and last seconds),
+balancing.gif (the end of the balanced trial), trials.csv, config.json and report.md:
+the chapter's Figure 1-4 as a person would watch it.
+
+    python scripts/learning_montage.py --seed 0 --out out/montage
+"""
+
+from tqdm import tqdm
+
+import cli
+from rl.experiments import montage
+
+
+def main(argv=None):
+    config, out = cli.parse_config(montage.MontageConfig, __doc__, "out/montage", argv)
+    with tqdm(total=config.max_trials, desc="trials (at most)", unit="trial",
+              leave=False) as bar:
+        results = montage.run(config, progress=lambda _: bar.update())
+    with tqdm(total=montage.frame_count(results), unit="frame", leave=False) as bar:
+        montage.write(results, out, progress=bar.update)
+    print(f"wrote {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
