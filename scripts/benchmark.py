@@ -14,12 +14,14 @@ import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
+import tasks  # noqa: E402, F401  (first: it picks the GL backend before dm_control loads)
 import cli  # noqa: E402
-from benchmarks import cartpole, cmac, svi, svic  # noqa: E402
+from benchmarks import cartpole, cmac, rendering, svi, svic  # noqa: E402
 
 from rl.io import write_json_atomic  # noqa: E402
 
-AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic}
+AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic,
+         "rendering": rendering}
 
 
 def main(argv=None):
