@@ -21,7 +21,7 @@ import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
-from rl.experiments import figure_1_4, reinforcement, svic_study  # noqa: E402
+from rl.experiments import figure_1_4, montage, reinforcement, svic_study  # noqa: E402
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
@@ -32,6 +32,9 @@ SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
     svic_study: svic_study.StudyConfig(max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
+    # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances; about 30 s at 320×240
+    montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
+                                   head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
 }
 
 
@@ -51,6 +54,7 @@ EXPERIMENTS = {
     "figure_1_4": experiment(figure_1_4),
     "svic_study": experiment(svic_study),
     "reinforcement": experiment(reinforcement),
+    "montage": experiment(montage),
 }
 
 
@@ -83,8 +87,8 @@ def main(argv=None):
         start = time.perf_counter()
         run_dir = EXPERIMENTS[name](["--out", str(args.out / name)])
         timings.append(f"{name} {time.perf_counter() - start:.0f} s")
-        # The section links its figures beside it; from out/ they are in its run directory.
-        sections.append(re.sub(r"!\[([^\]]*)\]\(([^/)]+)\)", rf"![\1]({name}/\2)",
+        # The section links its files beside it; from out/ they are in its run directory.
+        sections.append(re.sub(r"(!?\[[^\]]*\])\(([^/)]+)\)", rf"\1({name}/\2)",
                                (run_dir / "report.md").read_text()))
     benchmark.main(["--out", str(args.out)] + (["--quick"] if args.quick_benchmark else []))
     sections.append(benchmark_section(args.out / "benchmark.json"))
