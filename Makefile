@@ -9,7 +9,6 @@ STAMP  := $(VENV)/.installed
 LOCK   := requirements.lock
 OUT    ?= out
 UV     := uv==0.13.15
-export MUJOCO_GL ?= egl
 
 # The one Python the lock is resolved for and the suite runs on (pyproject's requires-python).
 CHECK_PYTHON = $(1) -c 'import sys; v = sys.version_info; sys.exit(0 if v[:2] == (3, 11) else f"rl-control-lab needs Python 3.11; $(1) is {v[0]}.{v[1]}.{v[2]} (make PYTHON=python3.11 ...)")'

@@ -21,7 +21,8 @@ with two shadow-casting lights and a 2048 shadow map 11, one such light 20 (map
 frame, which software pays in full, the map's size much less. So the model has
 one (the spot light that follows the cart, map 1024), and
 `tasks.cartpole.Physics.render` draws it only on a GPU: on software EGL or OSMesa
-the cart casts no shadow, and frames come about 2× faster.
+the cart casts no shadow, and frames come about 2× faster. (OSMesa, llvmpipe too:
+33 frames per CPU second. NVIDIA's EGL is not measured yet: no GPU was at hand.)
 """
 
 import functools

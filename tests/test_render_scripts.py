@@ -74,3 +74,16 @@ def test_learning_montage_errors_name_the_flag(tmp_path, capsys, argv, flag):
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and len(err.splitlines()) == 1 and flag in err, err
     assert not (tmp_path / "m").exists()
+
+
+def test_the_benchmark_times_rendering_against_dm_control(tmp_path):
+    import json
+
+    import benchmark
+
+    benchmark.main(["--quick", "--only", "rendering", "--out", str(tmp_path)])
+    rows = json.loads((tmp_path / "benchmark.json").read_text())["rows"]
+    assert [row["name"].split(" vs ")[1] for row in rows] == [
+        "dm_control suite cartpole", "suite"]
+    assert all(row["ours"] > 0 and row["peer"] > 0 and row["unit"] == "frames/s"
+               for row in rows)
