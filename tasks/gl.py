@@ -3,9 +3,10 @@
 `tasks` imports this module first. When `MUJOCO_GL` is unset it sets it to the
 first of EGL and OSMesa whose system library loads and works (EGL: a device
 initialises a display; OSMesa: the library has `OSMesaCreateContextExt`), so
-rendering works on a headless machine with no set-up. EGL takes dm_control's
-first device that initialises, an NVIDIA GPU where its driver provides EGL,
-Mesa's software renderer otherwise. A `MUJOCO_GL` already set is kept; an
+rendering works on a headless machine with no set-up. On EGL dm_control takes the
+first device that initialises; where that is Mesa's software device and a GPU's
+(NVIDIA's, where its driver provides EGL) also works, `MUJOCO_EGL_DEVICE_ID` is set
+to the GPU's, unless set already. A `MUJOCO_GL` already set is kept; an
 explicit `egl` that does not work stops the import (dm_control would fail there
 too), with the message below. When no backend works the first render stops
 (`require`) with one line naming the system package each backend needs.
@@ -17,7 +18,7 @@ import os
 
 PACKAGES = {"egl": "libegl1 and libegl-mesa0 (or the NVIDIA driver's EGL)",
             "osmesa": "libosmesa6"}
-_EGL_PLATFORM_DEVICE = 0x313F
+_EGL_PLATFORM_DEVICE, _EGL_EXTENSIONS = 0x313F, 0x3055
 _SOFTWARE = ("llvmpipe", "softpipe", "swrast", "software rasterizer")
 
 
@@ -34,7 +35,8 @@ def _library(name):
 
 
 def _probe_egl():
-    """Raises OSError unless EGL loads and one of its devices initialises a display."""
+    """(index, software) of each EGL device that initialises a display, in EGL's order
+    (software: Mesa's software device); OSError when EGL does not load or none does."""
     egl = _library("EGL")
     egl.eglGetProcAddress.restype = ctypes.c_void_p
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
@@ -50,32 +52,52 @@ def _probe_egl():
     query(0, None, ctypes.byref(count))
     devices = (ctypes.c_void_p * max(count.value, 1))()
     query(count.value, devices, ctypes.byref(count))
+    describe = egl.eglGetProcAddress(b"eglQueryDeviceStringEXT")
+    describe = describe and ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_void_p,
+                                             ctypes.c_int)(describe)
     egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     egl.eglTerminate.argtypes = [ctypes.c_void_p]
-    for device in devices[:count.value]:
+    working = []
+    for index, device in enumerate(devices[:count.value]):
         display = get_display(_EGL_PLATFORM_DEVICE, device, None)
         if display and egl.eglInitialize(display, None, None):
             egl.eglTerminate(display)
-            return
-    raise OSError(f"none of EGL's {count.value} devices initialises a display")
+            extensions = (describe and describe(device, _EGL_EXTENSIONS)) or b""
+            working.append((index, b"EGL_MESA_device_software" in extensions))
+    if not working:
+        raise OSError(f"none of EGL's {count.value} devices initialises a display")
+    return working
 
 
 def _probe_osmesa():
-    """Raises OSError unless OSMesa loads with the entry point dm_control calls."""
+    """[]; OSError unless OSMesa loads with the entry point dm_control calls."""
     if not hasattr(_library("OSMesa"), "OSMesaCreateContextExt"):
         raise OSError("libOSMesa has no OSMesaCreateContextExt")
+    return []
 
 
 PROBES = {"egl": _probe_egl, "osmesa": _probe_osmesa}
 
 
+def _probe(backend):
+    """(EGL's working devices, None), or (None, why `backend` cannot render)."""
+    try:
+        return PROBES[backend](), None
+    except (OSError, AttributeError) as error:
+        return None, f"{backend}: {error}; install {PACKAGES[backend]}"
+
+
 def problem(backend):
     """Why `backend` ("egl" or "osmesa") cannot render here, or None if it can."""
-    try:
-        PROBES[backend]()
-    except (OSError, AttributeError) as error:
-        return f"{backend}: {error}; install {PACKAGES[backend]}"
-    return None
+    return _probe(backend)[1]
+
+
+def _prefer_gpu(devices, environ):
+    """Points dm_control (which takes EGL's first working device) at the first GPU among
+    `devices` when a software device comes first and MUJOCO_EGL_DEVICE_ID is unset."""
+    gpus = [index for index, software in devices if not software]
+    if gpus and devices[0][1] and "MUJOCO_EGL_DEVICE_ID" not in environ:
+        environ["MUJOCO_EGL_DEVICE_ID"] = str(gpus[0])
 
 
 def choose(environ=os.environ):
@@ -84,8 +106,11 @@ def choose(environ=os.environ):
     the first render, or None."""
     requested = environ.get("MUJOCO_GL")
     if requested is not None:
-        found = problem(requested) if requested in PROBES else None
+        if requested not in PROBES:
+            return None
+        devices, found = _probe(requested)
         if found is None:
+            _prefer_gpu(devices, environ)
             return None
         message = f"MUJOCO_GL={requested} cannot render: {found}, or unset MUJOCO_GL"
         if requested == "egl":
@@ -95,9 +120,10 @@ def choose(environ=os.environ):
     candidates = [platform] if platform in PROBES else [] if platform else list(PROBES)
     problems = []
     for backend in candidates:
-        found = problem(backend)
+        devices, found = _probe(backend)
         if found is None:
             environ["MUJOCO_GL"] = backend
+            _prefer_gpu(devices, environ)
             return None
         problems.append(found)
     if not problems:

@@ -11,7 +11,7 @@ from tasks import gl
 
 RENDER = """
 import os, tasks
-print("MUJOCO_GL", os.environ.get("MUJOCO_GL"))
+print("MUJOCO_GL", os.environ.get("MUJOCO_GL"), os.environ.get("MUJOCO_EGL_DEVICE_ID"))
 frame = tasks.load("cartpole", "balance").physics.render(48, 64, camera_id="tracking")
 print("frame", frame.shape, int(frame.std() > 10))
 """
@@ -37,7 +37,19 @@ def run(code, tmp_path, hide=(), **environ):
 def test_unset_mujoco_gl_renders_through_egl(tmp_path):
     result = run(RENDER, tmp_path)
     assert result.returncode == 0, result.stderr
-    assert "MUJOCO_GL egl" in result.stdout and "frame (48, 64, 3) 1" in result.stdout
+    # one EGL device here, Mesa's software one: dm_control's own choice stands
+    assert "MUJOCO_GL egl None" in result.stdout and "frame (48, 64, 3) 1" in result.stdout
+
+
+def test_egl_prefers_a_gpu_to_a_software_device_listed_first():
+    environ = {}
+    gl._prefer_gpu([(0, True), (2, False)], environ)       # (index, software)
+    assert environ == {"MUJOCO_EGL_DEVICE_ID": "2"}
+    for devices, environ in (([(0, False), (1, True)], {}), ([(0, True)], {}),
+                             ([(0, True), (1, False)], {"MUJOCO_EGL_DEVICE_ID": "0"})):
+        before = dict(environ)
+        gl._prefer_gpu(devices, environ)
+        assert environ == before
 
 
 def test_without_any_backend_the_first_render_names_the_packages(tmp_path):
@@ -60,7 +72,7 @@ def test_an_explicit_egl_that_does_not_load_stops_the_import(tmp_path):
 
 def test_an_explicit_osmesa_that_does_not_load_names_its_package(tmp_path):
     result = run(RENDER, tmp_path, hide=("OSMesa",), MUJOCO_GL="osmesa")
-    assert result.returncode == 1 and "MUJOCO_GL osmesa" in result.stdout
+    assert result.returncode == 1 and "MUJOCO_GL osmesa None" in result.stdout
     last = result.stderr.strip().splitlines()[-1]
     assert last.startswith("RuntimeError: MUJOCO_GL=osmesa cannot render: osmesa: ")
     assert "install libosmesa6" in last
@@ -71,7 +83,7 @@ def test_an_explicit_osmesa_that_does_not_load_names_its_package(tmp_path):
 def test_without_egl_osmesa_is_chosen(tmp_path):
     result = run(RENDER, tmp_path, hide=("EGL",))
     assert result.returncode == 0, result.stderr
-    assert "MUJOCO_GL osmesa" in result.stdout and "frame (48, 64, 3) 1" in result.stdout
+    assert "MUJOCO_GL osmesa None" in result.stdout and "frame (48, 64, 3) 1" in result.stdout
 
 
 def test_shadows_are_drawn_only_on_a_gpu():
