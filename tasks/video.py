@@ -97,18 +97,22 @@ class VideoWriter:
         self.frames += 1
 
     def close(self):
-        """Finishes the file and renames it to `path`; returns `path`."""
-        if self._gif is None:
-            self._encoder.close()
-        else:
-            if not self._gif:
-                self.abort()
-                raise ValueError(f"a GIF needs at least one frame: {self.path}")
-            first, *rest = self._gif
-            first.save(self._tmp, format="GIF", save_all=True, append_images=rest,
-                       duration=round(1000 / self.fps), loop=0)
-            self._gif = []
-        os.replace(self._tmp, self.path)
+        """Finishes the file and renames it to `path`; returns `path`. If finishing
+        fails (ffmpeg, a full disk), nothing is left behind."""
+        try:
+            if self._gif is None:
+                self._encoder.close()
+            else:
+                if not self._gif:
+                    raise ValueError(f"a GIF needs at least one frame: {self.path}")
+                first, *rest = self._gif
+                first.save(self._tmp, format="GIF", save_all=True, append_images=rest,
+                           duration=round(1000 / self.fps), loop=0)
+                self._gif = []
+            os.replace(self._tmp, self.path)
+        except BaseException:
+            self.abort()
+            raise
         return self.path
 
     def abort(self):

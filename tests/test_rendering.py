@@ -210,3 +210,9 @@ def test_the_montage_cuts_long_trials_after_their_cards():
     assert items[63].lines[0] == "… 8 s later …"
     assert [s.time for s in items[13:15]] == [0.0, 0.02] and items[-1].time == 10.0
     assert rendering.frame_count(items) == 25 + 11 + 25 + 50 + 30 + 50
+
+
+def test_an_empty_gif_is_refused_and_leaves_nothing(tmp_path):
+    with pytest.raises(ValueError, match="a GIF needs at least one frame"):
+        video.write(tmp_path / "v.gif", iter(()), 64, 48)
+    assert list(tmp_path.iterdir()) == []
