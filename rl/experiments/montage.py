@@ -2,13 +2,15 @@
 first balanced trial, as a video (the chapter's Figure 1-4 as a person would watch it).
 
 SVIC learns with `SVICConfig()`'s settings, as in Figure 1-4, on backend="environments",
-whose learning environment is a `tasks.rendering.Recording`: the video shows the states
-of the learning run itself, step by step, not a replay. A seed's learning trials are
-the same on either backend and in any batch, and greedy trials (off here) do not
-change them, so these are the trials that seed has in Figure 1-4. Each trial follows
-a title card; a long trial (the balanced one lasts 600 s) is cut to its first and
-last seconds, with a card saying so. The last seconds of the balanced trial are also
-written as a short GIF.
+whose learning and greedy environments are `tasks.rendering.Recording`s: the video shows
+the states of the learning run itself, step by step, not a replay. A seed's trials are
+the same on either backend and in any batch, so these are the trials that seed has in
+Figure 1-4. Balance is SVIC's: a learning trial that lasts the time limit or, with the
+default greedy trials, the greedy trial after a learning trial that does; the montage
+shows every learning trial up to it, then that greedy trial. Each trial follows a title
+card; a long trial (the balanced one lasts 600 s) is cut to its first and last seconds,
+with a card saying so. The last seconds of the balanced trial are also written as a
+short GIF.
 
     results = run(MontageConfig(seed=0))
     write(results, "out/montage")    # montage.mp4, balancing.gif, trials.csv, report.md
