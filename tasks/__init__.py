@@ -8,6 +8,9 @@ Gymnasium is installed, importing the package registers every task as a
 Gymnasium id (`tasks.gym`).
 """
 
+# First: chooses MUJOCO_GL (an off-screen backend) before dm_control and mujoco read it.
+from tasks import gl  # noqa: F401, I001
+
 # dm_control.utils.containers uses collections.abc without importing it.
 import collections.abc
 import inspect
