@@ -3,7 +3,9 @@
 A file is written to a temporary sibling and renamed over the target, so a reader
 sees the old file or the new one, never half of one. A bundle (JSON metadata beside
 an .npz of arrays) is atomic as a pair: its arrays go to a new file named by their
-digest, and the JSON that names that file is the one commit point.
+digest, and the JSON that names that file is the one commit point. A JSON Lines log
+grows by whole lines, each carrying its own digest, so a line cut short by a killed
+writer is recognised and dropped, never read as a record.
 """
 
 import csv
@@ -174,3 +176,73 @@ def write_figure_atomic(path, figure, dpi=120):
     """Saves a matplotlib `figure` to `path` (format from the suffix) atomically."""
     path = pathlib.Path(path)
     return _atomic(path, lambda f: figure.savefig(f, format=path.suffix[1:], dpi=dpi), "wb")
+
+
+def _jsonl_line(record):
+    body = json.dumps(record, sort_keys=True, allow_nan=False, separators=(",", ":"))
+    digest = hashlib.sha256(body.encode()).hexdigest()
+    return f'{{"sha256":"{digest}","record":{body}}}\n'.encode()
+
+
+def _jsonl_record(line):
+    """The record of one complete line, or None if the line is not one `_jsonl_line` wrote."""
+    try:
+        entry = json.loads(line)
+    except (ValueError, RecursionError):
+        return None
+    if not (isinstance(entry, dict) and set(entry) == {"sha256", "record"}):
+        return None
+    body = json.dumps(entry["record"], sort_keys=True, allow_nan=False, separators=(",", ":"))
+    return (entry["record"] if hashlib.sha256(body.encode()).hexdigest() == entry["sha256"]
+            else None)
+
+
+def read_jsonl(path):
+    """The records of a JSON Lines log written by `append_jsonl`: `(records, end)`, `end`
+    the byte length of its complete lines. A torn last line (its writer was killed
+    mid-write) is left out; a damaged line before the last is a ValueError naming it.
+    A missing file has no records."""
+    path = pathlib.Path(path)
+    try:
+        content = path.read_bytes()
+    except FileNotFoundError:
+        return [], 0
+    records, start = [], 0
+    while start < len(content):
+        stop = content.find(b"\n", start)
+        last = stop < 0 or stop == len(content) - 1
+        record = None if stop < 0 else _jsonl_record(content[start:stop])
+        if record is None:
+            if last:
+                break
+            line = content.count(b"\n", 0, start) + 1
+            raise ValueError(f"{path}: line {line} is damaged (not a record this log wrote)")
+        records.append(record)
+        start = stop + 1
+    return records, start
+
+
+def open_jsonl(path):
+    """Opens the log at `path` for `append_jsonl`, first cutting off a torn last line;
+    returns the file descriptor (close it with os.close)."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _, end = read_jsonl(path)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        if os.fstat(fd).st_size != end:
+            os.truncate(path, end)
+            os.fsync(fd)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def append_jsonl(fd, record):
+    """Appends `record` (a JSON-able dict, no NaN) as one line with its digest to the log
+    `fd` (from `open_jsonl`) and syncs it to disk before returning."""
+    line = memoryview(_jsonl_line(record))
+    while line:
+        line = line[os.write(fd, line):]
+    os.fsync(fd)

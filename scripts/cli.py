@@ -33,6 +33,20 @@ def out_directory(text):
     return path
 
 
+def seed_list(text):
+    """ "0-3" (inclusive), "0,4,9" or a mix: the seeds."""
+    seeds = []
+    try:
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            low, _, high = part.partition("-")
+            seeds += list(range(int(low), int(high) + 1)) if high else [int(low)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds must look like 0-3 or 0,4,9, got {text!r}")
+    if not seeds:
+        raise argparse.ArgumentTypeError("seeds must name at least one seed")
+    return seeds
+
+
 def add_out(parser, default, help="run directory"):
     parser.add_argument("--out", type=out_directory, default=str(default),
                         help=f"{help} (default: {default})")

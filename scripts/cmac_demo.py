@@ -27,6 +27,7 @@ import cli  # noqa: E402
 import tasks  # noqa: E402
 from rl import io  # noqa: E402
 from rl.cmac import CMAC, CMACConfig, check_size  # noqa: E402
+from rl.experiments.cmac_fit import target_1d, target_2d  # noqa: E402
 from rl.multiresolution import (MultiresolutionCMAC, MultiresolutionConfig, Parallel,  # noqa: E402
                                 Staged)
 from rl.planning import policy_iteration  # noqa: E402
@@ -147,14 +148,6 @@ class DemoConfig:
 
 
 SIGNIFICANCE = 0.05  # of the offsets' sign tests
-
-
-def target_1d(x):
-    return np.sin(2 * np.pi * x[..., 0]) + 0.5 * np.sin(6 * np.pi * x[..., 0])
-
-
-def target_2d(x):
-    return np.sin(2 * np.pi * x[..., 0]) * np.cos(2 * np.pi * x[..., 1])
 
 
 def plane_waves(dims, count):

@@ -16,7 +16,7 @@ from tqdm import tqdm
 import cli
 import tasks
 from rl import io, planning
-from rl.metrics import PolicyStabilization, policy_matches
+from rl.experiments import stabilization
 from tasks.checks import check_count
 from rl.svi import SVI, SVIConfig
 
@@ -59,24 +59,10 @@ def run(config):
     learner = SVI(env.transitions, env.rewards, env.available,
                   greedy_probability=1.0 - exploration, seed=config.seed,
                   config=SVIConfig(discount=config.discount, learning_rate=config.learning_rate))
-    stabilization = PolicyStabilization(learner.policy, window=config.window)
-    chunk = 1024
     with tqdm(total=config.steps, desc="Figure 1-2 SVI", unit="step") as bar:
-        for start in range(0, config.steps, chunk):
-            steps = min(chunk, config.steps - start)
-            learner.run(steps, observers=[stabilization])
-            bar.update(steps)
-    return {
-        "exploration": exploration,
-        "stabilized": stabilization.stabilized,
-        "time": stabilization.time,
-        "stable_policy": stabilization.policy,
-        "stable_optimal": stabilization.stabilized & policy_matches(stabilization.policy,
-                                                                     optimal),
-        "final_policy": learner.policy,
-        "final_optimal": policy_matches(learner.policy, optimal),
-        "optimal": optimal,
-    }
+        results = stabilization.measure(learner, optimal, config.steps, config.window,
+                                        progress=bar.update)
+    return {"exploration": exploration, **results, "optimal": optimal}
 
 
 def summarize(config, results):

@@ -23,26 +23,12 @@ from rl.experiments import training
 from rl.svic import SVICConfig
 
 
-def seed_list(text):
-    """ "0-3" (inclusive), "0,4,9" or a mix: the seeds."""
-    seeds = []
-    try:
-        for part in filter(None, (p.strip() for p in text.split(","))):
-            low, _, high = part.partition("-")
-            seeds += list(range(int(low), int(high) + 1)) if high else [int(low)]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds must look like 0-3 or 0,4,9, got {text!r}")
-    if not seeds:
-        raise argparse.ArgumentTypeError("seeds must name at least one seed")
-    return seeds
-
-
 def parser():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("runs/svic"),
                    help="run directory (default: runs/svic)")
     which = p.add_mutually_exclusive_group()
-    which.add_argument("--seeds", type=seed_list, help="seeds, e.g. 0-3 or 0,4,9")
+    which.add_argument("--seeds", type=cli.seed_list, help="seeds, e.g. 0-3 or 0,4,9")
     which.add_argument("--runs", type=int, help="seeds 0..N-1 (default 1)")
     p.add_argument("--trials", type=int, help="trials per seed at most (max_trials)")
     p.add_argument("--checkpoint-every", type=int, default=1000,

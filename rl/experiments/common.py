@@ -65,6 +65,25 @@ def train(config, seeds, progress=None):
     return learner, list(learner.records)
 
 
+def run_seeds(config, seeds):
+    """`config` on `seeds` as one sweep job (`rl.sweep`): a dict per seed, in order, of
+    `summarize`'s row, its failures before balance under each judgement (None if it
+    never balanced) and its trial records (`TrialRecord.as_dict`, with "index", the
+    record's place in the learner's `records`, in the order the trials ended)."""
+    if not isinstance(config, SVICConfig):
+        raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
+    learner, records = train(config, seeds)
+    out = []
+    for row in learner.summary():
+        for judgement, prefix in JUDGEMENTS.items():
+            row[f"{judgement}_failures_to_balance"] = (
+                row[f"{prefix}failures"] if row[f"{prefix}balanced_trial"] is not None else None)
+        row["records"] = [{**r.as_dict(), "index": i} for i, r in enumerate(records)
+                          if r.seed == row["seed"]]
+        out.append(row)
+    return out
+
+
 def failures(records, seeds, judgement):
     """Per seed: (failures before the first balanced trial, balanced) under `judgement`
     ("learning" or "greedy"); an unbalanced seed's count is all its failures."""

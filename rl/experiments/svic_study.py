@@ -13,7 +13,6 @@ median peak |ẋ| of its balanced greedy trials.
     write(results, "out/svic_study")
 """
 
-import concurrent.futures
 import dataclasses
 import pathlib
 import time
@@ -21,7 +20,8 @@ import time
 import numpy as np
 
 from rl import io
-from rl.experiments import common
+from rl import sweep as rl_sweep
+from rl.experiments import common, sweep_summary
 from rl.svic import SVICConfig, TrialRecord
 from tasks.checks import check_count
 
@@ -124,45 +124,45 @@ class StudyConfig:
                              **overrides})
 
 
-def _run_variant(args):
-    name, svic, seeds = args
-    start = time.perf_counter()
-    _, records = common.train(svic, seeds)
-    return name, [tuple(r) for r in records], time.perf_counter() - start
+def sweep(config):
+    """The study as a sweep (`rl.sweep`): one SVIC job per selected variant."""
+    return rl_sweep.Sweep("svic", config.seed_list,
+                          {"max_trials": config.max_trials, "time_limit": config.time_limit},
+                          variants=tuple((name, overrides)
+                                         for name, _, overrides in config.selected()))
 
 
 def run(config, progress=None):
-    """Runs every selected variant on the study's seeds; returns a dict of results.
+    """Runs every selected variant on the study's seeds, `config.workers` at a time
+    (`rl.sweep.execute` on local processes); returns a dict of results.
 
     Args:
       progress: None, or a callable on each finished variant's name.
     """
     seeds = config.seed_list
-    jobs = [(name, config.svic_config(name), seeds) for name, _, _ in config.selected()]
-    done = {}
+    study = sweep(config)
     start = time.perf_counter()
-    if config.workers == 1 or len(jobs) == 1:
-        outcomes = map(_run_variant, jobs)
-    else:
-        pool = concurrent.futures.ProcessPoolExecutor(min(config.workers, len(jobs)))
-        outcomes = pool.map(_run_variant, jobs)
-    try:
-        for name, records, seconds in outcomes:
-            done[name] = ([TrialRecord(*r) for r in records], seconds)
-            if progress is not None:
-                progress(name)
-    finally:
-        if config.workers > 1 and len(jobs) > 1:
-            pool.shutdown()
+    done = {}
+    for record in rl_sweep.execute("svic", study.jobs(), rl_sweep.Engine(workers=config.workers)):
+        if record["status"] != "ok":
+            raise RuntimeError(f"variant {record['name']!r} failed: {record['error']}\n"
+                               f"{record['traceback']}")
+        records = sorted((r for seed in record["results"] for r in seed["records"]),
+                         key=lambda r: r["index"])
+        done[record["params"]["variant"]] = (record, [TrialRecord.from_dict(r) for r in records],
+                                             record["wall_s"])
+        if progress is not None:
+            progress(record["name"])
     rows = []
     for name, varies, _ in config.selected():
         svic = config.svic_config(name)
-        records, seconds = done[name]
+        _, records, seconds = done[name]
         stats = {j: common.judgement_stats(records, seeds, j, common.speed_bound(svic))
                  for j in common.JUDGEMENTS}
         rows.append({"name": name, "varies": varies, "svic": svic, "records": records,
                      "stats": stats, "wall_s": seconds})
-    return {"config": config, "seeds": seeds, "rows": rows,
+    return {"config": config, "seeds": seeds, "rows": rows, "sweep": study,
+            "jobs": [done[name][0] for name, _, _ in config.selected()],
             "wall_s": time.perf_counter() - start}
 
 
@@ -248,7 +248,8 @@ the last rows combine the best), on seeds {config.first_seed}–{config.first_se
 {config.time_limit:g} s. Cells: median failures before balance (quartiles; — is beyond the
 budget), share of seeds balanced, for (a) the learning trial and (b) a greedy trial after it;
 peak |ẋ| and final |x| are medians over balanced seeds' first balanced trial. Total {results['wall_s']:.0f} s
-on {config.workers} worker(s).
+on {config.workers} worker(s), each variant one job of a sweep (`rl.sweep`; its summary, per variant
+and judgement, is summary.md beside this report).
 
 | variant | varies | (a) failures | (a) balanced | (b) failures | (b) balanced | (b) peak \\|ẋ\\| [m/s] | (b) final \\|x\\| [m] | (a) peak \\|ẋ\\| [m/s] | s |
 |---|---|---|---|---|---|---|---|---|---|
@@ -308,5 +309,6 @@ def write(results, out):
     io.write_json_atomic(out / "variants.json",
                          {row["name"]: row["svic"].to_dict() for row in results["rows"]})
     plot(results, out / "svic_study.png")
+    sweep_summary.write(sweep_summary.summarize(results["sweep"], results["jobs"]), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out
