@@ -1,0 +1,281 @@
+"""Sweeps (rl.sweep): the grid, the JSONL log under a kill, resume, the local pool and a
+real Dask LocalCluster on the loopback address with a worker killed mid-job."""
+
+import json
+import logging
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import psutil
+import pytest
+
+from rl import io, sweep
+from rl.experiments import svic_study, sweep_summary
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+# SVI jobs of about a second each (the kill tests need jobs that are still running).
+LONG = {"steps": 400_000}
+
+
+def svi_sweep(seeds=range(4), **base):
+    return sweep.Sweep("svi", seeds, {"steps": 2000, **base},
+                       {"greedy_probability": [0.5, 0.85], "learning_rate": [0.1, 0.2]})
+
+
+def by_key(records):
+    return {r["key"]: r for r in records}
+
+
+# -- the grid ---------------------------------------------------------------------------
+
+
+def test_grid_expands_variants_times_grid_with_later_settings_winning():
+    spec = sweep.Sweep("svi", {"first": 10, "count": 3}, {"steps": 1000, "discount": 0.3},
+                       {"discount": [0.4, 0.5], "window": [100, 200, 300]},
+                       (("slow", {"learning_rate": 0.05}), ("greedy", {"greedy_probability": 1.0,
+                                                                      "discount": 0.9})))
+    jobs = spec.jobs()
+    assert len(jobs) == 2 * 2 * 3 and len({j.key for j in jobs}) == 12
+    assert spec.parameters == ["variant", "discount", "window"]
+    assert [j.name for j in jobs[:4]] == ["slow, discount=0.4, window=100",
+                                          "slow, discount=0.4, window=200",
+                                          "slow, discount=0.4, window=300",
+                                          "slow, discount=0.5, window=100"]
+    last = jobs[-1]
+    assert last.params == {"variant": "greedy", "discount": 0.5, "window": 300}
+    assert last.config == {"greedy_probability": 1.0, "discount": 0.5, "learning_rate": 0.1,
+                           "steps": 1000, "window": 300}
+    assert all(j.seeds == [10, 11, 12] for j in jobs)
+    # The fingerprint names the jobs: other seeds or values make another sweep.
+    assert spec.fingerprint() == sweep.Sweep.from_dict(spec.to_dict()).fingerprint()
+    assert spec.fingerprint() != sweep.Sweep("svi", [10, 11], spec.base, spec.grid,
+                                             spec.variants).fingerprint()
+
+
+def test_toml_sweep_with_tuple_settings(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text('experiment = "svic"\nseeds = [0, 1]\n[base]\nmax_trials = 2\n'
+                    '[grid]\nresolution = [[3, 3, 3], [4, 4, 4]]\n'
+                    '[[variants]]\nname = "trace"\ntrace = 0.8\n')
+    spec = sweep.Sweep.from_toml(path)
+    assert [j.name for j in spec.jobs()] == ["trace, resolution=3,3,3", "trace, resolution=4,4,4"]
+    assert spec.jobs()[1].config["resolution"] == [4, 4, 4]
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"experiment": "nope"}, "experiment must be one of"),
+    ({"seeds": []}, "seeds must be a non-empty list"),
+    ({"seeds": [1, 1]}, "seeds must be distinct"),
+    ({"grid": {"steps": []}}, "grid.steps must be a non-empty list"),
+    ({"grid": {"speed": [1]}}, "unknown StabilizationConfig settings ['speed']"),
+    ({"grid": {"greedy_probability": [0.5, 1.5]}}, "{'greedy_probability': 1.5}: "
+                                                    "greedy_probability ξ must lie in [0, 1]"),
+    ({"variants": (("a", {}), ("a", {}))}, "variant names must be distinct"),
+])
+def test_bad_sweeps_fail_naming_the_value(kwargs, message):
+    fields = {"experiment": "svi", "seeds": [0], **kwargs}
+    with pytest.raises(ValueError) as error:
+        sweep.Sweep(**fields)
+    assert message in str(error.value)
+
+
+# -- the JSONL log ----------------------------------------------------------------------
+
+WRITER = """
+import sys
+from rl import io
+fd = io.open_jsonl(sys.argv[1])
+for i in range(10_000):
+    io.append_jsonl(fd, {"i": i, "payload": "x" * 4_000_000})
+"""
+
+
+def test_a_writer_killed_mid_append_leaves_only_whole_records(tmp_path):
+    log = tmp_path / "results.jsonl"
+    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(log)])
+    try:
+        while not log.exists() or log.stat().st_size < 30_000_000:
+            assert writer.poll() is None
+            time.sleep(0.01)
+    finally:
+        writer.send_signal(signal.SIGKILL)
+        writer.wait()
+    records, end = io.read_jsonl(log)
+    assert len(records) >= 6
+    assert [r["i"] for r in records] == list(range(len(records)))
+    assert all(r["payload"] == "x" * 4_000_000 for r in records)
+    fd = io.open_jsonl(log)        # cuts off whatever the kill left of the last line
+    try:
+        assert log.stat().st_size == end
+        io.append_jsonl(fd, {"i": len(records), "payload": ""})
+    finally:
+        os.close(fd)
+    assert [r["i"] for r in io.read_jsonl(log)[0]] == list(range(len(records) + 1))
+
+
+def test_a_torn_or_damaged_line_is_never_a_record(tmp_path):
+    log = tmp_path / "log.jsonl"
+    fd = io.open_jsonl(log)
+    for i in range(3):
+        io.append_jsonl(fd, {"i": i, "text": "a line"})
+    os.close(fd)
+    whole = log.read_bytes()
+    lines = whole.splitlines(keepends=True)
+    for cut in (1, len(lines[2]) // 2, len(lines[2]) - 2, len(lines[2]) - 1):
+        log.write_bytes(whole[:len(whole) - cut])   # the last line without its end
+        assert [r["i"] for r in io.read_jsonl(log)[0]] == [0, 1]
+    # A line whose record does not match its digest is damage, not a result.
+    log.write_bytes(lines[0] + lines[1].replace(b"a line", b"b line") + lines[2])
+    with pytest.raises(ValueError, match="line 2 is damaged"):
+        io.read_jsonl(log)
+
+
+# -- resume and the local pool ----------------------------------------------------------
+
+
+def test_a_killed_sweep_resumes_running_only_the_rest(tmp_path):
+    spec = svi_sweep(**LONG)
+    out = tmp_path / "run"
+    command = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--experiment", "svi",
+               "--seeds", "0-3", "--set", f"steps={LONG['steps']}", "--grid",
+               "greedy_probability=0.5,0.85", "--grid", "learning_rate=0.1,0.2",
+               "--workers", "1", "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        while len(io.read_jsonl(out / sweep.RESULTS)[0]) < 1:
+            assert process.poll() is None, "the sweep ended before it could be killed"
+            time.sleep(0.02)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    before = sweep.load(out, spec)
+    assert 1 <= len(before) < 4
+    ran = []
+    records = sweep.run(spec, out, progress=ran.append)
+    assert len(ran) == 4 - len(before)
+    assert {r["key"] for r in ran}.isdisjoint(r["key"] for r in before)
+    logged, _ = io.read_jsonl(out / sweep.RESULTS)
+    assert sorted(r["key"] for r in logged) == sorted(j.key for j in spec.jobs())
+    reference = list(sweep.execute("svi", spec.jobs()))
+    assert ({k: r["results"] for k, r in by_key(records).items()}
+            == {k: r["results"] for k, r in by_key(reference).items()})
+    assert records[0]["versions"]["lab"] == json.loads(
+        (out / sweep.MANIFEST).read_text())["versions"]["lab"]
+    assert sweep.run(spec, out, progress=ran.append) == records and len(ran) == 4 - len(before)
+
+
+def test_a_directory_of_another_sweep_is_refused(tmp_path):
+    sweep.run(svi_sweep(seeds=[0]), tmp_path)
+    with pytest.raises(ValueError, match="holds a different sweep"):
+        sweep.run(svi_sweep(seeds=[0, 1]), tmp_path)
+
+
+def test_local_pool_study_is_bit_identical_to_one_process():
+    config = dict(seeds=2, max_trials=3, time_limit=1.0,
+                  variants="defaults,trace 0.8,ξ 1 (no exploration)")
+    one = svic_study.run(svic_study.StudyConfig(workers=1, **config))
+    pool = svic_study.run(svic_study.StudyConfig(workers=2, **config))
+    assert [r["records"] for r in pool["rows"]] == [r["records"] for r in one["rows"]]
+    assert [r["stats"] for r in pool["rows"]] == [r["stats"] for r in one["rows"]]
+    study = svic_study.StudyConfig(**config)
+    assert [r["records"] for r in pool["rows"]] == [
+        svic_study.common.train(study.svic_config(r["name"]), study.seed_list)[1]
+        for r in pool["rows"]]
+
+
+def test_a_killed_local_worker_stops_the_sweep_and_a_rerun_finishes_it(tmp_path):
+    spec = svi_sweep(**LONG)
+    me = psutil.Process()
+
+    def kill_a_worker():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            workers = [p for p in me.children() if "multiprocessing" in " ".join(p.cmdline())
+                       and "resource_tracker" not in " ".join(p.cmdline())]
+            if len(workers) == 2 and (tmp_path / sweep.RESULTS).exists():
+                time.sleep(0.3)     # into its first job
+                workers[0].send_signal(signal.SIGKILL)
+                return
+            time.sleep(0.02)
+
+    killer = threading.Thread(target=kill_a_worker)
+    killer.start()
+    with pytest.raises(sweep.WorkerLost, match="run the same sweep again"):
+        sweep.run(spec, tmp_path, sweep.Engine(workers=2))
+    killer.join()
+    assert len(sweep.load(tmp_path, spec)) < 4
+    records = sweep.run(spec, tmp_path, sweep.Engine(workers=2))
+    assert [r["key"] for r in records] == [j.key for j in spec.jobs()]
+    assert all(r["status"] == "ok" for r in records)
+
+
+# -- a real Dask LocalCluster on the loopback address -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as local:
+        yield local
+
+
+def test_a_raising_job_is_recorded_with_its_traceback_and_the_sweep_goes_on(cluster, tmp_path):
+    spec = svi_sweep(seeds=[0, 1])
+    jobs = spec.jobs()
+    # A job whose worker rejects its settings (as a worker of another lab version would).
+    jobs[1] = jobs[1]._replace(config={**jobs[1].config, "greedy_probability": 2.0})
+    engine = sweep.Engine(scheduler=cluster.scheduler_address, retries=1)
+    records = by_key(sweep.execute("svi", jobs, engine))
+    assert sorted(records) == sorted(j.key for j in jobs)
+    bad = records[jobs[1].key]
+    assert bad["status"] == "error" and bad["results"] is None
+    assert bad["error"].startswith("ValueError: greedy_probability ξ must lie in [0, 1]")
+    assert "stabilization.py" in bad["traceback"] and "__post_init__" in bad["traceback"]
+    assert all(records[j.key]["status"] == "ok" for j in jobs if j is not jobs[1])
+    summary = sweep_summary.summarize(spec, list(records.values()))
+    assert [j["name"] for j in summary["failed"]] == [jobs[1].name]
+    sweep_summary.write(summary, tmp_path)
+    assert f"- {jobs[1].name}: `ValueError: greedy_probability" in (
+        tmp_path / "summary.md").read_text()
+
+
+def test_a_worker_killed_mid_job_costs_only_a_rerun(cluster, tmp_path):
+    from distributed import Client
+
+    spec = svi_sweep(steps=2_000_000)      # jobs of a second or two
+    killed = {}
+    with Client(cluster) as client:
+        pids = client.run(os.getpid)
+
+        def kill_a_busy_worker():
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                busy = {w: keys for w, keys in client.processing().items() if keys and w in pids}
+                if busy:
+                    time.sleep(0.3)      # into the job
+                    worker, keys = next(iter(busy.items()))
+                    killed.update(worker=worker, keys=list(keys), pid=pids[worker])
+                    os.kill(pids[worker], signal.SIGKILL)
+                    return
+                time.sleep(0.02)
+
+        killer = threading.Thread(target=kill_a_busy_worker)
+        killer.start()
+        records = sweep.run(spec, tmp_path, sweep.Engine(scheduler=cluster.scheduler_address))
+        killer.join()
+        assert killed, "no worker was killed"
+        assert killed["worker"] not in client.run(os.getpid)   # its nanny started another
+    logged, _ = io.read_jsonl(tmp_path / sweep.RESULTS)
+    assert sorted(r["key"] for r in logged) == sorted(j.key for j in spec.jobs())
+    assert all(r["status"] == "ok" for r in records)
+    job = next(j for j in spec.jobs() if f"sweep-{j.key}" in killed["keys"])
+    rerun = by_key(records)[job.key]
+    assert rerun["pid"] != killed["pid"]       # it finished on another worker process
+    assert rerun["results"] == sweep.run_job("svi", job.config, job.seeds)["results"]
