@@ -29,6 +29,7 @@ import hashlib
 import importlib.metadata
 import itertools
 import json
+import logging
 import math
 import multiprocessing
 import os
@@ -359,7 +360,7 @@ def _dask(experiment, jobs, engine):
         if engine.local_cluster is not None:
             address = stack.enter_context(LocalCluster(
                 n_workers=engine.local_cluster, threads_per_worker=1, processes=True,
-                host="127.0.0.1", dashboard_address=None))
+                host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR))
         client = stack.enter_context(Client(address))
         futures = {client.submit(run_job, experiment, job.config, job.seeds,
                                  key=f"sweep-{job.key}", pure=False, retries=engine.retries): job

@@ -5,6 +5,7 @@ import json
 import logging
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -82,6 +83,29 @@ def test_bad_sweeps_fail_naming_the_value(kwargs, message):
     with pytest.raises(ValueError) as error:
         sweep.Sweep(**fields)
     assert message in str(error.value)
+
+
+def test_the_readme_sweep_file_is_a_sweep(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    block = next(b for b in re.findall(r"```toml\n(.*?)```", readme, re.S) if "experiment" in b)
+    (tmp_path / "xi.toml").write_text(block)
+    spec = sweep.Sweep.from_toml(tmp_path / "xi.toml")
+    assert len(spec.jobs()) == 12 and spec.seeds == tuple(range(100))
+
+
+@pytest.mark.parametrize("experiment, settings", [("svi", {"steps": 3000}),
+                                                  ("cmac", {"samples": 3000, "num_storage": 16}),
+                                                  ("svic", {"max_trials": 3, "time_limit": 1.0})])
+def test_a_seeds_result_does_not_depend_on_its_batch(experiment, settings):
+    config = sweep.build_config(experiment, settings)
+    run_seeds = sweep.EXPERIMENTS[experiment].run_seeds
+    alone = run_seeds(config, [7])
+    batch = run_seeds(config, [3, 7, 11])
+    assert [r["seed"] for r in batch] == [3, 7, 11]
+    def without_index(row):     # a trial record's "index" is its place in the batch's list
+        return {k: ([{**r, "index": None} for r in v] if k == "records" else v)
+                for k, v in row.items()}
+    assert without_index(batch[1]) == without_index(alone[0]) and batch[0] != batch[1]
 
 
 # -- the JSONL log ----------------------------------------------------------------------
@@ -279,3 +303,23 @@ def test_a_worker_killed_mid_job_costs_only_a_rerun(cluster, tmp_path):
     rerun = by_key(records)[job.key]
     assert rerun["pid"] != killed["pid"]       # it finished on another worker process
     assert rerun["results"] == sweep.run_job("svi", job.config, job.seeds)["results"]
+
+
+# -- the command line -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--experiment", "svi"], "without a TOML file, --experiment and --seeds are needed"),
+    (["--experiment", "svi", "--seeds", "0-1", "--grid", "speed=1,2"],
+     "unknown StabilizationConfig settings ['speed']"),
+    (["--experiment", "svi", "--seeds", "0-1", "--local-cluster", "0"],
+     "local_cluster must be an integer >= 1"),
+])
+def test_a_bad_command_line_exits_2_with_one_line(tmp_path, args, message):
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"), *args,
+                             "--out", str(tmp_path / "run")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    errors = [line for line in result.stderr.splitlines() if "sweep.py: error" in line]
+    assert len(errors) == 1 and message in errors[0]
+    assert not (tmp_path / "run" / sweep.RESULTS).exists()

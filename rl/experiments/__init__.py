@@ -7,4 +7,7 @@ call them and write the run directory.
     svic_study      SVIC's settings varied one at a time, on a separate seed range
     reinforcement   continuous reinforcement (time to the first 600 s trial) and
                     goal reinforcement (share of seeds that learn to reach the goal)
+    stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
+    cmac_fit        a CMAC fitting a target from noisy samples, on many seeds
+    sweep_summary   a sweep's (rl.sweep) table and plots per swept setting
 """

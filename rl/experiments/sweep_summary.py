@@ -11,6 +11,8 @@ A setting's row pools the seeds of every job with that value.
     write(summary, out)     # summary.md, summary.csv, sweep_<setting>.png
 """
 
+import pathlib
+
 import numpy as np
 
 from rl import io
@@ -122,6 +124,7 @@ def plot(summary, parameter, path):
 def write(summary, out):
     """Writes summary.md, summary.csv (one row per job) and a plot per swept setting
     into `out`; returns `out`."""
+    out = pathlib.Path(out)
     metrics = summary["metrics"]
     header = ["job", "status", "wall_s"] + [f"{m}_{s}" for m in metrics
                                             for s in ("q1", "median", "q3", "reached")]

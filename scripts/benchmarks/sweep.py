@@ -1,0 +1,71 @@
+"""Sweeps (`rl.sweep`): 2 local workers against 1, and Dask's cost per job against the pool's.
+
+Scaling. Ours: `rl.sweep.execute` of 8 equal jobs (CMAC fits on 8 seeds, each its own
+hash seed) on `Engine(workers=2)`, a spawn pool whose start-up is counted; peer: the
+same jobs on `Engine(workers=1)`, in this process. Jobs per second, target 1.6.
+
+Overhead. Tiny jobs (SVI on one seed for one step) submitted to a warm
+`distributed.LocalCluster` of 2 worker processes on 127.0.0.1 (ours) and to a warm
+spawn `ProcessPoolExecutor` of 2 (peer), as `rl.sweep` submits them; jobs per second.
+The row's name gives Dask's extra time per job, 1/ours - 1/peer; the target, 0.1,
+bounds it at 9 pool-job times (tens of ms), negligible against jobs of seconds.
+"""
+
+import concurrent.futures
+import logging
+import multiprocessing
+import time
+
+from benchmarks.common import Comparison
+from rl import sweep
+
+JOBS = 8
+TINY_JOBS = 64
+
+
+def _seconds(engine, jobs):
+    start = time.perf_counter()
+    records = list(sweep.execute("cmac", jobs, engine))
+    assert all(r["status"] == "ok" for r in records), [r["error"] for r in records]
+    return time.perf_counter() - start
+
+
+def scaling(quick):
+    samples = 15_000 if quick else 60_000
+    jobs = sweep.Sweep("cmac", range(8), {"samples": samples},
+                       {"hash_seed": list(range(JOBS))}).jobs()
+    one = _seconds(sweep.Engine(workers=1), jobs)
+    two = _seconds(sweep.Engine(workers=2), jobs)
+    return Comparison(f"sweep {JOBS} equal jobs (CMAC fits, {samples} samples), 2 local workers "
+                      f"vs 1", JOBS / two, JOBS / one, "jobs/s", 1.6)
+
+
+def _rate(submit, count):
+    job = sweep.Sweep("svi", [0], {"steps": 1, "window": 1}).jobs()[0]
+    for future in [submit(sweep.run_job, "svi", job.config, job.seeds) for _ in range(2)]:
+        future.result()         # warm: every worker has imported the lab
+    start = time.perf_counter()
+    futures = [submit(sweep.run_job, "svi", job.config, job.seeds) for _ in range(count)]
+    for future in futures:
+        future.result()
+    return count / (time.perf_counter() - start)
+
+
+def overhead(quick):
+    from distributed import Client, LocalCluster
+
+    count = TINY_JOBS // 4 if quick else TINY_JOBS
+    with concurrent.futures.ProcessPoolExecutor(
+            2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        local = _rate(pool.submit, count)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
+        dask = _rate(lambda *a: client.submit(*a, pure=False), count)
+    extra = 1e3 * (1 / dask - 1 / local)
+    return Comparison(f"sweep tiny jobs, Dask LocalCluster(2) vs local pool(2): "
+                      f"{extra:+.1f} ms/job", dask, local, "jobs/s", 0.1)
+
+
+def compare(quick):
+    return [scaling(quick), overhead(quick)]
