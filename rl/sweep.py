@@ -25,6 +25,7 @@ import contextlib
 import dataclasses
 import datetime
 import fcntl
+import functools
 import hashlib
 import importlib.metadata
 import itertools
@@ -166,6 +167,7 @@ class Sweep:
     base: dict = dataclasses.field(default_factory=dict)
     grid: dict = dataclasses.field(default_factory=dict)
     variants: tuple = ()
+    _jobs: tuple = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "seeds", _seeds(self.seeds))
@@ -185,9 +187,10 @@ class Sweep:
         if len(set(names)) != len(names):
             raise ValueError(f"variant names must be distinct, got {names}")
         object.__setattr__(self, "variants", tuple((n, dict(s)) for n, s in variants))
-        jobs = self.jobs()   # every configuration is built (and so checked) here
+        jobs = self._expand()   # every configuration is built (and so checked) here
         if len({job.name for job in jobs}) != len(jobs):
             raise ValueError("the grid has repeated values: two jobs would have one name")
+        object.__setattr__(self, "_jobs", tuple(jobs))
 
     @property
     def parameters(self):
@@ -196,6 +199,9 @@ class Sweep:
 
     def jobs(self):
         """The jobs, variants outermost, the grid's last setting fastest."""
+        return list(self._jobs)
+
+    def _expand(self):
         out = []
         for variant, overrides in self.variants or (("", {}),):
             for point in itertools.product(*self.grid.values()):
@@ -287,6 +293,7 @@ class Engine:
         return f"{self.workers} local worker process(es)" if self.workers > 1 else "one process"
 
 
+@functools.cache
 def versions():
     """The lab's version, the SHA-256 of requirements.lock (None where the lab is
     installed without it), Python's and numpy's versions."""
@@ -377,6 +384,8 @@ def _dask(experiment, jobs, engine):
 def execute(experiment, jobs, engine=Engine()):
     """Runs `jobs` of `experiment` on `engine`, yielding each job's record as it
     finishes (in no fixed order); a job that raises yields a record of its error."""
+    if experiment not in EXPERIMENTS:
+        raise ValueError(f"experiment must be one of {sorted(EXPERIMENTS)}, got {experiment!r}")
     if not isinstance(engine, Engine):
         raise TypeError(f"engine must be an Engine, got {type(engine).__name__}")
     jobs = list(jobs)

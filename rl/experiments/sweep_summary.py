@@ -83,9 +83,10 @@ def report(summary):
              f"{len(sweep.seeds)} seeds", "",
              "Metrics (per seed; \"reached\" is the share of seeds with a value, — is "
              "beyond what was reached): "
-             + "; ".join(f"`{m}`, {text}" for m, text in metrics.items()) + ".", "",
-             _table("job", [(j["name"], j["stats"]) for j in summary["jobs"]
-                            if j["status"] == "ok"], metrics)]
+             + "; ".join(f"`{m}`, {text}" for m, text in metrics.items()) + "."]
+    if len(summary["parameters"]) != 1:     # with one swept setting its table is this one
+        parts += ["", _table("job", [(j["name"], j["stats"]) for j in summary["jobs"]
+                                     if j["status"] == "ok"], metrics)]
     for parameter, rows in summary["parameters"].items():
         parts += ["", f"### By {parameter} (seeds of every job with the value pooled)", "",
                   _table(parameter, [(r["value"], r["stats"]) for r in rows], metrics), "",
