@@ -310,10 +310,11 @@ def versions():
 def run_job(experiment, config, seeds):
     """Runs one job where it is called (a worker): `experiment`'s `run_seeds` on the
     config built from `config` (a dict of its settings). Returns its per-seed results
-    as JSON data, the wall time and where it ran."""
-    start = time.perf_counter()
+    as JSON data, the wall and CPU time (of this process) and where it ran."""
+    start, cpu = time.perf_counter(), time.process_time()
     results = EXPERIMENTS[experiment].run_seeds(build_config(experiment, config), seeds)
     return {"results": _plain(results), "wall_s": time.perf_counter() - start,
+            "cpu_s": time.process_time() - cpu,
             "versions": versions(), "host": socket.gethostname(), "pid": os.getpid()}
 
 
@@ -324,7 +325,7 @@ def _record(job, outcome=None, error=None, tb=None):
     if error is None:
         return {**record, **outcome, "error": None, "traceback": None}
     text = "".join(traceback.format_exception(type(error), error, tb or error.__traceback__))
-    return {**record, "results": None, "wall_s": None, "error": f"{type(error).__name__}: {error}",
+    return {**record, "results": None, "wall_s": None, "cpu_s": None, "error": f"{type(error).__name__}: {error}",
             "traceback": text}
 
 

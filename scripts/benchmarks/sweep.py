@@ -1,8 +1,9 @@
 """Sweeps (`rl.sweep`): 2 local workers against 1, and Dask's cost per job against the pool's.
 
 Scaling. Ours: `rl.sweep.execute` of 8 equal jobs (CMAC fits on 8 seeds, each its own
-hash seed) on `Engine(workers=2)`, a spawn pool whose start-up is counted; peer: the
-same jobs on `Engine(workers=1)`, in this process. Jobs per second, target 1.6.
+hash seed; about 1.4 s of CPU each) on `Engine(workers=2)`, a spawn pool whose start-up
+(each worker imports the lab, about 1 s) is counted; peer: the same jobs on
+`Engine(workers=1)`, in this process. Jobs per second, target 1.6.
 
 Overhead. Tiny jobs (SVI on one seed for one step) submitted to a warm
 `distributed.LocalCluster` of 2 worker processes on 127.0.0.1 (ours) and to a warm
@@ -31,7 +32,7 @@ def _seconds(engine, jobs):
 
 
 def scaling(quick):
-    samples = 15_000 if quick else 60_000
+    samples = 30_000 if quick else 120_000
     jobs = sweep.Sweep("cmac", range(8), {"samples": samples},
                        {"hash_seed": list(range(JOBS))}).jobs()
     one = _seconds(sweep.Engine(workers=1), jobs)
