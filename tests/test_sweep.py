@@ -123,17 +123,24 @@ def test_a_writer_killed_mid_append_leaves_only_whole_records(tmp_path):
     log = tmp_path / "results.jsonl"
     writer = subprocess.Popen([sys.executable, "-c", WRITER, str(log)])
     try:
-        while not log.exists() or log.stat().st_size < 30_000_000:
+        while not log.exists() or log.stat().st_size < 4_100_000:
             assert writer.poll() is None
-            time.sleep(0.01)
+            time.sleep(0.005)
+        with open(log, "rb") as f:
+            line = f.read(4_100_000).index(b"\n") + 1   # every line is as long (i < 10)
+        while (size := log.stat().st_size) < 2 * line or size % line == 0:
+            assert writer.poll() is None
+            time.sleep(0.0002)
+        writer.send_signal(signal.SIGKILL)              # in the middle of a line
     finally:
         writer.send_signal(signal.SIGKILL)
         writer.wait()
     records, end = io.read_jsonl(log)
-    assert len(records) >= 6
+    assert log.stat().st_size > end                     # the kill left part of a line
+    assert len(records) >= 2 and end == len(records) * line
     assert [r["i"] for r in records] == list(range(len(records)))
     assert all(r["payload"] == "x" * 4_000_000 for r in records)
-    fd = io.open_jsonl(log)        # cuts off whatever the kill left of the last line
+    fd = io.open_jsonl(log)        # cuts off what the kill left of the last line
     try:
         assert log.stat().st_size == end
         io.append_jsonl(fd, {"i": len(records), "payload": ""})
