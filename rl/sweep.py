@@ -325,8 +325,8 @@ def _record(job, outcome=None, error=None, tb=None):
     if error is None:
         return {**record, **outcome, "error": None, "traceback": None}
     text = "".join(traceback.format_exception(type(error), error, tb or error.__traceback__))
-    return {**record, "results": None, "wall_s": None, "cpu_s": None, "error": f"{type(error).__name__}: {error}",
-            "traceback": text}
+    return {**record, "results": None, "wall_s": None, "cpu_s": None,
+            "error": f"{type(error).__name__}: {error}", "traceback": text}
 
 
 def _in_process(experiment, jobs):

@@ -12,8 +12,6 @@ iteration at which its greedy policy η first takes a value that then holds for
 
 import dataclasses
 
-import numpy as np
-
 import tasks
 from rl import planning
 from rl.metrics import PolicyStabilization, policy_matches
