@@ -277,6 +277,22 @@ def test_a_raising_job_is_recorded_with_its_traceback_and_the_sweep_goes_on(clus
         tmp_path / "summary.md").read_text()
 
 
+def test_the_command_line_runs_a_sweep_on_a_dask_scheduler(cluster, tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"),
+                             "--experiment", "cmac", "--seeds", "0-2", "--set", "samples=500",
+                             "--grid", "num_storage=16,64", "--scheduler",
+                             cluster.scheduler_address, "--out", str(tmp_path)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert f"2 of 2 jobs to run on the Dask cluster at {cluster.scheduler_address}" in result.stdout
+    records = sweep.load(tmp_path)
+    assert sorted(r["name"] for r in records) == ["num_storage=16", "num_storage=64"]
+    assert all(r["status"] == "ok" and len(r["results"]) == 3 for r in records)
+    summary = (tmp_path / "summary.md").read_text()
+    assert "| num_storage | seeds | rmse: median (quartiles) | reached |" in summary
+    assert (tmp_path / "sweep_num_storage.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_a_worker_killed_mid_job_costs_only_a_rerun(cluster, tmp_path):
     from distributed import Client
 
