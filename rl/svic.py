@@ -44,7 +44,7 @@ from rl.cmac import CMAC, CMACConfig, _known_fields
 from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 from rl.io import load_bundle, save_bundle
 from tasks import cartpole_logic as logic
-from tasks.cartpole_batch import BatchTimeStep, CartPoleBatch
+from tasks.cartpole_batch import BatchTimeStep, CartPoleBatch, MemberState
 from tasks.checks import check_count, is_integer, is_real
 
 NUM_ACTIONS = logic.NUM_ACTIONS
@@ -415,7 +415,7 @@ def seed_streams(seed):
 
 class EnvironmentBatch:
     """dm_env environments behind `CartPoleBatch`'s interface (reset, step, freeze,
-    unfreeze, frozen, batch_size): one `tasks.load("cartpole", ...)` per member."""
+    unfreeze, frozen, member_state, batch_size): one `tasks.load("cartpole", ...)` per member."""
 
     def __init__(self, environments):
         self._envs = list(environments)
@@ -463,6 +463,11 @@ class EnvironmentBatch:
             self._steps[i] = 0
             self._frozen[i] = False
         return self._gather(list(members))
+
+    def member_state(self, i):
+        data = self._envs[i].physics.data
+        return MemberState(data.qpos.copy(), data.qvel.copy(), float(data.ctrl[0]),
+                           int(self._steps[i]))
 
     def step(self, actions):
         for i in range(self.batch_size):
@@ -515,7 +520,7 @@ class SVIC:
     `train(checkpoint, checkpoint_every)` (yields records to the end), `run()`,
     `summary()`, `policy(run)` (a `GreedyPolicy`), `save(path)` and
     `SVIC.load(path, config, seeds)`, `greedy_probabilities()` (ξ_t), `model()`
-    (Dyna's learned model).
+    (Dyna's learned model), `live_state(run)` (a seed's cart-pole now).
     """
 
     def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=1):
@@ -799,17 +804,23 @@ class SVIC:
                 self._traces[going] = 0.0
         return records
 
-    def train(self, checkpoint=None, checkpoint_every=1000):
+    def train(self, checkpoint=None, checkpoint_every=1000, on_tick=None):
         """Runs every seed to its end, yielding each `TrialRecord` as it completes.
 
         Args:
           checkpoint: None, or a path to `save` to every `checkpoint_every` ticks
             and at the end (records included), so a killed run resumes with `load`.
           checkpoint_every: ticks between checkpoints.
+          on_tick: None, or called with the learner after every tick (to watch
+            a seed with `live_state`); it must not change the learner.
         """
         checkpoint_every = check_count("checkpoint_every", checkpoint_every)
+        if on_tick is not None and not callable(on_tick):
+            raise TypeError(f"on_tick must be None or callable, got {on_tick!r}")
         while not self.done:
             yield from self.step()
+            if on_tick is not None:
+                on_tick(self)
             if checkpoint is not None and self.ticks % checkpoint_every == 0:
                 self.save(checkpoint)
         if checkpoint is not None:
@@ -824,6 +835,13 @@ class SVIC:
     def summary(self):
         """`summarize(records, seeds)`: failures before balancing and more, per seed."""
         return summarize(self.records, self.seeds)
+
+    def live_state(self, run):
+        """What seed `seeds[run]` does now, to watch it learn: `LiveState`."""
+        phase = self._phase[run]
+        sim = self._greedy_sim if phase == _GREEDY else self._sim
+        trial = int(self._trial[run]) + int(phase == _LEARN)
+        return LiveState(trial, bool(phase == _GREEDY), *sim.member_state(run))
 
     def policy(self, run=0):
         """The greedy policy η(x) = argmax_i CMAC_i(x) of seed `seeds[run]`, as a
@@ -963,6 +981,18 @@ class SVIC:
                 setattr(self, "_" + name, arrays[name].copy())
         self.records = records
         self.ticks = int(ticks)
+
+
+class LiveState(typing.NamedTuple):
+    """A seed's cart-pole now: its learning trial (from 1), whether it is in the
+    greedy trial after that one, and its simulator's `MemberState` fields."""
+
+    trial: int
+    greedy: bool
+    qpos: np.ndarray
+    qvel: np.ndarray
+    force: float
+    steps: int
 
 
 class GreedyPolicy:

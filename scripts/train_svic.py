@@ -4,23 +4,31 @@
     train_svic.py --seeds 10-13 --task balance_continuous --trace 0.8
     train_svic.py --resume runs/svic                             # after a kill
     train_svic.py --evaluate runs/svic --episodes 2
+    train_svic.py --runs 8 --watch 3                             # seed 3 live in a browser
 
 The run directory holds config.json, trials.csv (one row per trial and seed, written
 as each ends), checkpoint.json (+ .npz), policies.json (+ .npz: every seed's greedy
 policy) and training.png. Every SVICConfig field is a flag (bools true/false,
-tuples as comma lists, none for None).
+tuples as comma lists, none for None). --watch [SEED] streams one seed (default:
+the first) to MuJoCo Studio's web viewer while the batch trains: its latest state
+at a steady frame rate, as learning runs faster than real time (`rl.watching`).
 """
 
 import argparse
+import contextlib
 import pathlib
 import sys
 
 from tqdm import tqdm
 
 import cli
+import live
 from rl import io
 from rl.experiments import training
 from rl.svic import SVICConfig
+from rl.watching import SeedStream
+
+FIRST = object()     # --watch without a seed: the run's first
 
 
 def seed_list(text):
@@ -38,7 +46,7 @@ def seed_list(text):
 
 
 def parser():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = cli.Parser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("runs/svic"),
                    help="run directory (default: runs/svic)")
     which = p.add_mutually_exclusive_group()
@@ -55,6 +63,9 @@ def parser():
     p.add_argument("--episodes", type=int, default=1, help="--evaluate: trials per policy")
     p.add_argument("--eval-time-limit", type=float,
                    help="--evaluate: s per trial (default: the run's time_limit)")
+    p.add_argument("--watch", type=int, nargs="?", const=FIRST, metavar="SEED",
+                   help="stream seed SEED (default: the first) live to a browser")
+    live.add_flags(p)
     cli.add_config_flags(p, SVICConfig, skip=("max_trials",))
     return p
 
@@ -62,25 +73,43 @@ def parser():
 def main(argv=None):
     p = parser()
     args = p.parse_args(argv)
-    try:
-        if args.evaluate:
-            return evaluate(args)
-        if args.resume:
-            given = [f"--{n}" for n in ("seeds", "runs", "trials") if getattr(args, n) is not None]
-            if given:
-                p.error(f"--resume goes on with the run's own settings; drop {', '.join(given)}")
-            out = args.resume
-            learner, log = training.resume(out)
-        else:
-            overrides = {} if args.trials is None else {"max_trials": args.trials}
-            config = cli.config_from_args(p, args, SVICConfig, **overrides)
-            if args.runs is not None and args.runs < 1:
-                p.error(f"--runs must be at least 1, got {args.runs}")
-            seeds = args.seeds or list(range(args.runs or 1))
-            out = args.out
-            learner, log = training.start(out, config, seeds)
-    except ValueError as error:
-        p.error(str(error))
+    if args.evaluate and args.watch is not None:
+        p.error("--watch goes with training, not --evaluate")
+    if args.watch not in (None, FIRST) and not args.resume and args.watch not in seeds(args):
+        p.error(f"argument --watch: seed {args.watch} is not one of the seeds {seeds(args)}")
+    view = live.open_view(p, args) if args.watch is not None else None
+    with view or contextlib.nullcontext():
+        try:
+            if args.evaluate:
+                return evaluate(args)
+            out, learner, log = start(p, args)
+            stream = None if view is None else SeedStream(
+                view, learner, learner.seeds[0] if args.watch == FIRST else args.watch)
+        except ValueError as error:
+            p.error(str(error))
+        return train(out, learner, log, args, stream)
+
+
+def start(p, args):
+    """The run directory, learner and trial log: a new run or a resumed one."""
+    if args.resume:
+        given = [f"--{n}" for n in ("seeds", "runs", "trials") if getattr(args, n) is not None]
+        if given:
+            p.error(f"--resume goes on with the run's own settings; drop {', '.join(given)}")
+        return (args.resume, *training.resume(args.resume))
+    overrides = {} if args.trials is None else {"max_trials": args.trials}
+    config = cli.config_from_args(p, args, SVICConfig, **overrides)
+    if args.runs is not None and args.runs < 1:
+        p.error(f"--runs must be at least 1, got {args.runs}")
+    return (args.out, *training.start(args.out, config, seeds(args)))
+
+
+def seeds(args):
+    """The seeds of a new run: --seeds, or 0..--runs-1."""
+    return args.seeds or list(range(args.runs or 1))
+
+
+def train(out, learner, log, args, stream):
     total = learner.num_runs * learner.config.max_trials
     balanced = set()
     with tqdm(total=total, initial=len(learner.records), desc="trials", unit="trial") as bar:
@@ -90,7 +119,7 @@ def main(argv=None):
             bar.set_postfix(balanced=f"{len(balanced)}/{learner.num_runs}", refresh=False)
             bar.update()
         training.train(out, learner, log, checkpoint_every=args.checkpoint_every,
-                       progress=progress)
+                       progress=progress, on_tick=stream)
     for row in learner.summary():
         print(f"seed {row['seed']}: failures before balance {row['failures']} (learning), "
               f"{row['greedy_failures']} (greedy); balanced at trial "

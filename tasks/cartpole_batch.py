@@ -16,7 +16,8 @@ member (`freeze`) is not stepped: its entries of the time step stay as they
 were until `unfreeze` or `reset`. Each member draws its initial angles from its
 own `numpy.random.RandomState`. Physics runs on `mujoco.batch.Batch`; the task
 logic is `tasks.cartpole_logic`'s, shared with the dm_control tasks.
-`get_state` / `set_state` carry everything a batch needs to continue exactly.
+`get_state` / `set_state` carry everything a batch needs to continue exactly;
+`member_state(i)` reads one member's state, to watch it.
 """
 
 import collections
@@ -69,6 +70,16 @@ class BatchTimeStep(typing.NamedTuple):
 
     def last(self):
         return self.step_type == _LAST
+
+
+class MemberState(typing.NamedTuple):
+    """One member's cart-pole now: qpos (x, θ) and qvel (ẋ, θ̇), float64 (2,) copies,
+    the force on the cart in its last step [N] and the steps of its current trial."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    force: float
+    steps: int
 
 
 def _member_randoms(random, batch_size):
@@ -214,6 +225,12 @@ class CartPoleBatch:
     def unfreeze(self, ids):
         """Lets frozen members `ids` step again from where they stopped."""
         self._frozen[self._ids(ids)] = False
+
+    def member_state(self, i):
+        """Member i's `MemberState`: a few copied numbers, cheap enough for every step."""
+        i = checks.check_count("i", i, 0, self.batch_size - 1)
+        return MemberState(self._qpos[i].copy(), self._qvel[i].copy(),
+                           float(self._ctrl[i, 0]), int(self._steps[i]))
 
     def _ids(self, ids):
         """Checked member indices: distinct integers in [0, B), int64 (n,)."""

@@ -127,13 +127,14 @@ def _read_config(run_dir):
         raise ValueError(f"{path} is not a training run's config: {error}") from None
 
 
-def train(run_dir, learner, log, checkpoint_every=1000, progress=None):
+def train(run_dir, learner, log, checkpoint_every=1000, progress=None, on_tick=None):
     """Trains to the end, a row per record, checkpoints every `checkpoint_every`
-    ticks; then saves the policies and the plot. Returns the learner."""
+    ticks (`on_tick(learner)` after each, e.g. an `rl.watching.SeedStream`); then
+    saves the policies and the plot. Returns the learner."""
     run_dir = pathlib.Path(run_dir)
     try:
         for record in learner.train(checkpoint=run_dir / CHECKPOINT,
-                                    checkpoint_every=checkpoint_every):
+                                    checkpoint_every=checkpoint_every, on_tick=on_tick):
             log.write(record)
             if progress is not None:
                 progress(record)
