@@ -1,16 +1,22 @@
-"""Watching SVIC learn: one seed's cart-pole streamed to a `tasks.live_view.LiveView`.
+"""Watching SVIC learn: one seed's cart-pole streamed to a live view.
 
-    with LiveView() as view:
+    with ViewProcess() as view:          # tasks.live_process: the viewer in a child process
         stream = SeedStream(view, learner, seed=3)
         training.train(run_dir, learner, log, on_tick=stream)
 
-Learning runs many times faster than real time (a tick of a small batch takes
-about a millisecond, against 20 ms of simulated time), so the stream shows the
-seed's latest state at a steady frame rate rather than every step: a tick costs
-one clock read, and only a due frame copies the state and hands it to the viewer.
+Learning runs many times faster than real time (a tick of 16 seeds takes about
+0.4 ms against the 20 ms it simulates), so the stream shows the seed's latest
+state at a steady frame rate, not every step: every step would hold learning to
+real time, and a browser draws at most 60 frames a second anyway. A tick costs
+one clock read (0.17 µs) and a due frame about 23 µs (its state and caption
+written to a `ViewProcess`), so at 30 frames a second watching takes about 0.1%
+of the learner's time. Where a tick takes longer than a frame (very large
+batches), every tick's state is shown.
 """
 
+import math
 import time
+import warnings
 
 from tasks import checks
 from tasks.cartpole_logic import CONTROL_TIMESTEP
@@ -41,7 +47,12 @@ class SeedStream:
         self._due = now + self._period
         state = learner.live_state(self._run)
         kind = f"greedy trial after trial {state.trial}" if state.greedy else f"trial {state.trial}"
-        self.view.show(state.qpos, state.qvel,
-                       caption(f"seed {self.seed}, {kind}", state.steps * CONTROL_TIMESTEP,
-                               state.qpos[1], state.force))
+        try:
+            self.view.show(state.qpos, state.qvel,
+                           caption(f"seed {self.seed}, {kind}", state.steps * CONTROL_TIMESTEP,
+                                   state.qpos[1], state.force))
+        except RuntimeError as error:       # the viewer died: learning goes on unwatched
+            warnings.warn(f"stopped watching seed {self.seed}: {error}", RuntimeWarning)
+            self._due = math.inf
+            return
         self.frames += 1

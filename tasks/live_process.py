@@ -3,12 +3,15 @@
     with ViewProcess(port=None, public=False) as view:   # as LiveView
         view.show(qpos, qvel, text)      # a few microseconds: one write of one frame
 
-In-process, the viewer's threads share the interpreter lock with the caller:
-streaming 30 frames per second from a training loop (16 seeds, 2 shared cores)
-cost it 15-24% of its ticks. Here the caller only writes fixed-size frames
-(under PIPE_BUF, so each is written whole or not at all) to the child's stdin
-without blocking; a frame the pipe has no room for is dropped, and the child
-shows the latest frame it has. Closing stdin (`close`, or the parent's death)
+In-process, the viewer's threads share the caller's interpreter lock: streaming
+30 frames per second from SVIC training (16 seeds) raised the process's CPU time
+per tick from 340 to 375 µs (10%; medians of 8 alternating 2 s windows, measured
+under load on 2 shared cores), where with this child it stayed at 337 against
+328 µs and the child used 2.5% of a core (4.5% with headless Chromium
+connected). The caller only writes fixed-size frames (under PIPE_BUF, so each is
+written whole or not at all) to the child's stdin without blocking, about 20 µs
+each; a frame the pipe has no room for is dropped, and the child shows the
+latest frame it has. Closing stdin (`close`, or the parent's death)
 stops the child, which frees the port; it ignores Ctrl-C, which its parent
 handles.
 
@@ -24,9 +27,7 @@ import struct
 import subprocess
 import sys
 
-import numpy as np
-
-from tasks.live_view import LiveView, check_port
+from tasks.live_view import LiveView, check_port, check_state
 
 _FRAME = struct.Struct("<4d240s")       # qpos, qvel, the panel's text (UTF-8)
 _START_TIMEOUT = 120.0                  # s for the child to import, bind and serve
@@ -34,7 +35,7 @@ _START_TIMEOUT = 120.0                  # s for the child to import, bind and se
 
 class ViewProcess:
     """`LiveView(port, public)` run by a child process; same `show`, `url`, `port`,
-    `host`, `close`.
+    `host`, `close`; `dropped` counts the frames the full pipe had no room for.
 
     Raises:
       ValueError: for a port that is busy or cannot be bound, naming it.
@@ -69,11 +70,7 @@ class ViewProcess:
 
     def show(self, qpos, qvel, text=""):
         """As `LiveView.show`, without waiting: drops the frame when the pipe is full."""
-        qpos = np.asarray(qpos, dtype=float)
-        qvel = np.asarray(qvel, dtype=float)
-        if qpos.shape != (2,) or qvel.shape != (2,):
-            raise ValueError(f"qpos and qvel must be (x, θ) and (ẋ, θ̇), shape (2,), "
-                             f"got shapes {qpos.shape} and {qvel.shape}")
+        qpos, qvel = check_state(qpos, qvel)
         frame = _FRAME.pack(*qpos, *qvel, str(text).encode())   # text cut to 240 bytes
         try:
             os.write(self._stdin, frame)

@@ -43,6 +43,15 @@ def check_port(port):
     return int(port)
 
 
+def check_state(qpos, qvel):
+    """qpos = (x, θ) and qvel = (ẋ, θ̇) as float64 (2,) arrays; else ValueError."""
+    qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
+    if qpos.shape != (2,) or qvel.shape != (2,):
+        raise ValueError(f"qpos and qvel must be (x, θ) and (ẋ, θ̇), shape (2,), "
+                         f"got shapes {qpos.shape} and {qvel.shape}")
+    return qpos, qvel
+
+
 def caption(heading, seconds, theta, force):
     """The panel's text: a heading (the seed, the trial) and time in the trial [s],
     θ [rad, shown in degrees] and the last force on the cart [N]."""
@@ -101,7 +110,7 @@ class LiveView:
       TypeError, ValueError: for a port that is not an integer in [1, 65535].
     """
 
-    def __init__(self, port=None, public=False, title="Cart-pole"):
+    def __init__(self, port=None, public=False):
         port = check_port(port)
         if not isinstance(public, bool):
             raise TypeError(f"public must be a bool, got {public!r}")
@@ -110,7 +119,7 @@ class LiveView:
         self.data = mujoco.MjData(self.model)
         self._panel = _Panel()
         config = ViewerConfig(gfx="web", http_port=port or 0, private=not public,
-                              title=title)
+                              title="Cart-pole")
         # Studio prints a banner (which warns of no authentication even on loopback)
         # and a line per model; the scripts print the URL and their own warning
         with contextlib.redirect_stdout(io.StringIO()):
@@ -147,20 +156,13 @@ class LiveView:
 
     def show(self, qpos, qvel, text=""):
         """Shows the state qpos = (x, θ), qvel = (ẋ, θ̇) and the panel's `text`."""
-        qpos = np.asarray(qpos, dtype=float)
-        qvel = np.asarray(qvel, dtype=float)
-        if qpos.shape != (2,) or qvel.shape != (2,):
-            raise ValueError(f"qpos and qvel must be (x, θ) and (ẋ, θ̇), shape (2,), "
-                             f"got shapes {qpos.shape} and {qvel.shape}")
+        qpos, qvel = check_state(qpos, qvel)
         if not self._handle.is_running():    # re-raises what stopped the viewer
             raise RuntimeError("the web viewer has stopped")
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         self._handle.send_to_viewer(_Caption(str(text)))
         self._handle.sync()
-
-    def is_running(self):
-        return self._handle.is_running()
 
     def close(self):
         """Stops the viewer's threads and frees the port; safe to call twice."""

@@ -97,3 +97,16 @@ def test_stream_arguments_are_checked():
         SeedStream(None, learner, seed=3, fps=0)
     with pytest.raises(TypeError, match="on_tick"):
         next(learner.train(on_tick=5))
+
+
+def test_a_viewer_that_dies_leaves_learning_going():
+    plain = SVIC(CONFIG, seeds=[3, 4])
+    plain.run()
+    watched = SVIC(CONFIG, seeds=[3, 4])
+    with ViewProcess(port=free_port()) as view:
+        view._child.kill()
+        view._child.wait()
+        stream = SeedStream(view, watched, seed=3)
+        with pytest.warns(RuntimeWarning, match="stopped watching seed 3"):
+            watched.run(on_tick=stream)
+    assert watched.records == plain.records and stream.frames == 0
