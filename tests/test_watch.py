@@ -40,6 +40,13 @@ def one_line_error(capsys, main, args, *words):
         assert word in lines[0]
 
 
+def test_help(capsys):
+    with pytest.raises(SystemExit) as exit:
+        watch.main(["--help"])
+    out = capsys.readouterr().out
+    assert exit.value.code == 0 and "--controller" in out and "--public" in out
+
+
 @pytest.mark.parametrize("args, words", [
     (["--port", "0"], ["--port", "0"]),
     (["--port", "70000"], ["--port", "70000"]),
