@@ -94,6 +94,8 @@ def start(p, args):
     """The run directory, learner and trial log: a new run or a resumed one."""
     if args.resume:
         given = [f"--{n}" for n in ("seeds", "runs", "trials") if getattr(args, n) is not None]
+        given += [f"--{name.replace('_', '-')}" for name in cli.changed_config_flags(
+            args, SVICConfig)]
         if given:
             p.error(f"--resume goes on with the run's own settings; drop {', '.join(given)}")
         return (args.resume, *training.resume(args.resume))
