@@ -66,14 +66,21 @@ def cart_coloured(region):
     return (red > blue + 60) & (red > green)
 
 
-def test_the_page_shows_the_cart_pole_moving():
+def cart_moved(first, second):
+    """The fraction of the cart's region that changed between two pictures."""
+    changed = np.abs(around_the_cart(first) - around_the_cart(second)).max(axis=-1) > 40
+    return changed.mean()
+
+
+def test_the_page_shows_the_cart_pole_moving(tmp_path):
     port = free_port()
+    log = open(tmp_path / "watch.log", "w")
     watch = subprocess.Popen([sys.executable, str(WATCH), "--controller", "random",
-                              "--port", str(port)], stdout=subprocess.PIPE,
-                             stderr=subprocess.DEVNULL, text=True,
-                             env={**os.environ, "MUJOCO_GL": "egl"})
+                              "--port", str(port)], stdout=subprocess.PIPE, stderr=log,
+                             text=True, env={**os.environ, "MUJOCO_GL": "egl"})
     profile = tempfile.mkdtemp(prefix="chromium-")
     driver = None
+    pairs = []
     try:
         url = watch.stdout.readline().split()[2]
         assert url == f"http://127.0.0.1:{port}/"
@@ -84,19 +91,26 @@ def test_the_page_shows_the_cart_pole_moving():
             120, "model loaded in the page")
         wait_for(lambda: cart_coloured(around_the_cart(screenshot(driver))).sum() > 200,
                  120, "cart-pole on screen")
-        first = screenshot(driver)
-        time.sleep(1.0)
-        second = screenshot(driver)
+        # two screenshots a second apart; on a loaded machine the page may not have
+        # drawn a new frame in between, so up to three such pairs
+        while len(pairs) < 3 and not (pairs and cart_moved(*pairs[-1]) > 0.005):
+            first = screenshot(driver)
+            time.sleep(1.0)
+            pairs.append((first, screenshot(driver)))
+        assert watch.poll() is None, "watch.py stopped while being watched"
     finally:
         if driver is not None:
             driver.quit()
         watch.send_signal(signal.SIGINT)
         watch.wait(timeout=60)
+        log.close()
         shutil.rmtree(profile, ignore_errors=True)
-    for image in (first, second):
+    for image in pairs[-1]:
         assert image.std() > 10                       # not blank
         region = around_the_cart(image)
         assert region.std() > 10 and cart_coloured(region).sum() > 200
-    changed = np.abs(around_the_cart(first) - around_the_cart(second)).max(axis=-1) > 40
-    assert changed.mean() > 0.005, f"only {changed.mean():.2%} of the cart's region changed"
-    assert is_free(port)
+    moved = [cart_moved(*pair) for pair in pairs]
+    assert moved[-1] > 0.005, (f"the cart's region changed by only {moved} in "
+                               f"{len(pairs)} pairs; watch.py said: "
+                               f"{(tmp_path / 'watch.log').read_text()[-2000:]}")
+    assert watch.returncode == 0 and is_free(port)
