@@ -460,7 +460,10 @@ class EnvironmentBatch:
         self._frozen = np.zeros(self.batch_size, bool)
         self._needs_reset = np.ones(self.batch_size, bool)
         self._steps = np.zeros(self.batch_size, np.int64)
-        self._last = [None] * self.batch_size
+        # members never reset (frozen from the start) report FIRST, as CartPoleBatch's
+        self._last = [(_FIRST, 0.0, 1.0, {name: spec.generate_value() for name, spec
+                                          in env.observation_spec().items()}, False, False)
+                      for env in self._envs]
 
     @property
     def frozen(self):

@@ -127,6 +127,9 @@ def test_a_seed_gives_the_same_trials_alone_in_any_batch_and_on_dm_control():
     other.run()
     single_env = SVIC(SMALL, [7], backend="environments")
     single_env.run()
+    several_envs = SVIC(SMALL, [7, 5], backend="environments")
+    several_envs.run()
+    assert several_envs.records == other.records
     reference = _own(alone.records, 7)
     assert len(reference) == SMALL.max_trials or reference[-1].balanced
     assert any(r.failed for r in reference) and all(r.greedy_steps > 0 for r in reference)
