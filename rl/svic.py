@@ -44,7 +44,7 @@ from rl.cmac import CMAC, CMACConfig, _known_fields
 from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 from rl.io import load_bundle, save_bundle
 from tasks import cartpole_logic as logic
-from tasks.cartpole_batch import BatchTimeStep, CartPoleBatch
+from tasks.cartpole_batch import INTEGRATORS, BatchTimeStep, CartPoleBatch
 from tasks.checks import check_count, is_integer, is_real
 
 NUM_ACTIONS = logic.NUM_ACTIONS
@@ -142,7 +142,10 @@ class SVICConfig:
         the number of regions) instead of hashing onto num_storage.
       include_cart_position: the state is (θ, θ̇, ẋ, x) instead of the chapter's.
       task: the cart-pole task; time_limit: s per trial (the chapter's 600);
-        track_limit: None (the chapter's unbounded track) or |x| that fails.
+        track_limit: None (the chapter's unbounded track) or |x| that fails;
+        force: F [N]; num_actions: 3 (+F, -F, none) or 2 (Barto et al.'s ±F),
+        one CMAC each; integrator: the batch's "rk4" or "euler" (the 1983
+        explicit Euler, `tasks.cartpole_batch`).
       max_trials: learning trials per seed at most.
       stop_when_balanced: a seed stops at its first trial balanced by every
         judgement in use (learning; greedy too with greedy_trials).
@@ -187,6 +190,9 @@ class SVICConfig:
     task: str = "balance"
     time_limit: float = logic.TIME_LIMIT
     track_limit: float | None = None
+    force: float = logic.FORCE
+    num_actions: int = NUM_ACTIONS
+    integrator: str = "rk4"
     max_trials: int = 100
     stop_when_balanced: bool = True
     greedy_trials: bool = True
@@ -259,9 +265,11 @@ class SVICConfig:
             object.__setattr__(self, name, tuple(value))
         if len(self.cart_bounds) != 2:
             raise ValueError(f"cart_bounds must be (lower, upper), got {self.cart_bounds!r}")
-        task = self.task_config()       # validates task, time_limit, track_limit
-        object.__setattr__(self, "time_limit", task.time_limit)
-        object.__setattr__(self, "track_limit", task.track_limit)
+        task = self.task_config()       # validates task, time_limit, track_limit, force
+        for name in ("time_limit", "track_limit", "force", "num_actions"):
+            object.__setattr__(self, name, getattr(task, name))
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         self.cmac_config()              # validates the CMAC's layout
 
     @property
@@ -271,11 +279,13 @@ class SVICConfig:
 
     def task_config(self) -> logic.TaskConfig:
         return logic.TaskConfig(task=self.task, time_limit=self.time_limit,
-                                track_limit=self.track_limit)
+                                track_limit=self.track_limit, force=self.force,
+                                num_actions=self.num_actions)
 
     def task_kwargs(self) -> dict:
         """The task_kwargs of `tasks.load("cartpole", task, ...)` (without `random`)."""
-        return {"time_limit": self.time_limit, "track_limit": self.track_limit}
+        return {"time_limit": self.time_limit, "track_limit": self.track_limit,
+                "force": self.force, "num_actions": self.num_actions}
 
     def cmac_config(self) -> CMACConfig:
         """The `CMACConfig` of every action's CMAC (hash shared by every seed)."""
@@ -319,10 +329,10 @@ class SVICConfig:
     def approximator(self, num_runs):
         """Fresh CMACs, one per action: a `CMAC`, or a `MultiresolutionCMAC`."""
         if self.multiresolution is None:
-            return CMAC(self.cmac_config(), num_runs=num_runs, num_outputs=NUM_ACTIONS,
+            return CMAC(self.cmac_config(), num_runs=num_runs, num_outputs=self.num_actions,
                         initial_value=self.initial_value)
         return MultiresolutionCMAC(self.multiresolution_config(), num_runs=num_runs,
-                                   num_outputs=NUM_ACTIONS)
+                                   num_outputs=self.num_actions)
 
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)
@@ -540,7 +550,10 @@ class SVIC:
         if backend == "batch":
             def simulator(members):
                 return CartPoleBatch(config.task, size, random=members, nthread=nthread,
-                                     **task_kwargs)
+                                     integrator=config.integrator, **task_kwargs)
+        elif config.integrator != "rk4":
+            raise ValueError(f'backend="environments" integrates by RK4 only, got '
+                             f'integrator={config.integrator!r}')
         else:
             def simulator(members):
                 return EnvironmentBatch(
@@ -569,8 +582,8 @@ class SVIC:
         self._replay_reward, self._replay_discount = np.zeros((size, n)), np.zeros((size, n))
         self._replay_count = np.zeros(size, np.int64)
         self._replay_draws = np.zeros((size, _BLOCK, 2))
-        self._model_gram = np.zeros((size, NUM_ACTIONS, d + 1, d + 1))
-        self._model_cross = np.zeros((size, NUM_ACTIONS, d + 1, d))
+        self._model_gram = np.zeros((size, config.num_actions, d + 1, d + 1))
+        self._model_cross = np.zeros((size, config.num_actions, d + 1, d))
         self._replay_cursor = np.full(size, _BLOCK, np.int64)
         self.records = []
         self.ticks = 0
@@ -731,7 +744,7 @@ class SVIC:
         for _ in range(config.planning_updates):
             slot, draw = self._remembered(learning)
             x = self._replay_x[ids, slot]
-            k = np.minimum((draw * NUM_ACTIONS).astype(np.int64), NUM_ACTIONS - 1)
+            k = np.minimum((draw * config.num_actions).astype(np.int64), config.num_actions - 1)
             features = np.concatenate([x, np.ones((self.num_runs, 1))], axis=1)
             x_next = x + np.einsum("bi,bij->bj", features, model[ids, k])
             x_next = np.where(np.isfinite(x_next), x_next, x)
@@ -930,8 +943,9 @@ class SVIC:
         for name in ("cursor", "replay_cursor"):
             if ((arrays[name] < 0) | (arrays[name] > _BLOCK)).any():
                 raise ValueError(f"{path}: field {name!r} must lie in [0, {_BLOCK}]")
-        if ((arrays["replay_action"] < 0) | (arrays["replay_action"] >= NUM_ACTIONS)).any():
-            raise ValueError(f"{path}: field 'replay_action' must lie in [0, {NUM_ACTIONS})")
+        actions = self.config.num_actions
+        if ((arrays["replay_action"] < 0) | (arrays["replay_action"] >= actions)).any():
+            raise ValueError(f"{path}: field 'replay_action' must lie in [0, {actions})")
         for name in ("generators", "replay_generators"):
             if not isinstance(metadata[name], list) or len(metadata[name]) != self.num_runs:
                 raise ValueError(f"{path}: field {name!r} must hold {self.num_runs} states")
@@ -984,7 +998,7 @@ class GreedyPolicy:
         _set_weights(self._cmac, np.asarray(weights)[..., None, :, :])
 
     def action_values(self, observation):
-        """CMAC_i(x) for the three actions, float64 (3,)."""
+        """CMAC_i(x) for each action, float64 (num_actions,)."""
         if isinstance(observation, dm_env.TimeStep):
             observation = observation.observation
         state = np.asarray(observation["state"], dtype=float).reshape(3)

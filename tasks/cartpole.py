@@ -11,7 +11,7 @@ whose functions this module and the batched simulator share.
 
 Every factory takes `time_limit` (s), `random` (a seed or a RandomState),
 `failure_angle_degrees`, `track_limit` (m, None for an unbounded track; Barto's
-is 2.4) and `force` (N) as task_kwargs, and `environment_kwargs` for
+is 2.4), `force` (N) and `num_actions` (3, or 2 without "no force") as task_kwargs, and `environment_kwargs` for
 `dm_control.rl.control.Environment` (control_timestep defaults to 0.02 s).
 Divergent physics ends the episode as a failure instead of raising.
 """
@@ -46,28 +46,40 @@ def get_model_and_assets():
 @SUITE.add("chapter")
 def balance(time_limit=logic.TIME_LIMIT, random=None,
             failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
-            force=logic.FORCE, environment_kwargs=None):
+            force=logic.FORCE, num_actions=logic.NUM_ACTIONS, environment_kwargs=None):
     """Balancing with failure-only reinforcement: 0 each step, -1 on failure."""
     return _environment("balance", time_limit, random, failure_angle_degrees,
-                        track_limit, force, environment_kwargs)
+                        track_limit, force, num_actions, environment_kwargs)
+
+
+@SUITE.add("barto")
+def barto(time_limit=logic.BARTO_TIME_LIMIT, random=None,
+          failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES,
+          track_limit=logic.BARTO_TRACK_LIMIT, force=logic.BARTO_FORCE,
+          num_actions=2, environment_kwargs=None):
+    """Barto et al.'s (1983) task: `balance` on a ±2.4 m track with two actions,
+    ±10 N, for 2000 s (the reference program's balance, 100,000 steps)."""
+    return _environment("balance", time_limit, random, failure_angle_degrees,
+                        track_limit, force, num_actions, environment_kwargs)
 
 
 @SUITE.add("chapter")
 def balance_continuous(time_limit=logic.TIME_LIMIT, random=None,
                        failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES,
-                       track_limit=None, force=logic.FORCE, environment_kwargs=None):
+                       track_limit=None, force=logic.FORCE,
+                       num_actions=logic.NUM_ACTIONS, environment_kwargs=None):
     """Balancing with reinforcement -|θ|/θ_fail each step and -1 on failure."""
     return _environment("balance_continuous", time_limit, random, failure_angle_degrees,
-                        track_limit, force, environment_kwargs)
+                        track_limit, force, num_actions, environment_kwargs)
 
 
 @SUITE.add("chapter")
 def goal(time_limit=logic.TIME_LIMIT, random=None,
          failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
-         force=logic.FORCE, environment_kwargs=None):
+         force=logic.FORCE, num_actions=logic.NUM_ACTIONS, environment_kwargs=None):
     """Reaching x = 1 m balanced and slow: -0.001 each step, +10 at the goal, -1 on failure."""
     return _environment("goal", time_limit, random, failure_angle_degrees,
-                        track_limit, force, environment_kwargs)
+                        track_limit, force, num_actions, environment_kwargs)
 
 
 def _environment_kwargs(environment_kwargs):
@@ -91,10 +103,10 @@ def _environment_kwargs(environment_kwargs):
 
 
 def _environment(task, time_limit, random, failure_angle_degrees, track_limit, force,
-                 environment_kwargs):
+                 num_actions, environment_kwargs):
     config = logic.TaskConfig(task=task, time_limit=time_limit,
                               failure_angle_degrees=failure_angle_degrees,
-                              track_limit=track_limit, force=force)
+                              track_limit=track_limit, force=force, num_actions=num_actions)
     environment_kwargs = _environment_kwargs(environment_kwargs)
     physics = Physics.from_xml_string(*get_model_and_assets())
     return control.Environment(physics, CartPoleTask(config, random=random),
@@ -189,8 +201,9 @@ class CartPoleTask(base.Task):
         self._reward, self._ended = 0.0, False
 
     def action_spec(self, physics):
-        """`DiscreteArray(3)`: 0 = +F, 1 = -F, 2 = no force."""
-        return specs.DiscreteArray(logic.NUM_ACTIONS, name="action")
+        """`DiscreteArray(3)`: 0 = +F, 1 = -F, 2 = no force (`DiscreteArray(2)`
+        without it)."""
+        return specs.DiscreteArray(self.config.num_actions, name="action")
 
     def initialize_episode(self, physics):
         """θ uniform in ±0.1° from `self.random`; x, ẋ and θ̇ zero."""
@@ -199,7 +212,8 @@ class CartPoleTask(base.Task):
 
     def before_step(self, action, physics):
         """Holds the action's force on the cart; an invalid action raises ValueError."""
-        physics.data.ctrl[0] = logic.forces(action, self.config.force)
+        physics.data.ctrl[0] = logic.forces(action, self.config.force,
+                                            num_actions=self.config.num_actions)
 
     def after_step(self, physics):
         reward, ended = logic.outcome(self.config, physics.data.qpos, physics.data.qvel,

@@ -14,8 +14,10 @@ member whose last step was LAST resets on the next `step` and returns FIRST,
 ignoring its action; FIRST members report reward 0 and discount 1. A frozen
 member (`freeze`) is not stepped: its entries of the time step stay as they
 were until `unfreeze` or `reset`. Each member draws its initial angles from its
-own `numpy.random.RandomState`. Physics runs on `mujoco.batch.Batch`; the task
-logic is `tasks.cartpole_logic`'s, shared with the dm_control tasks.
+own `numpy.random.RandomState`. Physics runs on `mujoco.batch.Batch` (the
+model's RK4), or with `integrator="euler"` by the 1983 explicit Euler step of
+the published equations (`tasks.cartpole_equations`, no `tasks.load` twin);
+the task logic is `tasks.cartpole_logic`'s, shared with the dm_control tasks.
 `get_state` / `set_state` carry everything a batch needs to continue exactly.
 """
 
@@ -31,9 +33,11 @@ import mujoco.batch
 import numpy as np
 
 from tasks import cartpole, checks
+from tasks import cartpole_equations as equations
 from tasks import cartpole_logic as logic
 
 _FIRST, _MID, _LAST = (np.int8(t.value) for t in dm_env.StepType)
+INTEGRATORS = ("rk4", "euler")
 
 
 class BatchTimeStep(typing.NamedTuple):
@@ -104,8 +108,11 @@ class CartPoleBatch:
       random: None or an integer seed, from which `numpy.random.SeedSequence`
         derives the members' seeds (`seeds`); or a sequence of B integer seeds
         or RandomStates, one per member.
-      time_limit, failure_angle_degrees, track_limit, force: the task options, as
-        for `tasks.load("cartpole", task, task_kwargs=...)`.
+      time_limit, failure_angle_degrees, track_limit, force, num_actions: the
+        task options, as for `tasks.load("cartpole", task, task_kwargs=...)`.
+      integrator: "rk4", MuJoCo's integration of the model (the tasks'), or
+        "euler", Barto et al.'s explicit Euler step of the equations of motion
+        (`tasks.cartpole_equations.euler_step`), one per model timestep.
       control_timestep: seconds each action is held, a multiple of the model's
         0.02 s timestep.
       nthread: threads stepping the physics (0 for one per CPU); results do
@@ -120,10 +127,15 @@ class CartPoleBatch:
     def __init__(self, task="balance", batch_size=1, *, random=None,
                  time_limit=logic.TIME_LIMIT,
                  failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
-                 force=logic.FORCE, control_timestep=logic.CONTROL_TIMESTEP, nthread=1):
+                 force=logic.FORCE, num_actions=logic.NUM_ACTIONS, integrator="rk4",
+                 control_timestep=logic.CONTROL_TIMESTEP, nthread=1):
         self.config = logic.TaskConfig(task=task, time_limit=time_limit,
                                        failure_angle_degrees=failure_angle_degrees,
-                                       track_limit=track_limit, force=force)
+                                       track_limit=track_limit, force=force,
+                                       num_actions=num_actions)
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+        self.integrator = integrator
         self.batch_size = checks.check_count("batch_size", batch_size, 1)
         nthread = checks.check_count("nthread", nthread, 0)
         control_timestep = checks.positive_number("control_timestep", control_timestep)
@@ -237,7 +249,8 @@ class CartPoleBatch:
         Raises:
           ValueError: for actions of another shape, type or value; no member moves.
         """
-        forces = logic.forces(actions, self.config.force, (self.batch_size,))
+        forces = logic.forces(actions, self.config.force, (self.batch_size,),
+                              self.config.num_actions)
         frozen = self._frozen
         any_frozen = bool(frozen.any())
         resetting = self._needs_reset & ~frozen if any_frozen else self._needs_reset
@@ -249,9 +262,12 @@ class CartPoleBatch:
         if ids is None or ids.size:
             self._ctrl[:, 0] = forces
             np.copyto(self._state_before, self._batch.state)
-            warnings_before = self._warning_counts.copy()
-            self._batch.step(ids, nstep=self._n_sub_steps)
-            diverged = (self._warning_counts > warnings_before).any(axis=1)
+            if self.integrator == "rk4":
+                warnings_before = self._warning_counts.copy()
+                self._batch.step(ids, nstep=self._n_sub_steps)
+                diverged = (self._warning_counts > warnings_before).any(axis=1)
+            else:
+                diverged = self._euler_step(slice(None) if ids is None else ids, forces)
             if diverged.any():
                 # as tasks.cartpole.Physics: the state before the divergent step
                 self._batch.state[diverged] = self._state_before[diverged]
@@ -282,6 +298,19 @@ class CartPoleBatch:
         return BatchTimeStep(step_type, reward, discount,
                              logic.observation(self._qpos, self._qvel),
                              failed, truncated, self._steps.copy())
+
+    def _euler_step(self, rows, forces):
+        """Advances members `rows` by explicit Euler; returns (B,) bool, where a
+        state became non-finite (divergence)."""
+        qpos, qvel = self._qpos[rows], self._qvel[rows]
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(self._n_sub_steps):
+                qpos, qvel = equations.euler_step(qpos, qvel, forces[rows],
+                                                  self.model.opt.timestep)
+        self._qpos[rows], self._qvel[rows] = qpos, qvel
+        diverged = np.zeros(self.batch_size, bool)
+        diverged[rows] = ~(np.isfinite(qpos).all(axis=-1) & np.isfinite(qvel).all(axis=-1))
+        return diverged
 
     def _reset(self, ids):
         """Resets members `ids` (None for all) to θ uniform in ±0.1°, the rest zero."""

@@ -42,6 +42,10 @@ TIME_LIMIT = 600.0          # s, the chapter's "over ten minutes"
 FAILURE_ANGLE_DEGREES = 12.0
 INITIAL_ANGLE_DEGREES = 0.1  # θ starts uniform in ±0.1°
 BARTO_TRACK_LIMIT = 2.4     # m, Barto et al.'s track half-length
+BARTO_FORCE = 10.0          # N, their push, +F or -F and never none (two actions)
+BARTO_BALANCE_STEPS = 100_000   # steps (2000 s): the reference program's "balanced"
+BARTO_TIME_LIMIT = BARTO_BALANCE_STEPS * CONTROL_TIMESTEP
+CHAPTER_BALANCE_STEPS = 30_000  # steps (600 s): the chapter's "over ten minutes"
 
 FAILURE_REWARD = -1.0
 GOAL_REWARD = 10.0
@@ -53,7 +57,8 @@ GOAL_VELOCITY_TOLERANCE = 0.2    # m/s
 
 NUM_ACTIONS = 3
 # Action u -> force F on the cart as a multiple of the force magnitude: the
-# chapter's "impulse left" (+F), "impulse right" (-F) and "no impulse" (0).
+# chapter's "impulse left" (+F), "impulse right" (-F) and "no impulse" (0);
+# with two actions (Barto et al.'s) only the first two.
 ACTION_DIRECTIONS = np.array([1.0, -1.0, 0.0])
 ACTION_DIRECTIONS.flags.writeable = False
 
@@ -69,6 +74,8 @@ class TaskConfig:
       track_limit: |x| in metres at which a trial fails, or None for an
         unbounded track (the chapter's); Barto et al.'s is BARTO_TRACK_LIMIT.
       force: F, the bang-bang force magnitude in newtons.
+      num_actions: 3 (the chapter's +F, -F, no force) or 2 (Barto et al.'s
+        +F, -F).
     """
 
     task: str = "balance"
@@ -76,6 +83,7 @@ class TaskConfig:
     failure_angle_degrees: float = FAILURE_ANGLE_DEGREES
     track_limit: float | None = None
     force: float = FORCE
+    num_actions: int = NUM_ACTIONS
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -88,6 +96,11 @@ class TaskConfig:
             track_limit = checks.positive_number("track_limit", track_limit)
         time_limit = checks.positive_number("time_limit", self.time_limit, allow_inf=True)
         force = checks.positive_number("force", self.force)
+        if not checks.is_integer(self.num_actions):
+            raise TypeError(f"num_actions must be the integer 2 or 3, got {self.num_actions!r}")
+        if self.num_actions not in (2, 3):
+            raise ValueError(f"num_actions must be 2 or 3, got {self.num_actions!r}")
+        object.__setattr__(self, "num_actions", int(self.num_actions))
         # frozen: numbers are normalized to float through object.__setattr__
         for name, value in (("time_limit", time_limit), ("failure_angle_degrees", angle),
                             ("track_limit", track_limit), ("force", force)):
@@ -121,10 +134,10 @@ def initial_angle(random):
     return random.uniform(-bound, bound)
 
 
-def forces(actions, force, shape=()):
+def forces(actions, force, shape=(), num_actions=NUM_ACTIONS):
     """The force F on each cart for actions u of `shape`: 0 -> +F, 1 -> -F, 2 -> 0.
 
-    Actions are integers, or floats with integral values, in {0, 1, 2}.
+    Actions are integers, or floats with integral values, in [0, num_actions).
 
     Raises:
       ValueError: for actions of another shape, type or value; nothing is applied.
@@ -135,12 +148,12 @@ def forces(actions, force, shape=()):
     if actions.dtype.kind == "f":
         if not (np.isfinite(actions).all() and (actions == np.round(actions)).all()):
             raise ValueError(
-                f"actions must be integers in [0, {NUM_ACTIONS}), got {actions!r}")
+                f"actions must be integers in [0, {num_actions}), got {actions!r}")
     elif actions.dtype.kind not in "iu":
         raise ValueError(
-            f"actions must be integers in [0, {NUM_ACTIONS}), got dtype {actions.dtype}")
-    if ((actions < 0) | (actions >= NUM_ACTIONS)).any():
-        raise ValueError(f"actions must be integers in [0, {NUM_ACTIONS}), got {actions!r}")
+            f"actions must be integers in [0, {num_actions}), got dtype {actions.dtype}")
+    if ((actions < 0) | (actions >= num_actions)).any():
+        raise ValueError(f"actions must be integers in [0, {num_actions}), got {actions!r}")
     return force * ACTION_DIRECTIONS[actions.astype(np.intp)]
 
 

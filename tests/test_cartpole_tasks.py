@@ -84,7 +84,8 @@ def test_specs(task_name):
 
 
 def test_suite_lists_the_three_tasks():
-    assert {name for domain, name in tasks.ALL_TASKS if domain == "cartpole"} == set(TASK_NAMES)
+    assert ({name for domain, name in tasks.ALL_TASKS if domain == "cartpole"}
+            == {*TASK_NAMES, "barto"})
 
 
 def test_episode_starts_near_upright_from_the_tasks_random():

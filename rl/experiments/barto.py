@@ -1,0 +1,357 @@
+"""ASE/ACE beside SVIC on Barto et al.'s own task: failures before balance, same seeds.
+
+Barto, Sutton & Anderson (1983) balanced the pole on a ±2.4 m track (failure at
+|θ| ≥ 12° or |x| ≥ 2.4 m) with two actions, ±10 N, and Sutton & Anderson's
+reference program calls a trial of 100,000 steps (2000 s) balanced; it needed 79
+failures. The chapter reports SVIC alone, on an unbounded track without x in the
+state. Here every learner runs on that task on the same seeds (and, through
+`rl.svic.seed_streams`, the same initial angles): ASE/ACE with pole.c's constants
+(`rl.ase_ace`), SVIC over (θ, θ̇, ẋ) and SVIC over (θ, θ̇, ẋ, x), each judged by
+the reference program's criterion (failures before a learning trial lasts 100,000
+steps) with the chapter's 600 s (30,000 steps) beside it, on MuJoCo's RK4 and,
+on request, on the 1983 explicit Euler integration (`integrators`).
+
+SVIC needs a learning trial to last, so it decays its exploration; its settings
+below were chosen on seeds 2000-2063 (never the reported 0-63), see `SVIC_SETTINGS`.
+
+    results = run(BartoConfig(seeds=4, max_trials=10))
+    write(results, "out/barto")      # trials.csv, seeds.csv, ecdf.png, curve.png, report.md
+"""
+
+import concurrent.futures
+import dataclasses
+import math
+import pathlib
+import time
+import warnings
+
+import numpy as np
+
+from rl import io
+from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
+from rl.experiments import common
+from rl.svic import SVIC, SVICConfig
+from tasks import cartpole_logic as logic
+from tasks.cartpole_batch import INTEGRATORS
+from tasks.checks import check_count
+
+REFERENCE_FAILURES = 79     # pole.c's run: 79 failures before 100,000 steps
+BIN = 5                     # Barto et al.'s Figure 4 averages bins of 5 trials
+
+_BARTO_TASK = {"track_limit": logic.BARTO_TRACK_LIMIT, "force": logic.BARTO_FORCE,
+               "num_actions": 2, "time_limit": logic.BARTO_TIME_LIMIT}
+# SVIC on Barto's task: SVICConfig()'s CMACs and rates, no greedy trials (the learning
+# trial is judged, as ASE/ACE's), exploration decayed so that a learning trial can last.
+SVIC_SETTINGS = {
+    "SVIC (θ, θ̇, ẋ)": {**_BARTO_TASK, "greedy_trials": False, "trace": 0.8,
+                        "exploration_decay": 1000.0},
+    "SVIC (θ, θ̇, ẋ, x)": {**_BARTO_TASK, "greedy_trials": False, "trace": 0.8,
+                           "exploration_decay": 1000.0, "include_cart_position": True,
+                           "resolution": (3, 3, 3, 3)},
+}
+LEARNERS = ("ASE/ACE", *SVIC_SETTINGS)
+
+
+@dataclasses.dataclass(frozen=True)
+class BartoConfig:
+    """The comparison.
+
+    Attributes:
+      seeds, first_seed: the seeds first_seed, ..., first_seed + seeds - 1.
+      max_trials: the trial budget per seed and learner (pole.c's 100).
+      integrators: comma-separated, "rk4" (MuJoCo's, the lab's) and/or "euler"
+        (the 1983 explicit Euler); every learner runs on each.
+      workers: processes running learners side by side (results do not depend on it).
+    """
+
+    seeds: int = 64
+    first_seed: int = 0
+    max_trials: int = 100
+    integrators: str = "rk4"
+    workers: int = 2
+
+    def __post_init__(self):
+        check_count("seeds", self.seeds)
+        check_count("first_seed", self.first_seed, minimum=0)
+        check_count("max_trials", self.max_trials)
+        check_count("workers", self.workers)
+        if not isinstance(self.integrators, str) or not self.integrator_list or any(
+                name not in INTEGRATORS for name in self.integrator_list):
+            raise ValueError(f"integrators must be a comma-separated list of {INTEGRATORS}, "
+                             f"got {self.integrators!r}")
+
+    @property
+    def seed_list(self):
+        return list(range(self.first_seed, self.first_seed + self.seeds))
+
+    @property
+    def integrator_list(self):
+        return [name.strip() for name in self.integrators.split(",") if name.strip()]
+
+    def learner_config(self, learner, integrator):
+        """The `ASEACEConfig` or `SVICConfig` of `learner` (one of LEARNERS)."""
+        if learner == "ASE/ACE":
+            return ASEACEConfig(max_trials=self.max_trials, integrator=integrator)
+        return SVICConfig(**SVIC_SETTINGS[learner], max_trials=self.max_trials,
+                          integrator=integrator)
+
+    def jobs(self):
+        """(learner, integrator, config) of every run."""
+        return [(learner, integrator, self.learner_config(learner, integrator))
+                for integrator in self.integrator_list for learner in LEARNERS]
+
+
+def _train(job):
+    """Runs one learner on `seeds`; returns (learner, integrator, trials, seconds),
+    trials as (seed, trial, steps, failed) tuples."""
+    learner, integrator, config, seeds = job
+    start = time.perf_counter()
+    agent = ASEACE(config, seeds) if learner == "ASE/ACE" else SVIC(config, seeds)
+    for _ in agent.train():
+        pass
+    trials = [(r.seed, r.trial, r.steps, r.failed) for r in agent.records]
+    return learner, integrator, trials, time.perf_counter() - start
+
+
+def stats(trials, seeds, steps):
+    """Failures before a trial of `steps` steps: per-seed counts, balanced flags,
+    censored quartiles (an unbalanced seed beyond any budget) and share balanced."""
+    records = [common_trial(t) for t in trials]
+    pairs = [failures_before(records, seed, steps) for seed in seeds]
+    count = np.array([p[0] for p in pairs], dtype=float)
+    balanced = np.array([p[1] is not None for p in pairs])
+    q1, median, q3 = common.censored_quantiles(count, balanced)
+    return {"failures": count, "balanced": balanced, "q1": q1, "median": median, "q3": q3,
+            "share": float(balanced.mean())}
+
+
+def common_trial(trial):
+    """A (seed, trial, steps, failed) tuple as a record with those attributes."""
+    seed, number, steps, failed = trial
+    return _Trial(seed, number, steps, failed)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Trial:
+    seed: int
+    trial: int
+    steps: int
+    failed: bool
+
+
+def steps_until_failure(trials, seeds, max_trials, balance_steps):
+    """Steps of each seed's trials, (seeds, max_trials): a seed that balanced holds
+    `balance_steps` after (it stopped); one that ran out of trials is NaN after."""
+    out = np.full((len(seeds), max_trials), np.nan)
+    index = {seed: i for i, seed in enumerate(seeds)}
+    for seed, number, steps, failed in trials:
+        out[index[seed], number - 1] = steps
+        if steps >= balance_steps:
+            out[index[seed], number:] = balance_steps
+    return out
+
+
+def run(config, progress=None):
+    """Runs every learner on every integration over the seeds; returns a dict of results.
+
+    Args:
+      config: a `BartoConfig`.
+      progress: None, or a callable called once per finished run.
+    """
+    seeds = config.seed_list
+    jobs = [(*job, seeds) for job in config.jobs()]
+    if config.workers == 1 or len(jobs) == 1:
+        outcomes = map(_train, jobs)
+        pool = None
+    else:
+        pool = concurrent.futures.ProcessPoolExecutor(min(config.workers, len(jobs)))
+        outcomes = pool.map(_train, jobs)
+    runs = []
+    try:
+        for (learner, integrator, trials, seconds), job in zip(outcomes, jobs):
+            steps = sum(t[2] for t in trials)
+            runs.append({
+                "learner": learner, "integrator": integrator, "config": job[2],
+                "trials": trials, "wall_s": seconds, "steps": steps,
+                "balance": stats(trials, seeds, logic.BARTO_BALANCE_STEPS),
+                "chapter": stats(trials, seeds, logic.CHAPTER_BALANCE_STEPS),
+                "curve": steps_until_failure(trials, seeds, config.max_trials,
+                                             logic.BARTO_BALANCE_STEPS)})
+            if progress is not None:
+                progress(runs[-1])
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    return {"config": config, "seeds": seeds, "runs": runs}
+
+
+# -- the report -----------------------------------------------------------------------
+
+
+def _verdict(runs, integrator):
+    """Which learner needs the fewest failures by the median (100,000 steps)."""
+    own = [r for r in runs if r["integrator"] == integrator]
+    ranked = sorted(own, key=lambda r: (r["balance"]["median"], -r["balance"]["share"]))
+    best, rest = ranked[0], ranked[1:]
+    parts = []
+    for other in rest:
+        b, o = best["balance"], other["balance"]
+        if math.isinf(o["median"]) and math.isinf(b["median"]):
+            parts.append(f"neither it nor {other['learner']} balances half the seeds")
+        elif math.isinf(o["median"]):
+            parts.append(f"{other['learner']} balances fewer than half the seeds "
+                         f"({o['share']:.0%} against {b['share']:.0%})")
+        else:
+            parts.append(f"{other['learner']} needs a median of {common.fmt(o['median'])} "
+                         f"against {common.fmt(b['median'])} ({o['share']:.0%} against "
+                         f"{b['share']:.0%} balanced)")
+    if math.isinf(best["balance"]["median"]):
+        return (f"On {integrator}, no learner balances half the seeds within the budget; "
+                f"{best['learner']} balances the most ({best['balance']['share']:.0%}).")
+    return (f"On {integrator}, **{best['learner']} wins**: a median of "
+            f"{common.fmt(best['balance']['median'])} failures before 100,000 steps; "
+            + "; ".join(parts) + ".")
+
+
+def report(results):
+    """The markdown section: the table, the ECDF, the learning curves, the verdict."""
+    config = results["config"]
+    lines = []
+    for entry in results["runs"]:
+        b, c = entry["balance"], entry["chapter"]
+        rate = entry["steps"] / entry["wall_s"] if entry["wall_s"] else math.nan
+        lines.append(
+            f"| {entry['learner']} | {entry['integrator']} | {b['share']:.0%} "
+            f"| {common.fmt(b['q1'])} | {common.fmt(b['median'])} | {common.fmt(b['q3'])} "
+            f"| {c['share']:.0%} | {common.fmt(c['q1'])} | {common.fmt(c['median'])} "
+            f"| {common.fmt(c['q3'])} | {entry['wall_s']:.0f} | {rate:.3g} |")
+    verdicts = "\n".join(f"- {_verdict(results['runs'], i)}" for i in config.integrator_list)
+    svic = SVICConfig(**SVIC_SETTINGS[LEARNERS[1]])
+    integration = ""
+    if len(config.integrator_list) > 1:
+        integration = "\n" + integration_note(results) + "\n"
+    return f"""## ASE/ACE beside SVIC on Barto's task (±2.4 m, ±10 N, 100,000 steps)
+
+`scripts/barto.py`: Barto, Sutton & Anderson's (1983) task — failure at |θ| ≥ 12° or
+|x| ≥ 2.4 m, two actions ±10 N every 0.02 s, failure-only reinforcement — and Sutton &
+Anderson's criterion, a trial of 100,000 steps (2000 s), with the chapter's 600 s (30,000
+steps) beside it. Seeds {config.first_seed}–{config.first_seed + config.seeds - 1}, the same for
+every learner (and the same initial angles, θ uniform in ±0.1°), at most {config.max_trials}
+trials each; a seed stops when it balances. ASE/ACE: 162 boxes, pole.c's α = 1000, β = 0.5,
+γ = 0.95, λw = 0.9, λv = 0.8 (the reference run needed {REFERENCE_FAILURES} failures). SVIC:
+`SVICConfig()`'s CMACs ({svic.num_partitions} partitions of 3 regions per input,
+{svic.num_storage} storage elements per action, β = {svic.learning_rate}, γ = {svic.discount},
+ξ = {svic.greedy_probability}), one CMAC per push, judged on its learning trial (no greedy
+trials) with exploration decayed as 1 − ξ_t = (1 − ξ)·τ/(τ + t), τ = {svic.exploration_decay:g}
+steps, and Watkins' Q(λ = {svic.trace}) — settings chosen on seeds 2000–2063; over
+(θ, θ̇, ẋ), the chapter's state, and over (θ, θ̇, ẋ, x) with x in ±2.4 m. Quartiles are order
+statistics over all seeds, an unbalanced seed counting as beyond the budget (—). The last two
+columns: the run's seconds and its simulated steps per second (all seeds together, measured
+in this run{", runs side by side" if config.workers > 1 else ""}).
+
+| learner | integration | balanced (100,000) | Q1 | median failures | Q3 | balanced (600 s) | Q1 | median | Q3 | s | steps/s |
+|---|---|---|---|---|---|---|---|---|---|---|---|
+{chr(10).join(lines)}
+
+{verdicts}
+{integration}
+![ECDF of failures before balance](ecdf.png)
+
+Learning curves in the format of Barto et al.'s Figure 4 (steps until failure against trial,
+averaged over runs in bins of {BIN} trials; theirs averaged 10 runs of ASE/ACE over 100 trials
+on their Euler simulation): a seed that balanced holds 100,000 steps after, a seed out of
+trials drops out. The published figure's shape — a few dozen steps per trial at first, a
+steep rise within the first tens of trials, an average in the tens of thousands of steps by
+trial 100 — is the yardstick for ours; its data were not published, so it is not redrawn.
+
+![learning curves](curve.png)
+"""
+
+
+def integration_note(results):
+    """How much RK4 against the 1983 explicit Euler changes each learner's numbers."""
+    by = {(r["learner"], r["integrator"]): r for r in results["runs"]}
+    lines = []
+    for learner in LEARNERS:
+        rk4, euler = by.get((learner, "rk4")), by.get((learner, "euler"))
+        if rk4 is None or euler is None:
+            continue
+        same = int(np.sum(rk4["balance"]["balanced"] & euler["balance"]["balanced"]))
+        lines.append(
+            f"- {learner}: median {common.fmt(rk4['balance']['median'])} failures on RK4, "
+            f"{common.fmt(euler['balance']['median'])} on Euler; balanced "
+            f"{rk4['balance']['share']:.0%} and {euler['balance']['share']:.0%} "
+            f"({same} seeds balanced on both).")
+    return "How much the integration matters (same seeds, same settings):\n\n" + "\n".join(lines)
+
+
+# -- the figures ----------------------------------------------------------------------
+
+
+def plot_ecdf(results, path):
+    """The ECDF of failures before 100,000 steps, each learner and integration."""
+    plt = common.pyplot()
+    figure, ax = plt.subplots(figsize=(6.5, 4))
+    for i, entry in enumerate(results["runs"]):
+        b = entry["balance"]
+        values = np.sort(b["failures"][b["balanced"]])
+        share = np.arange(1, values.size + 1) / len(results["seeds"])
+        color = f"C{LEARNERS.index(entry['learner'])}"
+        ax.step(np.concatenate([[0], values]), np.concatenate([[0], share]),
+                "-" if entry["integrator"] == "rk4" else "--", where="post", color=color,
+                label=f"{entry['learner']}, {entry['integrator']} ({b['share']:.0%})")
+    ax.axvline(REFERENCE_FAILURES, color="k", lw=1, ls=":", label="pole.c's run: 79")
+    ax.set_xlabel("failures before a trial of 100,000 steps")
+    ax.set_ylabel("share of seeds balanced")
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=7)
+    common.save_figure(figure, path)
+
+
+def plot_curves(results, path):
+    """Mean steps until failure per bin of BIN trials against trial (Figure 4's format)."""
+    plt = common.pyplot()
+    figure, ax = plt.subplots(figsize=(6.5, 4))
+    for entry in results["runs"]:
+        curve = entry["curve"]
+        bins = curve.shape[1] // BIN
+        if bins == 0:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            means = np.nanmean(curve[:, :bins * BIN].reshape(len(curve), bins, BIN), axis=(0, 2))
+        centres = BIN * np.arange(bins) + (BIN + 1) / 2
+        ax.plot(centres, means, "-" if entry["integrator"] == "rk4" else "--",
+                color=f"C{LEARNERS.index(entry['learner'])}", marker="o", ms=3,
+                label=f"{entry['learner']}, {entry['integrator']}")
+    ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"steps until failure (mean over seeds, bins of {BIN})")
+    if ax.lines:
+        ax.legend(fontsize=7)
+    common.save_figure(figure, path)
+
+
+def write(results, out):
+    """Writes trials.csv, seeds.csv, learners.json, the figures and report.md into `out`."""
+    out = pathlib.Path(out)
+    rows = [[e["learner"], e["integrator"], *t[:3], int(t[3])]
+            for e in results["runs"] for t in e["trials"]]
+    io.write_csv_atomic(out / "trials.csv",
+                        ["learner", "integrator", "seed", "trial", "steps", "failed"], rows)
+    seed_rows = []
+    for e in results["runs"]:
+        for i, seed in enumerate(results["seeds"]):
+            seed_rows.append([e["learner"], e["integrator"], seed,
+                              int(e["balance"]["failures"][i]), int(e["balance"]["balanced"][i]),
+                              int(e["chapter"]["failures"][i]), int(e["chapter"]["balanced"][i])])
+    io.write_csv_atomic(out / "seeds.csv", ["learner", "integrator", "seed", "failures",
+                                            "balanced", "chapter_failures", "chapter_balanced"],
+                        seed_rows)
+    io.write_json_atomic(out / "learners.json",
+                         {f"{e['learner']}, {e['integrator']}": e["config"].to_dict()
+                          for e in results["runs"]})
+    plot_ecdf(results, out / "ecdf.png")
+    plot_curves(results, out / "curve.png")
+    io.write_text_atomic(out / "report.md", report(results))
+    return out
