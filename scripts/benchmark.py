@@ -15,11 +15,11 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import cli  # noqa: E402
-from benchmarks import cartpole, cmac, svi, svic  # noqa: E402
+from benchmarks import ase_ace, cartpole, cmac, svi, svic  # noqa: E402
 
 from rl.io import write_json_atomic  # noqa: E402
 
-AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic}
+AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic, "ase_ace": ase_ace}
 
 
 def main(argv=None):

@@ -21,7 +21,7 @@ import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
-from rl.experiments import figure_1_4, reinforcement, svic_study  # noqa: E402
+from rl.experiments import barto, figure_1_4, reinforcement, svic_study  # noqa: E402
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
@@ -32,6 +32,9 @@ SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
     svic_study: svic_study.StudyConfig(max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
+    # ASE/ACE beside SVIC on Barto's task, 64 seeds, MuJoCo's RK4 only (the Euler
+    # comparison is `scripts/barto.py --integrators rk4,euler`); TRIAL BUDGET.
+    barto: barto.BartoConfig(max_trials=100),
 }
 
 
@@ -51,6 +54,7 @@ EXPERIMENTS = {
     "figure_1_4": experiment(figure_1_4),
     "svic_study": experiment(svic_study),
     "reinforcement": experiment(reinforcement),
+    "barto": experiment(barto),
 }
 
 

@@ -11,8 +11,9 @@ the reference program's criterion (failures before a learning trial lasts 100,00
 steps) with the chapter's 600 s (30,000 steps) beside it, on MuJoCo's RK4 and,
 on request, on the 1983 explicit Euler integration (`integrators`).
 
-SVIC needs a learning trial to last, so it decays its exploration; its settings
-below were chosen on seeds 2000-2063 (never the reported 0-63), see `SVIC_SETTINGS`.
+SVIC is judged on its learning trial too, so it explores only through its CMACs'
+optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never the
+reported 0-63 (`SVIC_SETTINGS`).
 
     results = run(BartoConfig(seeds=4, max_trials=10))
     write(results, "out/barto")      # trials.csv, seeds.csv, ecdf.png, curve.png, report.md
@@ -40,14 +41,22 @@ BIN = 5                     # Barto et al.'s Figure 4 averages bins of 5 trials
 
 _BARTO_TASK = {"track_limit": logic.BARTO_TRACK_LIMIT, "force": logic.BARTO_FORCE,
                "num_actions": 2, "time_limit": logic.BARTO_TIME_LIMIT}
-# SVIC on Barto's task: SVICConfig()'s CMACs and rates, no greedy trials (the learning
-# trial is judged, as ASE/ACE's), exploration decayed so that a learning trial can last.
+_THETA = math.radians(logic.FAILURE_ANGLE_DEGREES)
+# SVIC on Barto's task: the learning trial is judged, as ASE/ACE's (no greedy trials).
+# Chosen on seeds 2000-2015 (100 trials, RK4; share of seeds reaching 100,000 steps, and
+# the mean steps of trials 91-100): SVICConfig()'s own settings (ξ = 0.85 constant, 64
+# hashed elements, ẋ in ±3 m/s) over (θ, θ̇, ẋ) ran trials of 87 steps, over
+# (θ, θ̇, ẋ, x) 126; the cart position in the state, collision-free storage (one element
+# per region), ẋ in ±1.5 m/s and Q(λ = 0.8) took them to 2148 steps with exploration
+# decayed (τ = 1000 steps; 0% balanced) and to 2229 (12.5% balanced) without exploration
+# (ξ = 1, the CMACs' optimistic start exploring), the best; θ split 6 ways instead of 3
+# did worse (6% balanced, 4623 steps, with ξ = 1; 0%, 1715 with decay), and without x
+# every variant failed at the track's end within about 150 steps.
+_SVIC = {**_BARTO_TASK, "greedy_trials": False, "greedy_probability": 1.0, "trace": 0.8,
+         "collision_free": True, "lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}
 SVIC_SETTINGS = {
-    "SVIC (θ, θ̇, ẋ)": {**_BARTO_TASK, "greedy_trials": False, "trace": 0.8,
-                        "exploration_decay": 1000.0},
-    "SVIC (θ, θ̇, ẋ, x)": {**_BARTO_TASK, "greedy_trials": False, "trace": 0.8,
-                           "exploration_decay": 1000.0, "include_cart_position": True,
-                           "resolution": (3, 3, 3, 3)},
+    "SVIC (θ, θ̇, ẋ)": _SVIC,
+    "SVIC (θ, θ̇, ẋ, x)": {**_SVIC, "include_cart_position": True, "resolution": (3, 3, 3, 3)},
 }
 LEARNERS = ("ASE/ACE", *SVIC_SETTINGS)
 
@@ -239,12 +248,13 @@ steps) beside it. Seeds {config.first_seed}–{config.first_seed + config.seeds 
 every learner (and the same initial angles, θ uniform in ±0.1°), at most {config.max_trials}
 trials each; a seed stops when it balances. ASE/ACE: 162 boxes, pole.c's α = 1000, β = 0.5,
 γ = 0.95, λw = 0.9, λv = 0.8 (the reference run needed {REFERENCE_FAILURES} failures). SVIC:
-`SVICConfig()`'s CMACs ({svic.num_partitions} partitions of 3 regions per input,
-{svic.num_storage} storage elements per action, β = {svic.learning_rate}, γ = {svic.discount},
-ξ = {svic.greedy_probability}), one CMAC per push, judged on its learning trial (no greedy
-trials) with exploration decayed as 1 − ξ_t = (1 − ξ)·τ/(τ + t), τ = {svic.exploration_decay:g}
-steps, and Watkins' Q(λ = {svic.trace}) — settings chosen on seeds 2000–2063; over
-(θ, θ̇, ẋ), the chapter's state, and over (θ, θ̇, ẋ, x) with x in ±2.4 m. Quartiles are order
+one CMAC per push, {svic.num_partitions} partitions of 3 regions per input over
+θ in ±12°, θ̇ in ±{svic.upper[1]:g} rad/s, ẋ in ±{svic.upper[2]:g} m/s (and x in ±2.4 m), one
+storage element per region (collision-free), β = {svic.learning_rate}, γ = {svic.discount},
+Watkins' Q(λ = {svic.trace}), judged on its learning trial (no greedy trials) and so with
+ξ = {svic.greedy_probability:g}: it explores only through the CMACs' optimistic start at 0 —
+settings chosen on seeds 2000–2015 (the choice is in `SVIC_SETTINGS`'s comment); over
+(θ, θ̇, ẋ), the chapter's state, and over (θ, θ̇, ẋ, x). Quartiles are order
 statistics over all seeds, an unbalanced seed counting as beyond the budget (—). The last two
 columns: the run's seconds and its simulated steps per second (all seeds together, measured
 in this run{", runs side by side" if config.workers > 1 else ""}).
