@@ -187,7 +187,8 @@ def test_defaults_are_the_chapters(task_name):
     parameters = inspect.signature(getattr(tasks.cartpole, task_name)).parameters
     defaults = {name: parameter.default for name, parameter in parameters.items()}
     assert defaults == {"time_limit": 600.0, "random": None, "failure_angle_degrees": 12.0,
-                        "track_limit": None, "force": 20.0, "environment_kwargs": None}
+                        "track_limit": None, "force": 20.0, "num_actions": 3,
+                        "environment_kwargs": None}
 
 
 def test_track_limit_fails_at_barto_track_end():

@@ -312,3 +312,28 @@ def test_initial_weights_and_offsets_reach_the_cmacs():
 def test_bad_initial_weights_or_offsets_are_refused(change, error):
     with pytest.raises(error):
         SVICConfig(**change)
+
+
+def test_barto_task_two_pushes_of_ten_newtons():
+    """SVIC on Barto's task: one CMAC per push, the same trials on either backend,
+    and the 1983 Euler integration on the batch only."""
+    config = SVICConfig(num_actions=2, force=10.0, track_limit=2.4, max_trials=3,
+                        time_limit=2.0, include_cart_position=True, resolution=(3, 3, 3, 3))
+    learner = SVIC(config, [4])
+    assert learner.cmac.predict(np.zeros((1, 4))).shape == (1, 2)
+    learner.run()
+    twin = SVIC(config, [4], backend="environments")
+    twin.run()
+    assert twin.records == learner.records and len(learner.records) == 3
+    env = tasks.load("cartpole", "balance", {**config.task_kwargs(), "random": 0})
+    assert env.action_spec().num_values == 2 and env.task.config.force == 10.0
+    euler = SVICConfig(**{**config.to_dict(), "integrator": "euler"})
+    by_euler = SVIC(euler, [4])
+    by_euler.run()
+    assert [r.steps for r in by_euler.records] != [r.steps for r in learner.records]
+    with pytest.raises(ValueError, match="integrator"):
+        SVIC(euler, [4], backend="environments")
+    with pytest.raises(ValueError, match="integrator"):
+        SVICConfig(integrator="leapfrog")
+    with pytest.raises(ValueError, match="num_actions"):
+        SVICConfig(num_actions=1)
