@@ -84,3 +84,13 @@ def test_script_help_and_bad_flags(tmp_path):
     assert result.returncode == 2 and "integrators" in result.stderr.strip().splitlines()[-1]
     assert len(result.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_reproduce_runs_the_comparison_on_report_seeds():
+    sys.path.insert(0, str(SCRIPTS))
+    import reproduce
+
+    config = reproduce.SVIC_SIZES[barto]
+    assert config.seeds >= 64 and config.integrator_list == ["rk4"]
+    assert not set(config.seed_list) & set(range(2000, 2064))    # the tuning seeds
+    assert "barto" in reproduce.EXPERIMENTS

@@ -267,12 +267,13 @@ in this run{", runs side by side" if config.workers > 1 else ""}).
 {integration}
 ![ECDF of failures before balance](ecdf.png)
 
-Learning curves in the format of Barto et al.'s Figure 4 (steps until failure against trial,
-averaged over runs in bins of {BIN} trials; theirs averaged 10 runs of ASE/ACE over 100 trials
-on their Euler simulation): a seed that balanced holds 100,000 steps after, a seed out of
-trials drops out. The published figure's shape — a few dozen steps per trial at first, a
-steep rise within the first tens of trials, an average in the tens of thousands of steps by
-trial 100 — is the yardstick for ours; its data were not published, so it is not redrawn.
+Learning curves in the format of Barto et al.'s Figure 4 (time until failure against trial,
+averaged over runs), here in steps, the mean over seeds in bins of {BIN} trials, log scale: a
+seed that balanced holds 100,000 steps after, a seed out of trials drops out. The published
+curve itself is not drawn beside ours: its data are not in this lab (neither the figure's
+points nor a table of them), and redrawing it from memory would be a guess; what is compared
+with the 1983 work is the reference program's one run, {REFERENCE_FAILURES} failures, in the
+ECDF above.
 
 ![learning curves](curve.png)
 """
