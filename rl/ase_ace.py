@@ -265,21 +265,25 @@ class ASEACE:
         config = self.config
         active = ~self._done
         ids = np.flatnonzero(active)
-        rows = np.arange(self.num_runs)
         draws = self._take_draws(active)
-        y = draws < push_probability(self.weights.action[rows, self._box])
+        y = draws < push_probability(self.weights.action[np.arange(self.num_runs), self._box])
         step = self._sim.step(np.where(y, _PUSH, _PULL))
         box_next = observation_boxes(step.observation)
         failed = step.failed
         discount = config.discount * step.discount
-        part = Weights(*(array[ids] for array in self.weights))
+        every = ids.size == self.num_runs
+        rows = slice(None) if every else ids
+        part = self.weights if every else Weights(*(array[ids] for array in self.weights))
         new, _ = ase_ace_update(
-            part, self._box[ids], y[ids], step.reward[ids], discount[ids], box_next[ids],
-            failed[ids], alpha=config.action_learning_rate,
+            part, self._box[rows], y[rows], step.reward[rows], discount[rows],
+            box_next[rows], failed[rows], alpha=config.action_learning_rate,
             beta=config.critic_learning_rate, action_trace_decay=config.action_trace_decay,
             critic_trace_decay=config.critic_trace_decay)
-        for array, value in zip(self.weights, new):
-            array[ids] = value
+        if every:
+            self.weights = new
+        else:
+            for array, value in zip(self.weights, new):
+                array[ids] = value
         self._box = np.where(active, box_next, self._box)
         self.ticks += 1
         ended = np.flatnonzero(active & step.last())
