@@ -32,9 +32,11 @@ SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
     svic_study: svic_study.StudyConfig(max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
-    # ASE/ACE beside SVIC on Barto's task, 64 seeds, MuJoCo's RK4 only (the Euler
-    # comparison is `scripts/barto.py --integrators rk4,euler`); TRIAL BUDGET.
-    barto: barto.BartoConfig(max_trials=100),
+    # ASE/ACE beside SVIC on Barto's task, 64 seeds, MuJoCo's RK4 only, 50 trials per
+    # seed instead of pole.c's 100 (the cost is the 100,000-step trials and the long
+    # failed ones; each seed's first 50 trials are those of the 100-trial run); the
+    # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`.
+    barto: barto.BartoConfig(max_trials=50),
 }
 
 

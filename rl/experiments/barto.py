@@ -236,6 +236,9 @@ def report(results):
             f"| {common.fmt(c['q3'])} | {entry['wall_s']:.0f} | {rate:.3g} |")
     verdicts = "\n".join(f"- {_verdict(results['runs'], i)}" for i in config.integrator_list)
     svic = SVICConfig(**SVIC_SETTINGS[LEARNERS[1]])
+    budget_note = ("" if config.max_trials >= 100 else
+                   " (below pole.c's 100, to keep the reproduction within its time; "
+                   "`scripts/barto.py` runs 100)")
     integration = ""
     if len(config.integrator_list) > 1:
         integration = "\n" + integration_note(results) + "\n"
@@ -246,7 +249,7 @@ def report(results):
 Anderson's criterion, a trial of 100,000 steps (2000 s), with the chapter's 600 s (30,000
 steps) beside it. Seeds {config.first_seed}–{config.first_seed + config.seeds - 1}, the same for
 every learner (and the same initial angles, θ uniform in ±0.1°), at most {config.max_trials}
-trials each; a seed stops when it balances. ASE/ACE: 162 boxes, pole.c's α = 1000, β = 0.5,
+trials each{budget_note}; a seed stops when it balances. ASE/ACE: 162 boxes, pole.c's α = 1000, β = 0.5,
 γ = 0.95, λw = 0.9, λv = 0.8 (the reference run needed {REFERENCE_FAILURES} failures). SVIC:
 one CMAC per push, {svic.num_partitions} partitions of 3 regions per input over
 θ in ±12°, θ̇ in ±{svic.upper[1]:g} rad/s, ẋ in ±{svic.upper[2]:g} m/s (and x in ±2.4 m), one
