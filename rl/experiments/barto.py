@@ -11,6 +11,13 @@ the reference program's criterion (failures before a learning trial lasts 100,00
 steps) with the chapter's 600 s (30,000 steps) beside it, on MuJoCo's RK4 and,
 on request, on the 1983 explicit Euler integration (`integrators`).
 
+Measured on seeds 0-63, 100 trials, MuJoCo's RK4: ASE/ACE balanced 83% of the seeds, a
+median of 65 failures (quartiles 47-79; before a 600 s trial: 84%, median 58); SVIC over
+(θ, θ̇, ẋ, x) 5% (3 seeds, after 78-88 failures; the unbalanced seeds' trials 91-100
+averaged 1092 steps), over (θ, θ̇, ẋ) none (trials 91-100 averaged 106 steps). On the
+1983 explicit Euler integration: ASE/ACE 70%, median 78 (Q1 65, Q3 beyond 100 trials),
+SVIC 3% and 0%; 38 seeds balanced ASE/ACE on both integrations.
+
 SVIC is judged on its learning trial too, so it explores only through its CMACs'
 optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never the
 reported 0-63 (`SVIC_SETTINGS`).
@@ -51,7 +58,7 @@ _THETA = math.radians(logic.FAILURE_ANGLE_DEGREES)
 # decayed (τ = 1000 steps; 0% balanced) and to 2229 (12.5% balanced) without exploration
 # (ξ = 1, the CMACs' optimistic start exploring), the best; θ split 6 ways instead of 3
 # did worse (6% balanced, 4623 steps, with ξ = 1; 0%, 1715 with decay), and without x
-# every variant failed at the track's end within about 150 steps.
+# no variant's trials lasted much past 150 steps (the track's end, or the angle).
 _SVIC = {**_BARTO_TASK, "greedy_trials": False, "greedy_probability": 1.0, "trace": 0.8,
          "collision_free": True, "lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}
 SVIC_SETTINGS = {
