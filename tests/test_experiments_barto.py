@@ -40,8 +40,9 @@ def test_small_run_on_both_integrations_writes_everything(tmp_path):
 
 
 def test_failures_and_curves_by_hand():
-    trials = [(0, 1, 10, True), (0, 2, 100_000, False), (1, 1, 30, True), (1, 2, 40_000, True),
-              (1, 3, 20, True)]
+    trials = [barto.Trial(*t) for t in [(0, 1, 10, True), (0, 2, 100_000, False),
+                                        (1, 1, 30, True), (1, 2, 40_000, True),
+                                        (1, 3, 20, True)]]
     balance = barto.stats(trials, [0, 1], 100_000)
     assert list(balance["failures"]) == [1, 3] and list(balance["balanced"]) == [True, False]
     chapter = barto.stats(trials, [0, 1], 30_000)

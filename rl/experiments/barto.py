@@ -31,6 +31,7 @@ import dataclasses
 import math
 import pathlib
 import time
+import typing
 import warnings
 
 import numpy as np
@@ -117,42 +118,35 @@ class BartoConfig:
                 for integrator in self.integrator_list for learner in LEARNERS]
 
 
+class Trial(typing.NamedTuple):
+    """One trial of one seed, as both learners record it."""
+
+    seed: int
+    trial: int
+    steps: int
+    failed: bool
+
+
 def _train(job):
-    """Runs one learner on `seeds`; returns (learner, integrator, trials, seconds),
-    trials as (seed, trial, steps, failed) tuples."""
+    """Runs one learner on `seeds`; returns (learner, integrator, [Trial], seconds)."""
     learner, integrator, config, seeds = job
     start = time.perf_counter()
     agent = ASEACE(config, seeds) if learner == "ASE/ACE" else SVIC(config, seeds)
     for _ in agent.train():
         pass
-    trials = [(r.seed, r.trial, r.steps, r.failed) for r in agent.records]
+    trials = [Trial(r.seed, r.trial, r.steps, r.failed) for r in agent.records]
     return learner, integrator, trials, time.perf_counter() - start
 
 
 def stats(trials, seeds, steps):
     """Failures before a trial of `steps` steps: per-seed counts, balanced flags,
     censored quartiles (an unbalanced seed beyond any budget) and share balanced."""
-    records = [common_trial(t) for t in trials]
-    pairs = [failures_before(records, seed, steps) for seed in seeds]
+    pairs = [failures_before(trials, seed, steps) for seed in seeds]
     count = np.array([p[0] for p in pairs], dtype=float)
     balanced = np.array([p[1] is not None for p in pairs])
     q1, median, q3 = common.censored_quantiles(count, balanced)
     return {"failures": count, "balanced": balanced, "q1": q1, "median": median, "q3": q3,
             "share": float(balanced.mean())}
-
-
-def common_trial(trial):
-    """A (seed, trial, steps, failed) tuple as a record with those attributes."""
-    seed, number, steps, failed = trial
-    return _Trial(seed, number, steps, failed)
-
-
-@dataclasses.dataclass(frozen=True)
-class _Trial:
-    seed: int
-    trial: int
-    steps: int
-    failed: bool
 
 
 def steps_until_failure(trials, seeds, max_trials, balance_steps):
