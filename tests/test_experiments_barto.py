@@ -54,7 +54,10 @@ def test_failures_and_curves_by_hand():
 
 
 def test_learners_run_barto_task():
+    assert barto.BartoConfig(learners="svic_x, ase_ace").learner_list == [
+        "ASE/ACE", "SVIC (θ, θ̇, ẋ, x)"]
     config = barto.BartoConfig()
+    assert config.learner_list == list(barto.LEARNERS)
     for learner in barto.LEARNERS[1:]:
         svic = config.learner_config(learner, "euler")
         assert isinstance(svic, SVICConfig) and svic.integrator == "euler"
@@ -68,6 +71,7 @@ def test_learners_run_barto_task():
 @pytest.mark.parametrize("kwargs, match", [({"integrators": "rk4,rk45"}, "integrators"),
                                            ({"integrators": ""}, "integrators"),
                                            ({"seeds": 0}, "seeds"),
+                                           ({"learners": "svic,sarsa"}, "learners"),
                                            ({"workers": 0}, "workers")])
 def test_config_validates(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -57,16 +57,19 @@ _THETA = math.radians(logic.FAILURE_ANGLE_DEGREES)
 # (θ, θ̇, ẋ, x) 126; the cart position in the state, collision-free storage (one element
 # per region), ẋ in ±1.5 m/s and Q(λ = 0.8) took them to 2148 steps with exploration
 # decayed (τ = 1000 steps; 0% balanced) and to 2229 (12.5% balanced) without exploration
-# (ξ = 1, the CMACs' optimistic start exploring), the best; θ split 6 ways instead of 3
-# did worse (6% balanced, 4623 steps, with ξ = 1; 0%, 1715 with decay), and without x
-# no variant's trials lasted much past 150 steps (the track's end, or the angle).
+# (ξ = 1, the CMACs' optimistic start exploring). From there β = 0.2 balanced 50% (median
+# 94 failures, trials 91-100 of 8418 steps), the best; 8 partitions 25%, β = 0.9 and
+# γ = 0.95 none; θ split 6 ways did worse (6%, and 0% with decay); without x no variant's
+# trials lasted much past 150 steps (the track's end, or the angle).
 _SVIC = {**_BARTO_TASK, "greedy_trials": False, "greedy_probability": 1.0, "trace": 0.8,
-         "collision_free": True, "lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}
+         "learning_rate": 0.2, "collision_free": True, "lower": (-_THETA, -2.0, -1.5),
+         "upper": (_THETA, 2.0, 1.5)}
 SVIC_SETTINGS = {
     "SVIC (θ, θ̇, ẋ)": _SVIC,
     "SVIC (θ, θ̇, ẋ, x)": {**_SVIC, "include_cart_position": True, "resolution": (3, 3, 3, 3)},
 }
 LEARNERS = ("ASE/ACE", *SVIC_SETTINGS)
+LEARNER_KEYS = dict(zip(("ase_ace", "svic", "svic_x"), LEARNERS))   # for the command line
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,6 +81,7 @@ class BartoConfig:
       max_trials: the trial budget per seed and learner (pole.c's 100).
       integrators: comma-separated, "rk4" (MuJoCo's, the lab's) and/or "euler"
         (the 1983 explicit Euler); every learner runs on each.
+      learners: comma-separated keys of LEARNER_KEYS to run ("" for all).
       workers: processes running learners side by side (results do not depend on it).
     """
 
@@ -85,6 +89,7 @@ class BartoConfig:
     first_seed: int = 0
     max_trials: int = 100
     integrators: str = "rk4"
+    learners: str = ""
     workers: int = 2
 
     def __post_init__(self):
@@ -96,10 +101,23 @@ class BartoConfig:
                 name not in INTEGRATORS for name in self.integrator_list):
             raise ValueError(f"integrators must be a comma-separated list of {INTEGRATORS}, "
                              f"got {self.integrators!r}")
+        if not isinstance(self.learners, str) or any(
+                key not in LEARNER_KEYS for key in self._learner_keys()):
+            raise ValueError(f"learners must be a comma-separated list of "
+                             f"{tuple(LEARNER_KEYS)}, got {self.learners!r}")
 
     @property
     def seed_list(self):
         return list(range(self.first_seed, self.first_seed + self.seeds))
+
+    def _learner_keys(self):
+        return [key.strip() for key in self.learners.split(",") if key.strip()]
+
+    @property
+    def learner_list(self):
+        """The names (LEARNERS) of the learners to run, in LEARNERS' order."""
+        keys = self._learner_keys()
+        return [name for key, name in LEARNER_KEYS.items() if not keys or key in keys]
 
     @property
     def integrator_list(self):
@@ -115,7 +133,7 @@ class BartoConfig:
     def jobs(self):
         """(learner, integrator, config) of every run."""
         return [(learner, integrator, self.learner_config(learner, integrator))
-                for integrator in self.integrator_list for learner in LEARNERS]
+                for integrator in self.integrator_list for learner in self.learner_list]
 
 
 class Trial(typing.NamedTuple):
