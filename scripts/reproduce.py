@@ -36,8 +36,8 @@ SVIC_SIZES = {
     # seed instead of pole.c's 100 (the cost is the 100,000-step trials and the long
     # failed ones; each seed's first 50 trials are those of the 100-trial run); the
     # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`.
-    # Measured at this size on 2 nearly idle cores: 91 s (ASE/ACE 90 s beside SVIC 8 s + 33 s);
-    # 100 trials would take about 250 s (ASE/ACE's 12.4 million steps against 4.4 here).
+    # Measured at this size on 2 nearly idle cores: 117 s (ASE/ACE 106 s beside SVIC 16 s +
+    # 97 s); 100 trials would take about 300 s (ASE/ACE's 12.4 million steps, 4.4 here).
     barto: barto.BartoConfig(max_trials=50),
 }
 

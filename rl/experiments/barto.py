@@ -13,10 +13,11 @@ on request, on the 1983 explicit Euler integration (`integrators`).
 
 Measured on seeds 0-63, 100 trials, MuJoCo's RK4: ASE/ACE balanced 83% of the seeds, a
 median of 65 failures (quartiles 47-79; before a 600 s trial: 84%, median 58); SVIC over
-(θ, θ̇, ẋ, x) 5% (3 seeds, after 78-88 failures; the unbalanced seeds' trials 91-100
-averaged 1092 steps), over (θ, θ̇, ẋ) none (trials 91-100 averaged 106 steps). On the
-1983 explicit Euler integration: ASE/ACE 70%, median 78 (Q1 65, Q3 beyond 100 trials),
-SVIC 3% and 0%; 38 seeds balanced ASE/ACE on both integrations.
+(θ, θ̇, ẋ, x) 17% (11 seeds, after 38-87 failures; 48% reached a 600 s trial, Q1 68),
+over (θ, θ̇, ẋ) none (trials 91-100 averaged 228 steps). SVIC balanced with fewer
+failures than ASE/ACE on 5 seeds of 64. On the 1983 explicit Euler integration: ASE/ACE
+70%, median 78 (Q1 65, Q3 beyond 100 trials), SVIC with x 2% (1 seed; 23% reached 600 s),
+without x none; 38 seeds balanced ASE/ACE on both integrations.
 
 SVIC is judged on its learning trial too, so it explores only through its CMACs'
 optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never the
