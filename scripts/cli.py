@@ -33,6 +33,20 @@ def out_directory(text):
     return path
 
 
+def seed_list(text):
+    """ "0-3" (inclusive), "0,4,9" or a mix: the seeds."""
+    seeds = []
+    try:
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            low, _, high = part.partition("-")
+            seeds += list(range(int(low), int(high) + 1)) if high else [int(low)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds must look like 0-3 or 0,4,9, got {text!r}")
+    if not seeds:
+        raise argparse.ArgumentTypeError("seeds must name at least one seed")
+    return seeds
+
+
 def add_out(parser, default, help="run directory"):
     parser.add_argument("--out", type=out_directory, default=str(default),
                         help=f"{help} (default: {default})")
@@ -119,6 +133,14 @@ def add_config_flags(parser, config_type, skip=()):
                             metavar=field.name.upper(), help=f"default: {shown}")
 
 
+def changed_config_flags(args, config_type):
+    """The fields of `config_type` whose flags (`add_config_flags`) were set to other
+    values than the defaults."""
+    defaults = config_type()
+    return [f.name for f in dataclasses.fields(config_type)
+            if hasattr(args, f.name) and getattr(args, f.name) != getattr(defaults, f.name)]
+
+
 def config_from_args(parser, args, config_type, **overrides):
     """The `config_type` the flags of `add_config_flags` name; an invalid setting
     exits through `parser.error` (one line, status 2) naming the flag at fault,
@@ -128,7 +150,6 @@ def config_from_args(parser, args, config_type, **overrides):
     try:
         return config_type(**{**values, **overrides})
     except (TypeError, ValueError) as error:
-        defaults = config_type()
-        changed = [name for name, value in values.items() if value != getattr(defaults, name)]
+        changed = changed_config_flags(args, config_type)
         flag = _blamed(str(error), changed) or _blamed(str(error), list(values))
         parser.error(f"argument --{flag.replace('_', '-')}: {error}" if flag else str(error))

@@ -18,7 +18,8 @@ own `numpy.random.RandomState`. Physics runs on `mujoco.batch.Batch` (the
 model's RK4), or with `integrator="euler"` by the 1983 explicit Euler step of
 the published equations (`tasks.cartpole_equations`, no `tasks.load` twin);
 the task logic is `tasks.cartpole_logic`'s, shared with the dm_control tasks.
-`get_state` / `set_state` carry everything a batch needs to continue exactly.
+`get_state` / `set_state` carry everything a batch needs to continue exactly;
+`member_state(i)` reads one member's state, to watch it.
 """
 
 import collections
@@ -73,6 +74,16 @@ class BatchTimeStep(typing.NamedTuple):
 
     def last(self):
         return self.step_type == _LAST
+
+
+class MemberState(typing.NamedTuple):
+    """One member's cart-pole now: qpos (x, θ) and qvel (ẋ, θ̇), float64 (2,) copies,
+    the force on the cart in its last step [N] and the steps of its current trial."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    force: float
+    steps: int
 
 
 def _member_randoms(random, batch_size):
@@ -226,6 +237,12 @@ class CartPoleBatch:
     def unfreeze(self, ids):
         """Lets frozen members `ids` step again from where they stopped."""
         self._frozen[self._ids(ids)] = False
+
+    def member_state(self, i):
+        """Member i's `MemberState`: a few copied numbers, cheap enough for every step."""
+        i = checks.check_count("i", i, 0, self.batch_size - 1)
+        return MemberState(self._qpos[i].copy(), self._qvel[i].copy(),
+                           float(self._ctrl[i, 0]), int(self._steps[i]))
 
     def _ids(self, ids):
         """Checked member indices: distinct integers in [0, B), int64 (n,)."""
