@@ -21,7 +21,7 @@ import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
-from rl.experiments import figure_1_4, montage, reinforcement, svic_study  # noqa: E402
+from rl.experiments import barto, figure_1_4, montage, reinforcement, svic_study  # noqa: E402
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
@@ -35,6 +35,13 @@ SVIC_SIZES = {
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances; about 30 s at 320×240
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
                                    head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
+    # ASE/ACE beside SVIC on Barto's task, 64 seeds, MuJoCo's RK4 only, 50 trials per
+    # seed instead of pole.c's 100 (the cost is the 100,000-step trials and the long
+    # failed ones; each seed's first 50 trials are those of the 100-trial run); the
+    # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`.
+    # Measured at this size on 2 nearly idle cores: 117 s (ASE/ACE 106 s beside SVIC 16 s +
+    # 97 s); 100 trials would take about 300 s (ASE/ACE's 12.4 million steps, 4.4 here).
+    barto: barto.BartoConfig(max_trials=50),
 }
 
 
@@ -55,6 +62,7 @@ EXPERIMENTS = {
     "svic_study": experiment(svic_study),
     "reinforcement": experiment(reinforcement),
     "montage": experiment(montage),
+    "barto": experiment(barto),
 }
 
 

@@ -40,6 +40,7 @@ IDS = {
     ("cartpole", "balance"): "tasks/CartPoleBalance-v0",
     ("cartpole", "balance_continuous"): "tasks/CartPoleBalanceContinuous-v0",
     ("cartpole", "goal"): "tasks/CartPoleGoal-v0",
+    ("cartpole", "barto"): "tasks/CartPoleBarto-v0",
     ("howard", "taxicab"): "tasks/HowardTaxicab-v0",
     ("howard", "two_state"): "tasks/HowardTwoState-v0",
 }
@@ -54,6 +55,9 @@ def register():
             kwargs = {"task": task, "time_limit": logic.TIME_LIMIT,
                       "failure_angle_degrees": logic.FAILURE_ANGLE_DEGREES,
                       "track_limit": None, "force": logic.FORCE}
+            if task == "barto":     # Barto et al.'s settings; two actions (the factory's)
+                kwargs.update(time_limit=logic.BARTO_TIME_LIMIT,
+                              track_limit=logic.BARTO_TRACK_LIMIT, force=logic.BARTO_FORCE)
             gymnasium.register(env_id, entry_point="tasks.gym:CartPoleEnv", kwargs=kwargs)
         else:
             gymnasium.register(env_id, entry_point="tasks.gym:TabularEnv",
@@ -69,7 +73,7 @@ class CartPoleEnv(gymnasium.Env):
     """A cart-pole task of `tasks.cartpole` as a Gymnasium environment.
 
     Args:
-      task: "balance", "balance_continuous" or "goal".
+      task: "balance", "balance_continuous", "goal" or "barto" (`Discrete(2)`).
       time_limit, failure_angle_degrees, track_limit, force: the task's settings
         (`tasks.cartpole_logic.TaskConfig`).
       render_mode: None or "rgb_array" (uint8 frames of `height` × `width`).

@@ -84,7 +84,8 @@ def test_specs(task_name):
 
 
 def test_suite_lists_the_three_tasks():
-    assert {name for domain, name in tasks.ALL_TASKS if domain == "cartpole"} == set(TASK_NAMES)
+    assert ({name for domain, name in tasks.ALL_TASKS if domain == "cartpole"}
+            == {*TASK_NAMES, "barto"})
 
 
 def test_episode_starts_near_upright_from_the_tasks_random():
@@ -186,7 +187,8 @@ def test_defaults_are_the_chapters(task_name):
     parameters = inspect.signature(getattr(tasks.cartpole, task_name)).parameters
     defaults = {name: parameter.default for name, parameter in parameters.items()}
     assert defaults == {"time_limit": 600.0, "random": None, "failure_angle_degrees": 12.0,
-                        "track_limit": None, "force": 20.0, "environment_kwargs": None}
+                        "track_limit": None, "force": 20.0, "num_actions": 3,
+                        "environment_kwargs": None}
 
 
 def test_track_limit_fails_at_barto_track_end():
