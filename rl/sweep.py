@@ -339,7 +339,9 @@ def _in_process(experiment, jobs):
             yield _record(job, outcome)
 
 
-def _local_pool(experiment, jobs, workers):
+def local_pool(experiment, jobs, workers):
+    """`execute`'s local engine: `jobs` on a spawn pool of `workers` processes (1 too,
+    where `execute` would run them in this process), records as they finish."""
     pool = concurrent.futures.ProcessPoolExecutor(
         min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
     try:
@@ -396,7 +398,7 @@ def execute(experiment, jobs, engine=Engine()):
         return _dask(experiment, jobs, engine)
     if engine.workers == 1 or len(jobs) == 1:
         return _in_process(experiment, jobs)
-    return _local_pool(experiment, jobs, engine.workers)
+    return local_pool(experiment, jobs, engine.workers)
 
 
 @contextlib.contextmanager
