@@ -106,8 +106,18 @@ def train(out, learner, log, args, stream):
                 balanced.add(record.seed)
             bar.set_postfix(balanced=f"{len(balanced)}/{learner.num_runs}", refresh=False)
             bar.update()
-        training.train(out, learner, log, checkpoint_every=args.checkpoint_every,
-                       progress=progress, on_tick=stream)
+        try:
+            training.train(out, learner, log, checkpoint_every=args.checkpoint_every,
+                           progress=progress, on_tick=stream)
+        except KeyboardInterrupt:
+            bar.close()
+            if (pathlib.Path(out) / f"{training.CHECKPOINT}.json").exists():
+                print(f"interrupted: {out} keeps its last checkpoint; go on with "
+                      f"--resume {out}", file=sys.stderr)
+            else:
+                print(f"interrupted before the first checkpoint of {out}; start it again",
+                      file=sys.stderr)
+            raise SystemExit(130) from None
     for row in learner.summary():
         print(f"seed {row['seed']}: failures before balance {row['failures']} (learning), "
               f"{row['greedy_failures']} (greedy); balanced at trial "

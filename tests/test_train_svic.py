@@ -102,6 +102,24 @@ def test_config_flags_parse_every_kind():
     assert cli.config_from_args(parser, parser.parse_args([]), SVICConfig) == SVICConfig()
 
 
+def test_ctrl_c_stops_with_a_line_that_says_how_to_resume(tmp_path):
+    out = tmp_path / "run"
+    process = subprocess.Popen([sys.executable, str(SCRIPT), "--out", str(out), *ARGS],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               env=ENV)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (
+            (out / "trials.csv").exists() and len(rows(out / "trials.csv")) > 2):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1] == (
+        f"interrupted: {out} keeps its last checkpoint; go on with --resume {out}")
+    again = train("--resume", str(out))
+    assert again.returncode == 0, again.stderr
+
+
 def test_resume_refuses_new_settings(tmp_path):
     result = train("--resume", str(tmp_path), "--runs", "3")
     assert result.returncode == 2 and "drop --runs" in result.stderr
