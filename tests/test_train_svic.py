@@ -109,7 +109,7 @@ def test_ctrl_c_stops_with_a_line_that_says_how_to_resume(tmp_path):
                                env=ENV)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (
-            (out / "trials.csv").exists() and len(rows(out / "trials.csv")) > 2):
+            (out / "checkpoint.json").exists() and len(rows(out / "trials.csv")) > 2):
         time.sleep(0.02)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
