@@ -39,7 +39,7 @@ import numpy as np
 from rl.svic import seed_streams
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS, CartPoleBatch
-from tasks.checks import check_count, is_integer, is_real
+from tasks.checks import check_count, check_seeds, is_real
 
 # pole.c's thresholds: a state's box along each axis counts the thresholds at or
 # below it (x = 0.8 is in the upper box, θ = 0 in the first box right of upright)
@@ -219,14 +219,8 @@ class ASEACE:
     def __init__(self, config=ASEACEConfig(), seeds=(0,), *, nthread=1):
         if not isinstance(config, ASEACEConfig):
             raise TypeError(f"config must be an ASEACEConfig, got {type(config).__name__}")
-        seeds = list(seeds) if not isinstance(seeds, (str, bytes)) else seeds
-        if not isinstance(seeds, list) or not seeds or not all(
-                is_integer(s) and s >= 0 for s in seeds):
-            raise ValueError(f"seeds must be a non-empty sequence of integers >= 0, got {seeds!r}")
-        if len(set(seeds)) != len(seeds):
-            raise ValueError(f"seeds must be distinct, got {seeds!r}")
         self.config = config
-        self.seeds = tuple(int(s) for s in seeds)
+        self.seeds = check_seeds(seeds)
         size = len(self.seeds)
         streams = [seed_streams(s) for s in self.seeds]
         self._generators = [s[2] for s in streams]

@@ -45,7 +45,7 @@ from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Paral
 from rl.io import load_bundle, save_bundle
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS, BatchTimeStep, CartPoleBatch, MemberState
-from tasks.checks import check_count, is_integer, is_real
+from tasks.checks import check_count, check_seeds, is_integer, is_real
 
 NUM_ACTIONS = logic.NUM_ACTIONS
 DECAY_UNITS = ("steps", "trials")
@@ -584,14 +584,8 @@ class SVIC:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         if load is not None and (backend != "environments" or not callable(load)):
             raise ValueError(f'load must be a callable, with backend="environments", got {load!r}')
-        seeds = list(seeds) if not isinstance(seeds, (str, bytes)) else seeds
-        if not isinstance(seeds, list) or not seeds or not all(
-                is_integer(s) and s >= 0 for s in seeds):
-            raise ValueError(f"seeds must be a non-empty sequence of integers >= 0, got {seeds!r}")
-        if len(set(seeds)) != len(seeds):
-            raise ValueError(f"seeds must be distinct, got {seeds!r}")
         self.config = config
-        self.seeds = tuple(int(s) for s in seeds)
+        self.seeds = check_seeds(seeds)
         self.backend = backend
         size = len(self.seeds)
         streams = [seed_streams(s) for s in self.seeds]

@@ -75,3 +75,15 @@ def nonnegative_number(name, value):
     if value == 0 and is_real(value):
         return 0.0
     return positive_number(name, value)
+
+
+def check_seeds(seeds):
+    """`seeds` as a tuple of ints after checking it is a non-empty sequence of
+    distinct integers >= 0, one learner each (ValueError otherwise)."""
+    seeds = list(seeds) if not isinstance(seeds, (str, bytes)) else seeds
+    if not isinstance(seeds, list) or not seeds or not all(
+            is_integer(s) and s >= 0 for s in seeds):
+        raise ValueError(f"seeds must be a non-empty sequence of integers >= 0, got {seeds!r}")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds must be distinct, got {seeds!r}")
+    return tuple(int(s) for s in seeds)

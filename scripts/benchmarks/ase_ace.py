@@ -11,34 +11,22 @@ a seed. A second row times the same learner on the 1983 explicit Euler
 integration (numpy, `integrator="euler"`) against the same peer.
 """
 
-import itertools
-
-import numpy as np
-from dm_control import suite
-
-from benchmarks.common import Comparison, rate
+from benchmarks.common import Comparison, interleaved_rates, suite_step
 from rl.ase_ace import ASEACE, ASEACEConfig
 
 NUM_SEEDS = 64
 NTHREAD = 2
-ROUNDS = 3
 
 
 def compare(quick):
-    peer_env = suite.load("cartpole", "balance", environment_kwargs={"control_timestep": 0.02})
-    peer_env.reset()
-    actions = itertools.cycle(np.random.default_rng(0).uniform(-1, 1, (1000, 1)))
     learners = {integrator: ASEACE(ASEACEConfig(max_trials=10**9, balance_steps=10**9,
                                                 integrator=integrator),
                                    range(NUM_SEEDS), nthread=NTHREAD)
                 for integrator in ("rk4", "euler")}
-    candidates = {"peer": (1, lambda: peer_env.step(next(actions))),
-                  **{name: (NUM_SEEDS, learner.step) for name, learner in learners.items()}}
-    rates = dict.fromkeys(candidates, 0.0)
-    for _ in range(ROUNDS):
-        for name, (work, call) in candidates.items():
-            rates[name] = max(rates[name], rate(call, work, min_seconds=0.2 if quick else 0.5,
-                                                 repeats=1))
+    rates = interleaved_rates(
+        {"peer": (1, suite_step()),
+         **{name: (NUM_SEEDS, learner.step) for name, learner in learners.items()}},
+        min_seconds=0.2 if quick else 0.5)
     return [Comparison(f"ASE/ACE learning B={NUM_SEEDS}, {NTHREAD} threads vs suite env.step",
                        rates["rk4"], rates["peer"], "steps/s", 5.0),
             Comparison(f"ASE/ACE learning B={NUM_SEEDS}, 1983 Euler vs suite env.step",

@@ -19,14 +19,13 @@ import numpy as np
 from dm_control import suite
 
 import tasks
-from benchmarks.common import Comparison, rate
+from benchmarks.common import Comparison, interleaved_rates
 from tasks.cartpole import get_model_and_assets
 from tasks.cartpole_batch import CartPoleBatch
 
 NTHREAD = 2
 BATCH_SIZES = (64, 256)
 RAW_TARGETS = {64: 0.6, 256: 0.8}   # fraction of NTHREAD x raw mj_step
-ROUNDS = 3
 
 
 def _stepper(env, actions):
@@ -56,13 +55,7 @@ def compare(quick):
         candidates[batch_size] = (batch_size,
                                   _stepper(sim, rng.integers(0, 3, (100, batch_size))))
 
-    # rounds over all candidates, so that a change in the machine's load
-    # disturbs them alike; the best of the rounds for each
-    rates = dict.fromkeys(candidates, 0.0)
-    for _ in range(ROUNDS):
-        for name, (work, call) in candidates.items():
-            rates[name] = max(rates[name], rate(call, work, min_seconds=0.2 if quick else 0.5,
-                                                 repeats=1))
+    rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
 
     peer = rates["peer"]
     rows = [Comparison("cartpole env.step vs dm_control suite cartpole",

@@ -1,7 +1,11 @@
-"""What every comparison shares: the row it reports and a rate timer."""
+"""What every comparison shares: the row it reports, a rate timer, the suite peer."""
 
 import dataclasses
+import itertools
 import time
+
+import numpy as np
+from dm_control import suite
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,3 +43,23 @@ def rate(fn, work, min_seconds=0.5, repeats=3):
                 break
         best = max(best, calls * work / elapsed)
     return best
+
+
+def interleaved_rates(candidates, min_seconds, rounds=3):
+    """{name: best rate} of `candidates` ({name: (work of one call, call)}), each timed
+    once per round for `rounds` rounds, so that a change in the machine's load
+    disturbs them alike."""
+    rates = dict.fromkeys(candidates, 0.0)
+    for _ in range(rounds):
+        for name, (work, call) in candidates.items():
+            rates[name] = max(rates[name], rate(call, work, min_seconds, repeats=1))
+    return rates
+
+
+def suite_step():
+    """The learners' peer: dm_control's suite cartpole (`control_timestep` 0.02 s),
+    `env.step` with uniform random actions, as a call."""
+    env = suite.load("cartpole", "balance", environment_kwargs={"control_timestep": 0.02})
+    env.reset()
+    actions = itertools.cycle(np.random.default_rng(0).uniform(-1, 1, (1000, 1)))
+    return lambda: env.step(next(actions))

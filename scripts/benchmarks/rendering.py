@@ -19,12 +19,11 @@ import numpy as np
 from dm_control import suite
 
 import tasks
-from benchmarks.common import Comparison, rate
+from benchmarks.common import Comparison, interleaved_rates
 from tasks import rendering
 from tasks.controllers import RandomActions
 
 WIDTH, HEIGHT = 320, 240
-ROUNDS = 3
 
 
 def _states(env, steps=200):
@@ -58,11 +57,8 @@ def compare(quick):
     }
     for call in candidates.values():       # GL contexts and shaders before timing
         call()
-    rates = dict.fromkeys(candidates, 0.0)
-    for _ in range(ROUNDS):
-        for name, call in candidates.items():
-            rates[name] = max(rates[name], rate(call, 1, min_seconds=0.3 if quick else 1.0,
-                                                 repeats=1))
+    rates = interleaved_rates({name: (1, call) for name, call in candidates.items()},
+                              min_seconds=0.3 if quick else 1.0)
     renderer.close()
     return [Comparison(f"cartpole render {WIDTH}x{HEIGHT} vs dm_control suite cartpole",
                        rates["ours"], rates["peer"], "frames/s", 1.0),

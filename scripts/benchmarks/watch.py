@@ -7,19 +7,17 @@ a child process) at 30 frames per second; no browser is connected. Rounds
 alternate between the two; the goal is under 5% slower.
 """
 
-from benchmarks.common import Comparison, rate
+from benchmarks.common import Comparison, interleaved_rates
 from rl.svic import SVIC, SVICConfig
 from rl.watching import SeedStream
 from tasks.live_process import ViewProcess
 
 NUM_SEEDS = 16
-ROUNDS = 3
 
 
 def compare(quick):
     config = SVICConfig(greedy_trials=False, stop_when_balanced=False, max_trials=10**9)
     learner = SVIC(config, range(NUM_SEEDS))
-    rates = {"peer": 0.0, "ours": 0.0}
     with ViewProcess() as view:
         stream = SeedStream(view, learner, learner.seeds[0])
 
@@ -27,9 +25,7 @@ def compare(quick):
             learner.step()
             stream(learner)
 
-        for _ in range(ROUNDS):
-            for name, call in (("peer", learner.step), ("ours", watched)):
-                rates[name] = max(rates[name], rate(call, 1, min_seconds=0.3 if quick else 1.0,
-                                                    repeats=1))
+        rates = interleaved_rates({"peer": (1, learner.step), "ours": (1, watched)},
+                                  min_seconds=0.3 if quick else 1.0)
     return [Comparison(f"SVIC training B={NUM_SEEDS}, seed 0 watched vs unwatched",
                        rates["ours"], rates["peer"], "ticks/s", 0.95)]
