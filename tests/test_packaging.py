@@ -22,7 +22,7 @@ def test_wheel_works_outside_the_checkout(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                     "--target", str(target), str(wheel)],
                    check=True, capture_output=True, timeout=300)
-    probe = ("import pathlib, tasks, rl.svi; "
+    probe = ("import pathlib, tasks, rl.svi, rl.experiments.figure_1_4; "
              "assert pathlib.Path(tasks.__file__).is_relative_to(pathlib.Path(r'%s')); "
              "env = tasks.load('cartpole', 'balance', task_kwargs={'random': 0}); "
              "env.reset(); env.step(0); tasks.load('howard', 'taxicab').reset(); print('ok')"
@@ -32,3 +32,13 @@ def test_wheel_works_outside_the_checkout(tmp_path):
                             env={**os.environ, "PYTHONPATH": str(target)})
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "ok"
+
+
+def test_every_package_of_the_checkout_is_packaged():
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+                 ["packages"])
+    found = {".".join(init.parent.relative_to(ROOT).parts)
+             for top in ("rl", "tasks") for init in (ROOT / top).rglob("__init__.py")}
+    assert found - listed == set(), "add these to [tool.setuptools] packages in pyproject.toml"
