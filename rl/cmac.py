@@ -24,10 +24,11 @@ LMS update adds β·ε to each of them (see `CMAC.update`).
 Because h_t is a sum over dimensions and c_{t,i} depends on x only through q_i,
 the terms a_{t,i}·c_{t,i}(q_i) are tabulated once per (q_i, t); addressing an
 input is then one table look-up and one add per dimension. Addressing,
-prediction and the LMS step are compiled loops (numba) over runs and inputs:
-the same step in numpy array operations reached about half their rate at
-B = 1024 (scripts/benchmarks/cmac.py) and was dominated by per-call overhead
-at the small batches SVIC uses.
+prediction and the LMS step are compiled loops (numba, `rl.cmac_kernels`, with
+the table) over runs and inputs: the same step in numpy array operations
+reached about half their rate at B = 1024 (scripts/benchmarks/cmac.py) and was
+dominated by per-call overhead at the small batches SVIC uses. Arguments are
+checked in `rl.cmac_checks`, files read and checked in `rl.cmac_io`.
 
 Batching: a `CMAC` holds B runs (independent weight sets, one per seed) and
 optionally K outputs per run (one CMAC per action, each with its own storage
@@ -44,21 +45,22 @@ and hash functions); inputs carry the run axis first.
     q.update(x, target, 0.1, output=w.argmax(axis=1))
 """
 
-import contextlib
 import dataclasses
 import math
-import pathlib
 
-import numba
 import numpy as np
 
-from tasks.checks import check_real_array, is_integer, is_real
-from rl.io import load_bundle, save_bundle
+from tasks.checks import is_integer, is_real
+from rl.cmac_checks import (_bool_array, _check_inputs, _check_output, _check_traces,
+                             _check_weights, _float_tuple, _unit_array)
+from rl.cmac_io import (_blame, _bundle_path, _expect_names, _expect_shape, _known_fields, _read,
+                        _weights_shape)
+from rl.cmac_kernels import (_address_kernel, _address_table, _lms_kernel, _mapping,
+                             _predict_kernel, _restore_kernel, _td_kernel, check_size)
+from rl.io import save_bundle
 from rl.lms import check_learning_rate, check_targets
 
 OFFSETS = ("asymmetric", "uniform")
-_MAX_TABLE_BYTES = 1 << 28
-_MAX_WEIGHT_BYTES = 1 << 32
 _MAX_STORAGE = 1 << 31
 _FLOAT_MAX = float(np.finfo(np.float64).max)
 
@@ -171,23 +173,6 @@ class CMACConfig:
         return cls(**_known_fields(cls, data))
 
 
-def _float_tuple(name, values):
-    array = check_real_array(name, values)
-    if array.ndim != 1 or array.size == 0 or not np.isfinite(array).all():
-        raise ValueError(f"{name} must be a non-empty sequence of finite numbers, got {values!r}")
-    return tuple(float(v) for v in array)
-
-
-def _known_fields(cls, data):
-    if not isinstance(data, dict):
-        raise TypeError(f"{cls.__name__} data must be a dict, got {type(data).__name__}")
-    names = {field.name for field in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise ValueError(f"unknown {cls.__name__} fields {unknown}; fields are {sorted(names)}")
-    return data
-
-
 def hash_keys(config: CMACConfig, run: int, output: int) -> np.ndarray:
     """The keys a_{t,i} of one run's and output's hash functions, uint64 (P, d+1).
 
@@ -200,13 +185,23 @@ def hash_keys(config: CMACConfig, run: int, output: int) -> np.ndarray:
     return seed.generate_state(size, dtype=np.uint64).reshape(config.num_partitions, -1)
 
 
-def _coordinates(config, dim):
-    """c_{t,i}(q) for every quantized level q of dimension `dim`: int64 (P, Q_i)."""
-    levels = np.arange(config.num_partitions * config.resolution[dim] + 1)
-    return (levels + config.partition_offsets()[:, dim, None]) // config.num_partitions
+def _quantization(config):
+    """Step 1's (lower, scale, top), (d,) each: P·u_i = (x_i − lower_i)·scale_i ∈ [0, top_i]."""
+    lower = np.asarray(config.lower)
+    top = config.num_partitions * np.asarray(config.resolution, dtype=float)
+    return lower, top / (np.asarray(config.upper) - lower), top
 
 
-_COLLISION_FREE, _SHIFT, _FASTRANGE = 0, 1, 2
+def _region_inputs(config):
+    """An input in each region (t, c), the middle of the quantum q_i = max(c_i·P − k_{t,i}, 0):
+    float64 (P·G, d) for the G regions of each partition, and each one's partition t."""
+    lower, scale, _ = _quantization(config)
+    grids = np.meshgrid(*[np.arange(r + 1) for r in config.resolution], indexing="ij")
+    coords = np.stack([g.ravel() for g in grids], axis=-1)  # (G, d)
+    levels = np.maximum(coords * config.num_partitions
+                        - config.partition_offsets()[:, None, :], 0)  # (P, G, d)
+    inputs = lower + (levels.reshape(-1, config.num_dims) + 0.5) / scale
+    return inputs, np.repeat(np.arange(config.num_partitions), coords.shape[0])
 
 
 class CMAC:
@@ -245,29 +240,22 @@ class CMAC:
         self.num_outputs = None if num_outputs is None else int(num_outputs)
         k = self.num_outputs or 1
         hashes = check_size(config, self.num_runs, self.num_outputs)
-        self._table, self._columns = _address_table(config, hashes, k)
-        self._lower = np.asarray(config.lower)
-        self._scale = (config.num_partitions * np.asarray(config.resolution, dtype=float)
-                       / (np.asarray(config.upper) - self._lower))
-        self._top = config.num_partitions * np.asarray(config.resolution, dtype=float)
-        m = config.num_storage.bit_length() - 1
-        if config.collision_free:
-            self._mode = _COLLISION_FREE
-        elif config.num_storage == 1 << m and 1 <= m <= 32:
-            self._mode = _SHIFT
-        else:
-            self._mode = _FASTRANGE
-        self._shift = np.uint64(64 - m if self._mode == _SHIFT else 32)
+        # Step 3's keys (hash set r, output j) and their terms, tabulated per level.
+        keys = None if config.collision_free else np.stack(
+            [np.stack([hash_keys(config, r, j) for j in range(k)]) for r in range(hashes)])
+        self._table, self._columns = _address_table(config, keys, k)
+        self._lower, self._scale, self._top = _quantization(config)
         # What the kernels need to address an input, in their argument order.
         self._addressing = (self._lower, self._scale, self._top, self._table, self._columns,
-                            self._mode, self._shift, np.uint64(config.num_storage))
+                            *_mapping(config), np.uint64(config.num_storage))
         self._weights = np.full((self.num_runs, k, config.num_storage), float(initial_value))
         self._flat = self._weights.reshape(-1)
         # (B, K): where each run's and output's storage starts in `_flat`.
         self._base = (np.arange(self.num_runs)[:, None] * k + np.arange(k)) * config.num_storage
         self._runs = np.arange(self.num_runs)
-        self._no_output = np.zeros(self.num_runs, dtype=np.int64)
-        # Each update saves the elements it overwrites here, to restore them if it fails.
+        # The undo log: `update` saves the values it overwrites in `_saved` (as `_lms_kernel`
+        # steps), to restore them if it fails, or later with `_undo_update` (the last
+        # successful update's rows and outputs are `_last`).
         self._saved = np.empty(0)
         self._last = None
 
@@ -277,32 +265,12 @@ class CMAC:
 
     @weights.setter
     def weights(self, value):
-        value = check_real_array("weights", value)
-        if value.shape != self.weights.shape:
-            raise ValueError(f"weights must have shape {self.weights.shape}, got {value.shape}")
-        if not (np.abs(value) <= self._limit).all():
-            raise ValueError(f"weights must be finite with |w| <= {self._limit:.4g} (max float "
-                             "/ num_partitions, so that predictions are finite)")
-        self.weights[...] = value
-
-    @property
-    def _num_hashes(self):
-        return self._columns.shape[1]
+        self.weights[...] = _check_weights(value, self.weights.shape, self._limit)
 
     # -- addressing -------------------------------------------------------
 
     def _check(self, x):
-        x = np.asarray(x)
-        if x.dtype.kind not in "iuf":
-            raise TypeError(f"x must be a real array, got dtype {x.dtype}")
-        if x.ndim < 2 or x.shape[0] != self.num_runs or x.shape[-1] != self.config.num_dims:
-            raise ValueError(
-                f"x must have shape (B={self.num_runs}, ..., d={self.config.num_dims}); "
-                f"got {x.shape}"
-            )
-        if not np.isfinite(x).all():
-            raise ValueError("x holds NaN or infinite values")
-        return x
+        return _check_inputs(x, self.num_runs, self.config.num_dims)
 
     def _rows(self, x):
         """Checked x (B, ..., d) → rows (N, d) float64 and each row's run (N,)."""
@@ -381,7 +349,7 @@ class CMAC:
         samples = x.shape[:-1]
         target = check_targets(target, samples)
         rate = check_learning_rate(learning_rate, self.num_runs)
-        output = self._output(output, samples)
+        output = _check_output(output, samples, self.num_outputs)
         error = np.empty(samples)
         rows = np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1])
         output = output.reshape(-1)
@@ -408,23 +376,6 @@ class CMAC:
         _restore_kernel(rows, *self._addressing, output, self._flat, self._base, self._saved,
                         rows.shape[0], self.num_runs)
         self._last = None
-
-    def _output(self, output, shape):
-        """The output each sample updates, int64 of `shape` (zeros without outputs)."""
-        if self.num_outputs is None:
-            if output is not None:
-                raise ValueError("this CMAC has no outputs; leave output=None")
-            return self._no_output if len(shape) == 1 else np.zeros(shape, dtype=np.int64)
-        if output is None:
-            raise ValueError(f"this CMAC has {self.num_outputs} outputs; pass output, int {shape}")
-        output = np.asarray(output)
-        if output.dtype.kind not in "iu":
-            raise TypeError(f"output must be integers, got dtype {output.dtype}")
-        if output.shape != shape:
-            raise ValueError(f"output must have shape {shape}, got {output.shape}")
-        if output.min() < 0 or output.max() >= self.num_outputs:
-            raise ValueError(f"output must lie in [0, {self.num_outputs}), got {output}")
-        return output.astype(np.int64)
 
     # -- SVIC's step, fused ----------------------------------------------------
 
@@ -485,23 +436,13 @@ class CMAC:
             raise ValueError(f"x and x_next must have shape {shape}; got {x.shape} and "
                              f"{x_next.shape}")
         runs = (self.num_runs,)
-        output = self._output(output, runs)
+        output = _check_output(output, runs, self.num_outputs)
         reward = check_targets(reward, runs, "reward")
         discount = _unit_array("discount", discount, self.num_runs)
         rate = check_learning_rate(learning_rate, self.num_runs)
         active = (np.ones(runs, bool) if active is None
                   else _bool_array("active", active, self.num_runs))
-        if traces is None:
-            if trace_decay is not None:
-                raise ValueError("trace_decay needs traces")
-            traces, decay = np.empty(0), np.empty(0)
-        else:
-            if (not isinstance(traces, np.ndarray) or traces.shape != self._weights.shape
-                    or traces.dtype != np.float64 or not traces.flags.c_contiguous):
-                raise ValueError(f"traces must be a C-contiguous float64 array of shape "
-                                 f"{self._weights.shape}")
-            decay = _unit_array("trace_decay", trace_decay, self.num_runs)
-            traces = traces.reshape(-1)
+        traces, decay = _check_traces(traces, trace_decay, self._weights.shape)
         error = np.zeros(self.num_runs)
         q_next = np.zeros((self.num_runs, self.num_outputs))
         clipped = np.zeros(self.num_runs, bool)
@@ -515,24 +456,18 @@ class CMAC:
     def collisions(self) -> np.ndarray:
         """Regions that share their storage element with another region, per run.
 
-        Each region (t, c) is addressed through an input in it, the middle of
-        the quantum q_i = max(c_i·P − k_{t,i}, 0).
+        Each region (t, c) is addressed through an input in it (`_region_inputs`).
 
         Returns:
           int64 (B,), or (B, K) with outputs; 0 everywhere when `collision_free`.
         """
         config = self.config
         k = self._weights.shape[1]
-        counts = np.zeros((self._num_hashes, k), dtype=np.int64)
+        counts = np.zeros((self._columns.shape[1], k), dtype=np.int64)
         if not config.collision_free:
-            grids = np.meshgrid(*[np.arange(r + 1) for r in config.resolution], indexing="ij")
-            coords = np.stack([g.ravel() for g in grids], axis=-1)  # (G, d)
-            levels = np.maximum(coords * config.num_partitions
-                                - config.partition_offsets()[:, None, :], 0)  # (P, G, d)
-            inputs = (self._lower + (levels.reshape(-1, config.num_dims) + 0.5) / self._scale)
-            partition = np.repeat(np.arange(config.num_partitions), coords.shape[0])
+            inputs, partition = _region_inputs(config)
             elements = np.empty((inputs.shape[0], k, config.num_partitions), dtype=np.int64)
-            for r in range(self._num_hashes):
+            for r in range(self._columns.shape[1]):
                 runs = np.full(inputs.shape[0], r)
                 _address_kernel(inputs, runs, *self._addressing, elements)
                 for j in range(k):
@@ -568,310 +503,3 @@ class CMAC:
             cmac = cls(config, data["num_runs"], data["num_outputs"])
             cmac.weights = arrays["weights"]
         return cmac
-
-
-def check_size(config: CMACConfig, num_runs: int = 1, num_outputs=None) -> int:
-    """Raises ValueError if a `CMAC` of these settings would need address tables over
-    256 MiB or weights over 4 GiB; returns the number of hash sets it holds."""
-    k = num_outputs or 1
-    hashes = num_runs if config.hash_per_run and not config.collision_free else 1
-    table_bytes = (8 * hashes * k * config.num_partitions
-                   * sum(config.num_partitions * r + 1 for r in config.resolution))
-    if table_bytes > _MAX_TABLE_BYTES:
-        raise ValueError(
-            f"address tables would take {table_bytes / 2**20:.0f} MiB (limit "
-            f"{_MAX_TABLE_BYTES / 2**20:.0f}); share the hash across runs "
-            "(hash_per_run=False), or use fewer partitions or a coarser resolution"
-        )
-    weight_bytes = 8 * num_runs * k * config.num_storage
-    if weight_bytes > _MAX_WEIGHT_BYTES:
-        raise ValueError(f"weights would take {weight_bytes / 2**30:.1f} GiB (limit "
-                         f"{_MAX_WEIGHT_BYTES / 2**30:.0f}); use fewer runs, outputs or "
-                         "storage elements")
-    return hashes
-
-
-def _address_table(config, hashes, k):
-    """The address table T (P, columns), uint64, and column offsets (d, H, K), int64.
-
-    Column columns[i, r, k] + q of T holds, for each partition t, the term
-    a_{t,i}·c_{t,i}(q) of run r's and output k's hash (dimension 0's terms also
-    hold a_{t,0}), so summing the d columns that x's levels pick gives h_t(c).
-    Collision-free, the terms number the regions instead, shared by all runs
-    and outputs.
-    """
-    coordinates = [_coordinates(config, i) for i in range(config.num_dims)]  # (P, Q_i)
-    widths = [c.shape[1] for c in coordinates]
-    if config.collision_free:
-        sizes = [r + 1 for r in config.resolution]
-        strides = np.cumprod([1] + sizes[:0:-1])[::-1]
-        terms = [c * stride for c, stride in zip(coordinates, strides)]
-        terms[0] = terms[0] + (np.arange(config.num_partitions) * int(np.prod(sizes)))[:, None]
-        table = np.concatenate(terms, axis=1).astype(np.uint64)
-        starts = np.cumsum([0] + widths[:-1])
-        return table, np.broadcast_to(starts[:, None, None], (config.num_dims, 1, k)).copy()
-    keys = np.stack([np.stack([hash_keys(config, r, j) for j in range(k)])
-                     for r in range(hashes)])  # (H, K, P, d+1)
-    blocks = []
-    for i, c in enumerate(coordinates):
-        term = keys[..., i + 1, None] * c.astype(np.uint64)  # (H, K, P, Q_i)
-        if i == 0:
-            term += keys[..., 0, None]
-        blocks.append(term.transpose(2, 0, 1, 3).reshape(config.num_partitions, -1))
-    table = np.ascontiguousarray(np.concatenate(blocks, axis=1))
-    starts = np.cumsum([0] + [hashes * k * w for w in widths[:-1]])
-    columns = (starts[:, None, None]
-               + np.arange(hashes * k).reshape(1, hashes, k) * np.asarray(widths)[:, None, None])
-    return table, columns
-
-
-@numba.njit(cache=True, inline="always")
-def _locate(x, lower, scale, top, columns, r, k, column):
-    """Fills column[i] with the table column of x's level q_i = ⌊P·u_i⌋ (clipped)."""
-    for i in range(x.shape[0]):
-        u = min(max((x[i] - lower[i]) * scale[i], 0.0), top[i])
-        column[i] = columns[i, r, k] + np.int64(u)  # truncation is the floor: u >= 0
-
-
-@numba.njit(cache=True, inline="always")
-def _element(table, column, t, mode, shift, storage):
-    """Partition t's element: h_t = Σ_i T[t, column_i], then ⌊(h_t >> 32)·M / 2^32⌋.
-
-    For M = 2^m that is h_t >> (64 − m); collision-free, h_t is the region's number.
-    """
-    h = table[t, column[0]]
-    for i in range(1, column.shape[0]):
-        h += table[t, column[i]]
-    if mode == _SHIFT:
-        h >>= shift
-    elif mode == _FASTRANGE:
-        h = ((h >> shift) * storage) >> shift
-    return np.int64(h)
-
-
-@numba.njit(cache=True)
-def _address_kernel(x, runs, lower, scale, top, table, columns, mode, shift, storage, out):
-    """out[n, k, t]: the element partition t of output k addresses for x[n] of run runs[n]."""
-    column = np.empty(x.shape[1], np.int64)
-    per_run = columns.shape[1] > 1
-    for n in range(x.shape[0]):
-        r = runs[n] if per_run else 0
-        for k in range(out.shape[1]):
-            _locate(x[n], lower, scale, top, columns, r, k, column)
-            for t in range(out.shape[2]):
-                out[n, k, t] = _element(table, column, t, mode, shift, storage)
-
-
-@numba.njit(cache=True)
-def _predict_kernel(x, runs, lower, scale, top, table, columns, mode, shift, storage,
-                    weights, base, out):
-    """out[n, k]: the average of the P elements output k of run runs[n] addresses for x[n]."""
-    column = np.empty(x.shape[1], np.int64)
-    num_partitions = table.shape[0]
-    inverse = 1.0 / num_partitions
-    per_run = columns.shape[1] > 1
-    for n in range(x.shape[0]):
-        r = runs[n] if per_run else 0
-        for k in range(out.shape[1]):
-            _locate(x[n], lower, scale, top, columns, r, k, column)
-            start = base[runs[n], k]
-            total = 0.0
-            for t in range(num_partitions):
-                total += weights[start + _element(table, column, t, mode, shift, storage)]
-            out[n, k] = total * inverse
-
-
-@numba.njit(cache=True)
-def _lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
-                weights, base, target, rate, error, saved, limit):
-    """`CMAC.update` on N samples of each of B runs, x (B·N, d) run by run: per run b,
-    sample after sample, ε = target − prediction, then each addressed element += β_b ε.
-
-    The elements are moved one partition after another, as `rl.lms.sparse_lms` does;
-    their values before sample n are saved at saved[n·P:(n+1)·P]. If ε or a moved
-    element leaves [−limit, limit], every sample so far is undone and the kernel
-    returns the sample's index; otherwise −1.
-    """
-    num_dims = x.shape[1]
-    num_samples = x.shape[0] // rate.shape[0]
-    num_partitions = table.shape[0]
-    column = np.empty(num_dims, np.int64)
-    element = np.empty(num_partitions, np.int64)
-    inverse = 1.0 / num_partitions
-    per_run = columns.shape[1] > 1
-    for n in range(x.shape[0]):
-        b = n // num_samples
-        k = output[n]
-        _locate(x[n], lower, scale, top, columns, b if per_run else 0, k, column)
-        start = base[b, k]
-        total = 0.0
-        for t in range(num_partitions):
-            element[t] = start + _element(table, column, t, mode, shift, storage)
-            value = weights[element[t]]
-            saved[n * num_partitions + t] = value
-            total += value
-        e = target[n] - total * inverse
-        error[n] = e
-        step = rate[b] * e
-        for t in range(num_partitions):
-            weights[element[t]] += step
-        bad = not np.isfinite(e)
-        for t in range(num_partitions):
-            bad |= not abs(weights[element[t]]) <= limit
-        if bad:
-            _restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage,
-                            output, weights, base, saved, n + 1, rate.shape[0])
-            return n
-    return -1
-
-
-@numba.njit(cache=True)
-def _restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
-                    weights, base, saved, count, num_runs):
-    """Undoes samples count − 1, …, 0 of `_lms_kernel`, last first, from `saved`."""
-    num_samples = x.shape[0] // num_runs
-    num_partitions = table.shape[0]
-    column = np.empty(x.shape[1], np.int64)
-    per_run = columns.shape[1] > 1
-    for n in range(count - 1, -1, -1):
-        b = n // num_samples
-        k = output[n]
-        _locate(x[n], lower, scale, top, columns, b if per_run else 0, k, column)
-        start = base[b, k]
-        for t in range(num_partitions - 1, -1, -1):
-            weights[start + _element(table, column, t, mode, shift, storage)] = \
-                saved[n * num_partitions + t]
-
-
-def _unit_array(name, value, num_runs):
-    """`value` as float64 (B,) in [0, 1], from a scalar or (B,)."""
-    array = np.asarray(value)
-    if array.dtype.kind not in "iuf":
-        raise TypeError(f"{name} must be real numbers, got {value!r}")
-    if array.shape not in ((), (num_runs,)):
-        raise ValueError(f"{name} must be a scalar or have shape ({num_runs},), got {array.shape}")
-    array = np.broadcast_to(array.astype(float), (num_runs,))
-    if not ((array >= 0) & (array <= 1)).all():
-        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
-    return np.ascontiguousarray(array)
-
-
-def _bool_array(name, value, num_runs):
-    array = np.asarray(value)
-    if array.dtype != bool or array.shape != (num_runs,):
-        raise ValueError(f"{name} must be bool of shape ({num_runs},), got {array.dtype} "
-                         f"of shape {array.shape}")
-    return array
-
-
-@numba.njit(cache=True, inline="always")
-def _value(x, lower, scale, top, table, columns, r, k, column, mode, shift, storage,
-           weights, start):
-    """CMAC_k(x) of one run: the average of the P elements from `start` that x addresses."""
-    _locate(x, lower, scale, top, columns, r, k, column)
-    total = 0.0
-    for t in range(table.shape[0]):
-        total += weights[start + _element(table, column, t, mode, shift, storage)]
-    return total * (1.0 / table.shape[0])
-
-
-@numba.njit(cache=True)
-def _td_kernel(x, x_next, lower, scale, top, table, columns, mode, shift, storage, upper,
-               weights, base, output, reward, discount, rate, active, traces, decay,
-               error, q_next, clipped):
-    """`CMAC.td_update`: per active run, q' at x', δ, the step on output k at x, q' again."""
-    num_dims = x.shape[1]
-    num_outputs = q_next.shape[1]
-    num_partitions = table.shape[0]
-    column = np.empty(num_dims, np.int64)
-    element = np.empty(num_partitions, np.int64)
-    inverse = 1.0 / num_partitions
-    per_run = columns.shape[1] > 1
-    span = weights.shape[0] // x.shape[0]  # K·M elements per run
-    for b in range(x.shape[0]):
-        if not active[b]:
-            continue
-        r = b if per_run else 0
-        outside = False
-        for i in range(num_dims):
-            if x_next[b, i] < lower[i] or x_next[b, i] > upper[i]:
-                outside = True
-        clipped[b] = outside
-        best = -np.inf
-        for k in range(num_outputs):
-            v = _value(x_next[b], lower, scale, top, table, columns, r, k, column, mode, shift,
-                       storage, weights, base[b, k])
-            if v > best:
-                best = v
-        k = output[b]
-        _locate(x[b], lower, scale, top, columns, r, k, column)
-        start = base[b, k]
-        total = 0.0
-        for t in range(num_partitions):
-            element[t] = start + _element(table, column, t, mode, shift, storage)
-            total += weights[element[t]]
-        delta = reward[b] + discount[b] * best - total * inverse
-        error[b] = delta
-        step = rate[b] * delta
-        if traces.shape[0] > 0:
-            first = b * span
-            for m in range(first, first + span):
-                traces[m] *= decay[b]
-            for t in range(num_partitions):
-                traces[element[t]] += 1.0
-            for m in range(first, first + span):
-                weights[m] += step * traces[m]
-        else:
-            for t in range(num_partitions):
-                weights[element[t]] += step
-        for k in range(num_outputs):
-            q_next[b, k] = _value(x_next[b], lower, scale, top, table, columns, r, k, column,
-                                  mode, shift, storage, weights, base[b, k])
-
-
-def _bundle_path(path):
-    """`path` without a trailing .json or .npz: the name of its bundle."""
-    path = pathlib.Path(path)
-    return path.with_name(path.stem) if path.suffix in (".json", ".npz") else path
-
-
-def _read(path, kind):
-    """Loads the bundle at `path`, checking that it describes a `kind`; returns
-    (metadata, arrays, the JSON's path)."""
-    path = _bundle_path(path)
-    json_path = path.with_name(path.name + ".json")
-    data, arrays = load_bundle(json_path)
-    found = data.get("kind")
-    if found != kind or not {"config", "num_runs", "num_outputs"} <= set(data):
-        raise ValueError(f"{json_path} must describe a {kind}; it describes {found!r}")
-    return data, arrays, json_path
-
-
-@contextlib.contextmanager
-def _blame(json_path):
-    """Re-raises a TypeError, ValueError or OverflowError as a ValueError naming the file."""
-    try:
-        yield
-    except (TypeError, ValueError, OverflowError) as error:
-        raise ValueError(f"{json_path} does not describe a valid model: {error}") from None
-
-
-def _weights_shape(config, num_runs, num_outputs):
-    """The weights' shape for these settings (checked first, so nothing big is allocated
-    for a file that does not fit)."""
-    for name, value in (("num_runs", num_runs), ("num_outputs", num_outputs)):
-        if value is not None and not (is_integer(value) and value >= 1):
-            raise ValueError(f"{name} must be an int >= 1, got {value!r}")
-    if num_runs is None:
-        raise ValueError("num_runs must be an int >= 1, got None")
-    return (num_runs,) + (() if num_outputs is None else (num_outputs,)) + (config.num_storage,)
-
-
-def _expect_names(arrays, names):
-    if sorted(arrays) != sorted(names):
-        raise ValueError(f"the arrays must be {sorted(names)}, got {sorted(arrays)}")
-
-
-def _expect_shape(name, array, shape):
-    if array.shape != shape:
-        raise ValueError(f"array {name!r} must have shape {shape}, got {array.shape}")
