@@ -14,7 +14,8 @@ import shutil
 import numpy as np
 import pytest
 
-from rl.svic import SVIC, SVICConfig, _weights
+from rl.io import load_bundle
+from rl.svic import SVIC, SVICConfig, cmac_weights
 
 DATA = pathlib.Path(__file__).resolve().parent / "data"
 SHORT = dict(max_trials=8, time_limit=5.0)
@@ -42,7 +43,7 @@ def learner(name):
 
 def outcome(run):
     """What a finished run pins: its records, ticks and the sha256 of its weights."""
-    weights = np.ascontiguousarray(_weights(run.cmac), dtype=np.float64)
+    weights = np.ascontiguousarray(cmac_weights(run.cmac), dtype=np.float64)
     return {"records": [r.as_dict() for r in run.records], "ticks": run.ticks,
             "weights_sha256": hashlib.sha256(weights.tobytes()).hexdigest()}
 
@@ -68,3 +69,18 @@ def test_a_stored_checkpoint_loads_and_resumes_to_the_pins(tmp_path, name):
     assert run.ticks == CHECKPOINT_TICKS
     run.run()
     assert outcome(run) == pins()[name]
+
+
+@pytest.mark.parametrize("name", CHECKPOINTS)
+def test_a_checkpoint_saved_now_holds_what_the_stored_one_does(tmp_path, name):
+    run = learner(name)
+    while run.ticks < CHECKPOINT_TICKS:
+        run.step()
+    metadata, arrays = load_bundle(run.save(tmp_path / "now"))
+    stored_metadata, stored = load_bundle(DATA / f"svic_checkpoint_{name}")
+    assert metadata == stored_metadata
+    assert sorted(arrays) == sorted(stored)
+    for key, value in stored.items():
+        assert arrays[key].dtype == value.dtype and arrays[key].shape == value.shape, key
+        np.testing.assert_array_equal(arrays[key], value, err_msg=key)
+

@@ -1,0 +1,176 @@
+"""An `SVIC` learner saved and resumed exactly, as one `rl.io` bundle (JSON and .npz, no pickle).
+
+The arrays: "weights" (`cmac_weights`), "hashes" (the CMACs' address tables, checked on
+load), "traces" (with Q(λ)), "clipped", each seed's phase, counters, current state and
+running measures, its exploration draws ("draws", "cursor"), its replay memory
+("replay_*"), Dyna's sums ("model_*"), its n-step queue ("queue_*"), and both simulators'
+states ("sim_*", "greedy_sim_*"). The metadata: "kind" ("SVIC"), "config", "seeds",
+"ticks", the Generators' states ("generators", "replay_generators") and "records".
+"""
+
+import dataclasses
+
+import numpy as np
+
+from rl.io import load_bundle, save_bundle
+from rl.svic.config import SVICConfig
+from rl.svic.policy import cmac_hashes, cmac_weights, set_cmac_weights
+from rl.svic.records import TrialRecord
+from rl.svic.streams import BLOCK
+from tasks.checks import is_integer
+
+# the learner's own arrays, each its attribute "_" + name
+_LEARNER = ("phase", "trial", "learn_steps", "trial_start", "peak", "greedy_peak", "pending",
+            "balanced", "greedy_balanced", "x", "q", "greedy_x")
+_METADATA = ("config", "seeds", "ticks", "generators", "replay_generators", "records")
+
+
+def _holders(learner):
+    """Where each array a checkpoint keeps (but weights, hashes, traces) lives:
+    {name: (object, attribute)}."""
+    holders = {name: (learner._exploration, name) for name in learner._exploration.STATE}
+    holders.update({name: (learner, "_" + name) for name in _LEARNER})
+    for prefix, part in (("replay_", learner._replay), ("replay_", learner._replay.stream),
+                         ("model_", learner._dyna), ("queue_", learner._queue)):
+        holders.update({prefix + name: (part, name) for name in part.STATE})
+    holders["clipped"] = (learner, "clipped")
+    return holders
+
+
+def _arrays(learner):
+    """The arrays a checkpoint of `learner` holds, but the simulators' (in their order)."""
+    arrays = {name: np.asarray(getattr(part, attribute))
+              for name, (part, attribute) in _holders(learner).items() if name != "clipped"}
+    arrays["weights"] = np.asarray(cmac_weights(learner.cmac))
+    arrays["hashes"] = cmac_hashes(learner.cmac)
+    arrays["clipped"] = learner.clipped
+    if learner._traces is not None:
+        arrays["traces"] = learner._traces
+    return arrays
+
+
+def _simulators(learner):
+    return (("sim_", learner._sim), ("greedy_sim_", learner._greedy_sim))
+
+
+def _generators(learner):
+    return (("generators", learner._exploration.generators),
+            ("replay_generators", learner._replay.stream.generators))
+
+
+def save_checkpoint(learner, path):
+    """Writes everything `learner` needs to continue (weights, traces, exploration
+    streams and draws, both simulators' states, counters, records) as one
+    `rl.io.save_bundle` at `path`; returns the JSON path."""
+    if learner.backend != "batch":
+        raise ValueError('checkpoints need backend="batch"')
+    arrays = _arrays(learner)
+    for prefix, sim in _simulators(learner):
+        arrays.update({prefix + name: value for name, value in sim.get_state().items()})
+    metadata = {"kind": "SVIC", "config": learner.config.to_dict(),
+                "seeds": list(learner.seeds), "ticks": learner.ticks}
+    for name, generators in _generators(learner):
+        metadata[name] = [g.bit_generator.state for g in generators]
+    metadata["records"] = [r.as_dict() for r in learner.records]
+    json_path, _ = save_bundle(path, metadata, arrays)
+    return json_path
+
+
+def load_checkpoint(cls, path, config=None, seeds=None, nthread=1):
+    """Resumes, as a `cls` (`SVIC`), a run that `save_checkpoint` wrote.
+
+    Args:
+      path: the checkpoint.
+      config, seeds: if given, the checkpoint must be of this configuration
+        and these seeds.
+      nthread: the simulators' threads (results do not depend on it).
+
+    Raises:
+      ValueError: naming the file for an unreadable or corrupted checkpoint,
+        and naming the field for one that does not fit (another config,
+        seeds, shapes, dtypes or values).
+    """
+    metadata, arrays = load_bundle(path)
+    if metadata.get("kind") != "SVIC":
+        raise ValueError(f"{path}: field 'kind' must be 'SVIC', got {metadata.get('kind')!r}")
+    for name in _METADATA:
+        if name not in metadata:
+            raise ValueError(f"{path}: field {name!r} is missing")
+    try:
+        saved = SVICConfig.from_dict(metadata["config"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: field 'config' is not an SVICConfig: {error}") from None
+    if config is not None and saved != config:
+        differ = [f.name for f in dataclasses.fields(SVICConfig)
+                  if getattr(saved, f.name) != getattr(config, f.name)]
+        raise ValueError(f"{path}: field 'config' differs from this run's in {differ}")
+    if seeds is not None and list(metadata["seeds"]) != list(seeds):
+        raise ValueError(f"{path}: field 'seeds' is {metadata['seeds']}, this run's {list(seeds)}")
+    try:
+        learner = cls(saved, metadata["seeds"], nthread=nthread)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: field 'seeds': {error}") from None
+    _restore(learner, path, metadata, arrays)
+    return learner
+
+
+def _check(learner, path, metadata, arrays):
+    """Raises a ValueError naming the field of `arrays` or `metadata` that does not fit
+    `learner`; returns the records and the simulators' state names."""
+    expected = _arrays(learner)
+    states = {prefix: sim.get_state() for prefix, sim in _simulators(learner)}
+    names = set(expected) | {p + n for p, state in states.items() for n in state}
+    if set(arrays) != names:
+        wrong = sorted(set(arrays) ^ names)
+        raise ValueError(f"{path}: array fields {wrong} are missing or unexpected")
+    if not np.array_equal(arrays["hashes"], expected["hashes"]):
+        raise ValueError(f"{path}: field 'hashes' differs from the CMACs' hash functions "
+                         "that its config gives")
+    for name, like in expected.items():
+        value = arrays[name]
+        if value.shape != like.shape or value.dtype != like.dtype:
+            raise ValueError(f"{path}: field {name!r} must be {like.dtype} {like.shape}, "
+                             f"got {value.dtype} {value.shape}")
+        if value.dtype.kind == "f" and not np.isfinite(value).all():
+            raise ValueError(f"{path}: field {name!r} holds NaN or infinite values")
+    if not np.isin(arrays["phase"], learner._PHASES).all():
+        raise ValueError(f"{path}: field 'phase' holds unknown phases")
+    for name in ("cursor", "replay_cursor"):
+        if ((arrays[name] < 0) | (arrays[name] > BLOCK)).any():
+            raise ValueError(f"{path}: field {name!r} must lie in [0, {BLOCK}]")
+    actions = learner.config.num_actions
+    if ((arrays["replay_action"] < 0) | (arrays["replay_action"] >= actions)).any():
+        raise ValueError(f"{path}: field 'replay_action' must lie in [0, {actions})")
+    for name, _ in _generators(learner):
+        if not isinstance(metadata[name], list) or len(metadata[name]) != learner.num_runs:
+            raise ValueError(f"{path}: field {name!r} must hold {learner.num_runs} states")
+    try:
+        records = [TrialRecord.from_dict(r) for r in metadata["records"]]
+    except (TypeError, KeyError, AttributeError) as error:
+        raise ValueError(f"{path}: field 'records' is malformed: {error}") from None
+    ticks = metadata["ticks"]
+    if not is_integer(ticks) or ticks < 0:
+        raise ValueError(f"{path}: field 'ticks' must be an integer >= 0, got {ticks!r}")
+    return records, states
+
+
+def _restore(learner, path, metadata, arrays):
+    records, states = _check(learner, path, metadata, arrays)
+    for prefix, sim in _simulators(learner):
+        try:
+            sim.set_state({n: arrays[prefix + n] for n in states[prefix]})
+        except ValueError as error:
+            raise ValueError(f"{path}: field {prefix!r}...: {error}") from None
+    for name, generators in _generators(learner):
+        for i, (generator, state) in enumerate(zip(generators, metadata[name])):
+            try:
+                generator.bit_generator.state = state
+            except (TypeError, ValueError, KeyError) as error:
+                raise ValueError(f"{path}: field {name!r}[{i}]: {error}") from None
+    set_cmac_weights(learner.cmac, arrays["weights"])
+    if learner._traces is not None:
+        learner._traces[...] = arrays["traces"]
+    for name, (part, attribute) in _holders(learner).items():
+        setattr(part, attribute, arrays[name].copy())
+    learner.records = records
+    learner.ticks = int(metadata["ticks"])

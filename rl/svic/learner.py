@@ -1,0 +1,348 @@
+"""The SVIC learner: B seeds, one per run, advancing in lockstep one step a tick (Figure 1-3)."""
+
+import math
+
+import numpy as np
+
+import tasks
+from rl.svic.checkpoint import load_checkpoint, save_checkpoint
+from rl.svic.config import SVICConfig
+from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
+from rl.svic.policy import GreedyPolicy, cmac_weights
+from rl.svic.records import LiveState, TrialRecord, summarize
+from rl.svic.rules import greedy_probability, select_actions, svic_td_error
+from rl.svic.streams import Draws, seed_streams
+from tasks.cartpole_batch import CartPoleBatch
+from tasks.checks import check_count, check_seeds
+from tasks.environment_batch import EnvironmentBatch
+
+BACKENDS = ("batch", "environments")
+_LEARN, _GREEDY, _DONE = 0, 1, 2        # a seed's phase: learning trial, greedy trial, finished
+
+
+class SVIC:
+    """B SVIC learners, one per seed, advancing in lockstep.
+
+    Args:
+      config: an `SVICConfig`.
+      seeds: the seeds, distinct non-negative integers (B of them).
+      backend: "batch" (a `CartPoleBatch` for learning trials and one for greedy
+        trials) or "environments" (two `tasks.load` environments per seed);
+        trials are bit-identical either way. Checkpoints need "batch".
+      nthread: the batches' physics threads (0: one per CPU; see
+        `CartPoleBatch` for the measured default, 1).
+      load: with backend="environments", what builds each member's environment,
+        called as `tasks.load("cartpole", task, task_kwargs)` (the default) is:
+        a wrapper that records the states, say.
+
+    Attributes:
+      config, seeds, backend: as given.
+      records: every `TrialRecord` so far, in the order they completed.
+      cmac: the CMACs, a `rl.cmac.CMAC` (or `MultiresolutionCMAC`) with B runs
+        and 3 outputs, one per action.
+      clipped: int64 (B,), learning states so far outside the CMAC's box.
+      ticks: lockstep ticks so far; done: whether every seed has finished.
+    """
+
+    _PHASES = (_LEARN, _GREEDY, _DONE)     # those a checkpoint may hold
+
+    def __init__(self, config=SVICConfig(), seeds=(0,), *, backend="batch", nthread=1,
+                 load=None):
+        if not isinstance(config, SVICConfig):
+            raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if load is not None and (backend != "environments" or not callable(load)):
+            raise ValueError(f'load must be a callable, with backend="environments", got {load!r}')
+        self.config = config
+        self.seeds = check_seeds(seeds)
+        self.backend = backend
+        size, d = len(self.seeds), config.num_dims
+        streams = [seed_streams(s) for s in self.seeds]
+        simulator = _simulators(config, size, backend, nthread, load)
+        self._sim = simulator([s[0] for s in streams])
+        self._greedy_sim = simulator([s[1] for s in streams])
+        self.cmac = config.approximator(size)
+        self._traces = np.zeros(self.cmac.weights.shape) if config.trace > 0 else None
+        self._exploration = Draws([s[2] for s in streams], 2)
+        self._replay = ReplayMemory(config.replay_size, size, d, [s[3] for s in streams])
+        self._dyna = Dyna(config, size)
+        self._queue = ReturnQueue(config.return_steps, size, d)
+        # per seed: phase, counters, the current trial's running measures
+        self._phase = np.full(size, _LEARN, np.int64)
+        self._trial = np.zeros(size, np.int64)          # learning trials finished
+        self._learn_steps = np.zeros(size, np.int64)    # learning steps so far
+        self._trial_start = np.ones(size, bool)         # next step starts a trial
+        self._peak = np.zeros(size)
+        self._greedy_peak = np.zeros(size)
+        self._pending = np.zeros((size, 5))   # steps, failed, truncated, peak, final
+        self._balanced = np.zeros(size, bool)
+        self._greedy_balanced = np.zeros(size, bool)
+        self.clipped = np.zeros(size, np.int64)
+        self.records = []
+        self.ticks = 0
+        first = self._sim.reset()
+        self._greedy_sim.freeze(np.arange(size))
+        self._x = self._state(first.observation)
+        self._q = self.cmac.predict(self._x)
+        self._greedy_x = np.zeros_like(self._x)
+
+    @property
+    def num_runs(self):
+        return len(self.seeds)
+
+    @property
+    def done(self):
+        """Whether every seed has finished."""
+        return bool((self._phase == _DONE).all())
+
+    def _state(self, observation):
+        state = observation["state"]
+        if self.config.include_cart_position:
+            state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
+        return np.ascontiguousarray(state)
+
+    def greedy_probabilities(self):
+        """ξ_t of each seed now, float64 (B,)."""
+        config = self.config
+        t = self._learn_steps if config.decay_unit == "steps" else self._trial
+        return greedy_probability(config.greedy_probability, config.exploration_decay, t)
+
+    def model(self):
+        """Each seed's learned model (Dyna): per action k, the least-squares fit
+        x' − x ≈ [x, 1] · A_k over its real transitions so far, A (B, K, d+1, d)."""
+        return self._dyna.model()
+
+    def step(self):
+        """One lockstep tick: every learning seed takes one SVIC step, every seed in
+        a greedy trial one greedy step. Returns the `TrialRecord`s it completed."""
+        learning = self._phase == _LEARN
+        greedy = self._phase == _GREEDY
+        actions = np.zeros(self.num_runs, np.int64)
+        greedy_actions = np.zeros(self.num_runs, np.int64)
+        was_greedy = np.zeros(self.num_runs, bool)
+        if learning.any():
+            draws = self._exploration.take(learning)
+            actions, was_greedy = select_actions(self._q, self.greedy_probabilities(), draws)
+        if greedy.any():
+            greedy_actions = np.argmax(self.cmac.predict(self._greedy_x), axis=1)
+        records = []
+        if learning.any():
+            learned = self._sim.step(actions)
+            self._learn(learned, actions, was_greedy, learning)
+        if greedy.any():
+            step = self._greedy_sim.step(greedy_actions)
+            self._greedy_x[greedy] = self._state(step.observation)[greedy]
+            speed = np.abs(step.observation["state"][:, 2])
+            self._greedy_peak = np.where(greedy, np.maximum(self._greedy_peak, speed),
+                                         self._greedy_peak)
+            # (a seed whose trial ends starts its next one on the other simulator
+            # only now, after both have stepped, so that it waits for the next tick)
+            ended = greedy & step.last()
+            if ended.any():
+                records += self._end_greedy(np.flatnonzero(ended), step)
+        if learning.any():
+            ended = learning & learned.last()
+            if ended.any():
+                records += self._end_learning(np.flatnonzero(ended), learned)
+        self.ticks += 1
+        return records
+
+    def _learn(self, step, actions, was_greedy, learning):
+        """The updates of the seeds `learning` after their step: Figure 1-3's (with
+        traces), or the n-step return's, then replay's and Dyna's."""
+        config = self.config
+        x_next = self._state(step.observation)
+        discount = config.discount * step.discount
+        if config.return_steps > 1:
+            self._queue.push(np.flatnonzero(learning), self._x, actions, step.reward, discount,
+                             was_greedy)
+            self._queue.update(learning, learning & step.last(), x_next, self.cmac.predict,
+                               self._move_toward)
+            q_next, clipped = self.cmac.predict(x_next), self._clipped(x_next)
+        else:
+            traces = {}
+            if self._traces is not None:
+                decay = np.where(was_greedy & ~self._trial_start,
+                                 config.discount * config.trace, 0.0)
+                traces = {"traces": self._traces, "trace_decay": decay}
+            q_next, clipped = self._td(self._x, actions, step.reward, discount, x_next,
+                                       learning, **traces)
+        if config.replay_size:
+            ids = np.flatnonzero(learning)
+            self._replay.remember(ids, self._x, actions, step.reward, discount, x_next)
+            if config.planning_updates:
+                self._dyna.observe(ids, self._x, actions, x_next)
+            self._replay.replay(config.replay_updates, learning, self._td)
+            if config.planning_updates:
+                self._dyna.plan(self._replay, learning, self._td)
+            q_next = self.cmac.predict(x_next)
+        self._q[learning] = q_next[learning]
+        self._x[learning] = x_next[learning]
+        self.clipped += clipped & learning
+        self._learn_steps += learning
+        self._trial_start &= ~learning
+        speed = np.abs(step.observation["state"][:, 2])
+        self._peak = np.where(learning, np.maximum(self._peak, speed), self._peak)
+
+    def _td(self, x, actions, reward, discount, x_next, active, **traces):
+        """Figure 1-3's update of the seeds `active`: returns (q', x' clipped)."""
+        if self.config.multiresolution is None:
+            _, q_next, clipped = self.cmac.td_update(
+                x, actions, reward, discount, x_next, self.config.learning_rate,
+                active=active, **traces)
+            return q_next, clipped
+        # multiresolution: the same step, level by level (rl.multiresolution)
+        target = svic_td_error(0.0, reward, discount, self.cmac.predict(x_next))
+        self._move_toward(x, actions, target, active)
+        return self.cmac.predict(x_next), self._clipped(x_next)
+
+    def _move_toward(self, x, actions, target, active):
+        """w_k += β [target − CMAC_k(x)] φ_k(x) for the seeds `active` (by level,
+        at the schedule's rates, for multiresolution CMACs)."""
+        if self.config.multiresolution is None:
+            self.cmac.update(x, target, self.config.learning_rate * active, output=actions)
+            return
+        schedule = self.config.level_schedule()
+        rates = np.stack([schedule.rates(int(t), len(self.cmac.levels))
+                          for t in self._learn_steps])
+        self.cmac.update(x, target, rates * active[:, None], output=actions)
+
+    def _clipped(self, x):
+        """Whether each seed's x lies outside the CMAC's box, bool (B,)."""
+        cmac = self.cmac if self.config.multiresolution is None else self.cmac.levels[0]
+        return cmac.count_clipped(x[:, None]) > 0
+
+    def _end_learning(self, ids, step):
+        """Learning trials `ids` ended: record them; go on to a greedy trial or the next."""
+        self._trial[ids] += 1
+        self._pending[ids, 0] = step.steps[ids]
+        self._pending[ids, 1] = step.failed[ids]
+        self._pending[ids, 2] = step.truncated[ids]
+        self._pending[ids, 3] = self._peak[ids]
+        self._pending[ids, 4] = np.abs(step.observation["cart_position"][ids])
+        self._balanced[ids] |= step.truncated[ids]
+        self._sim.freeze(ids)
+        # greedy trials until the first that balances: later ones judge nothing new
+        judged = self.config.greedy_trials & ~self._greedy_balanced[ids]
+        greedy = ids[judged]
+        if greedy.size:
+            first = self._greedy_sim.reset(greedy)
+            self._greedy_x[greedy] = self._state(first.observation)
+            self._greedy_peak[greedy] = 0.0
+            self._phase[greedy] = _GREEDY
+        return self._finish(ids[~judged], None) if (~judged).any() else []
+
+    def _end_greedy(self, ids, step):
+        self._greedy_sim.freeze(ids)
+        self._greedy_balanced[ids] |= step.truncated[ids]
+        return self._finish(ids, step)
+
+    def _finish(self, ids, greedy_step):
+        """Emits the records of trials `ids`; starts their next trial or stops them."""
+        records = []
+        for i in ids:
+            steps, failed, truncated, peak, final = self._pending[i]
+            if greedy_step is None:
+                greedy = (-1, False, math.nan, math.nan)
+            else:
+                greedy = (int(greedy_step.steps[i]), bool(greedy_step.truncated[i]),
+                          float(self._greedy_peak[i]),
+                          float(abs(greedy_step.observation["cart_position"][i])))
+            record = TrialRecord(self.seeds[i], int(self._trial[i]), int(steps), bool(failed),
+                                 bool(truncated), float(peak), float(final), *greedy,
+                                 int(self.clipped[i]))
+            records.append(record)
+        self.records.extend(records)
+        balanced = self._balanced[ids] & (self._greedy_balanced[ids]
+                                          | (not self.config.greedy_trials))
+        stop = (self._trial[ids] >= self.config.max_trials) | (
+            balanced & self.config.stop_when_balanced)
+        self._phase[ids[stop]] = _DONE
+        going = ids[~stop]
+        self._phase[going] = _LEARN
+        if going.size:
+            first = self._sim.reset(going)
+            self._x[going] = self._state(first.observation)
+            self._q[going] = self.cmac.predict(self._x)[going]
+            self._peak[going] = 0.0
+            self._trial_start[going] = True
+            if self._traces is not None:
+                self._traces[going] = 0.0
+        return records
+
+    def train(self, checkpoint=None, checkpoint_every=1000, on_tick=None):
+        """Runs every seed to its end, yielding each `TrialRecord` as it completes.
+
+        Args:
+          checkpoint: None, or a path to `save` to every `checkpoint_every` ticks
+            and at the end (records included), so a killed run resumes with `load`.
+          checkpoint_every: ticks between checkpoints.
+          on_tick: None, or called with the learner after every tick (to watch
+            a seed with `live_state`); it must not change the learner.
+        """
+        checkpoint_every = check_count("checkpoint_every", checkpoint_every)
+        if on_tick is not None and not callable(on_tick):
+            raise TypeError(f"on_tick must be None or callable, got {on_tick!r}")
+        while not self.done:
+            yield from self.step()
+            if on_tick is not None:
+                on_tick(self)
+            if checkpoint is not None and self.ticks % checkpoint_every == 0:
+                self.save(checkpoint)
+        if checkpoint is not None:
+            self.save(checkpoint)
+
+    def run(self, **train_kwargs):
+        """`train` to the end; returns `summary()`."""
+        for _ in self.train(**train_kwargs):
+            pass
+        return self.summary()
+
+    def summary(self):
+        """`summarize(records, seeds)`: failures before balancing and more, per seed."""
+        return summarize(self.records, self.seeds)
+
+    def live_state(self, run):
+        """What seed `seeds[run]` does now, to watch it learn: `LiveState`."""
+        phase = self._phase[run]
+        sim = self._greedy_sim if phase == _GREEDY else self._sim
+        trial = int(self._trial[run]) + int(phase == _LEARN)
+        return LiveState(trial, bool(phase == _GREEDY), *sim.member_state(run))
+
+    def policy(self, run=0):
+        """The greedy policy η(x) = argmax_i CMAC_i(x) of seed `seeds[run]`, as a
+        `GreedyPolicy` holding a copy of its weights."""
+        run = check_count("run", run, 0)
+        if run >= self.num_runs:
+            raise ValueError(f"run must lie in [0, {self.num_runs}), got {run}")
+        return GreedyPolicy(self.config, cmac_weights(self.cmac)[..., run, :, :])
+
+    def save(self, path):
+        """Writes everything the run needs to continue as one `rl.io` bundle (no pickle);
+        returns the JSON path (`rl.svic.checkpoint.save_checkpoint`)."""
+        return save_checkpoint(self, path)
+
+    @classmethod
+    def load(cls, path, config=None, seeds=None, nthread=1):
+        """Resumes a run that `save` wrote, optionally checking that it is of `config`
+        and `seeds` (`rl.svic.checkpoint.load_checkpoint`, which says what it refuses)."""
+        return load_checkpoint(cls, path, config=config, seeds=seeds, nthread=nthread)
+
+
+def _simulators(config, size, backend, nthread, load):
+    """What builds a simulator of `size` members from their seeds, for `backend`."""
+    task_kwargs = config.task_kwargs()
+    if backend == "batch":
+        def simulator(members):
+            return CartPoleBatch(config.task, size, random=members, nthread=nthread,
+                                 integrator=config.integrator, **task_kwargs)
+    elif config.integrator != "rk4":
+        raise ValueError(f'backend="environments" integrates by RK4 only, got '
+                         f'integrator={config.integrator!r}')
+    else:
+        def simulator(members):
+            return EnvironmentBatch(
+                (load or tasks.load)("cartpole", config.task, {**task_kwargs, "random": m})
+                for m in members)
+    return simulator

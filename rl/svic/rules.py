@@ -1,0 +1,82 @@
+"""SVIC's rule (Figure 1-3) as pure functions of arrays, in the manner of rlax's `q_learning`.
+
+    do forever
+      with probability ξ take k = argmax_i CMAC_i(x), else k uniform over the actions
+      <x', r> = Simulate(x, k)
+      w_k += β [r + γ max_i CMAC_i(x') − CMAC_k(x)] φ_k(x)
+      x = x'
+
+`select_actions` is the first line, `svic_td_error` the bracket of the third,
+`greedy_probability` the ξ_t of a decaying exploration and `n_step_return`
+Section 4's n-step target. A failure (discount 0) bootstraps nothing; a trial
+cut at the time limit (discount 1) bootstraps as usual. Every argument has a
+leading run axis B (one seed per run); `rl.svic.SVIC` holds the arrays.
+"""
+
+import numpy as np
+
+
+def svic_td_error(q_tm1_k, r_t, discount_t, q_t):
+    """δ = r_t + discount_t · max_i q_t[..., i] − q_tm1_k, the bracket of Figure 1-3.
+
+    Args:
+      q_tm1_k: CMAC_k(x) of the action k taken, (...).
+      r_t: the reward r, (...).
+      discount_t: γ times the environment's discount, (...): 0 after a failure.
+      q_t: CMAC_i(x') for every action i, (..., K).
+    """
+    return (np.asarray(r_t, dtype=float) + np.asarray(discount_t, dtype=float)
+            * np.max(q_t, axis=-1) - np.asarray(q_tm1_k, dtype=float))
+
+
+def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
+    """Section 4's n-step return with Watkins' cut, of each run's oldest transition.
+
+    With the run's `count` transitions queued oldest first (x_j, k_j, r_j, x_{j+1}):
+    B_count = bootstrap, B_j = r_j + discount_j · B_{j+1} if k_j was greedy at x_j
+    and B_j = values_j if it was exploratory (the cut), and G = r_0 + discount_0 · B_1.
+
+    Args:
+      rewards, discounts: r_j and γ·discount_j, (B, n).
+      greedy: whether k_j was a greedy action, bool (B, n) (k_0's is not used).
+      values: max_i CMAC_i(x_j), (B, n).
+      bootstrap: max_i CMAC_i(x') after the newest transition, (B,).
+      count: the transitions queued, int (B,), each in [1, n].
+
+    Returns:
+      G, float64 (B,).
+    """
+    backup = np.asarray(bootstrap, dtype=float)
+    for j in range(np.shape(rewards)[1] - 1, 0, -1):
+        through = rewards[:, j] + discounts[:, j] * backup
+        backup = np.where(j < count, np.where(greedy[:, j], through, values[:, j]), backup)
+    return rewards[:, 0] + discounts[:, 0] * backup
+
+
+def greedy_probability(xi, decay, t):
+    """ξ_t: ξ itself without decay, else 1 − ξ_t = (1 − ξ) τ / (τ + t) (τ = `decay`)."""
+    t = np.asarray(t, dtype=float)
+    if decay is None:
+        return np.full(t.shape, float(xi))
+    return 1.0 - (1.0 - xi) * decay / (decay + t)
+
+
+def select_actions(q, xi, draws):
+    """Figure 1-3's choice for each run: returns (actions, greedy), int64 and bool (B,).
+
+    With probability ξ (draws[:, 0] ≤ ξ) k = argmax_i q_i, ties broken by
+    draws[:, 1]; else k = ⌊draws[:, 1] · K⌋. `greedy` is whether k is an argmax
+    (an exploratory pick of a greedy action does not deviate from η).
+
+    Args:
+      q: CMAC_i(x), (B, K); xi: ξ, scalar or (B,); draws: uniform [0, 1), (B, 2).
+    """
+    q = np.asarray(q)
+    num_actions = q.shape[1]
+    tied = q == q.max(axis=1, keepdims=True)
+    count = tied.sum(axis=1)
+    pick = np.minimum((draws[:, 1] * count).astype(np.int64), count - 1)
+    best = np.argmax(tied & (np.cumsum(tied, axis=1) == (pick + 1)[:, None]), axis=1)
+    explore = np.minimum((draws[:, 1] * num_actions).astype(np.int64), num_actions - 1)
+    actions = np.where(draws[:, 0] <= xi, best, explore)
+    return actions, tied[np.arange(q.shape[0]), actions]
