@@ -31,6 +31,7 @@ import pathlib
 import time
 
 import numpy as np
+import scipy.stats
 
 from rl import io
 from rl.experiments import common
@@ -75,12 +76,12 @@ class CeilingConfig:
     num_actions: int = logic.NUM_ACTIONS
     track_limit: float | None = None
     controllers: str = ",".join(CONTROLLERS)
-    lqr_deadband: float = 0.5
+    lqr_deadband: float = 0.25
     expectimax_depth: int = 4
     expectimax_failure_cost: float = 1000.0
     survival_depth: int = 3
-    table_angle_points: int = 241
-    table_rate_points: int = 481
+    table_angle_points: int = 481
+    table_rate_points: int = 961
     table_steps: int = 1000
     exploration_off: bool = True
 
@@ -228,11 +229,22 @@ def wilson_interval(successes, n, z=WILSON_Z):
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+def poisson_interval(count, exposure, level=0.95):
+    """The exact (Garwood) interval (low, high) of a rate: `count` events in `exposure`."""
+    tail = (1 - level) / 2
+    low = 0.0 if count == 0 else scipy.stats.chi2.ppf(tail, 2 * count) / 2
+    high = scipy.stats.chi2.ppf(1 - tail, 2 * count + 2) / 2
+    return (low / exposure, high / exposure)
+
+
 def trial_stats(outcome, steps):
     """Share survived with its Wilson 95% interval; quartiles of the seconds lasted (a
-    survived trial counting as the time limit, so a quartile at it means ≥)."""
+    survived trial counting as the time limit, so a quartile at it means ≥); the hazard,
+    failures per period lasted, with its exact 95% interval."""
     survived = outcome["survived"]
     low, high = wilson_interval(int(survived.sum()), survived.size)
+    failures, periods = int((~survived).sum()), int(outcome["steps"].sum())
+    hazard_low, hazard_high = poisson_interval(failures, max(periods, 1))
     seconds = outcome["steps"] * logic.CONTROL_TIMESTEP
     q1, median, q3 = (float(np.quantile(seconds, q, method="inverted_cdf"))
                       for q in (0.25, 0.5, 0.75))
@@ -240,6 +252,8 @@ def trial_stats(outcome, steps):
             "share": float(survived.mean()), "low": low, "high": high,
             "q1_s": q1, "median_s": median, "q3_s": q3,
             "min_s": float(seconds.min()), "cpu_per_trial_s": outcome["cpu_s"] / survived.size,
+            "hazard": failures / max(periods, 1), "hazard_low": hazard_low,
+            "hazard_high": hazard_high,
             "limit_s": steps * logic.CONTROL_TIMESTEP}
 
 
@@ -297,80 +311,100 @@ def _task_words(config):
     return f"±{config.force:g} N ({config.num_actions} actions: {actions}) on {track}"
 
 
+def _exploring(entry, xi):
+    off = entry["greedy_probability"] == 1 and xi < 1
+    return "off (ξ = 1)" if off else f"ξ = {entry['greedy_probability']:g}"
+
+
+def _row(entry, xi):
+    s = entry["stats"]
+    per = 1e5
+    return (f"| {entry['controller']} | {_exploring(entry, xi)} | {s['survived']}/{s['trials']} "
+            f"| **{s['share']:.0%}** | {s['low']:.0%}–{s['high']:.0%} "
+            f"| {s['hazard'] * per:.3g} ({s['hazard_low'] * per:.2g}–{s['hazard_high'] * per:.2g}) "
+            f"| {s['min_s']:.3g} | {s['q1_s']:.4g} | {s['median_s']:.4g} | {s['q3_s']:.4g} "
+            f"| {s['cpu_per_trial_s']:.3g} |")
+
+
+def _meaning(name, share):
+    return (f"- p = {share:.2f} ({name}): expected failures before the first {{limit}} trial "
+            f"(1 − p)/p = {common.fmt(expected_failures(share), 2)}; a success within 10 trials "
+            f"{within(share, 10):.1%}, within {CHAPTER_TRIAL} {within(share, CHAPTER_TRIAL):.1%}, "
+            f"within {LAB_BUDGET} {within(share, LAB_BUDGET):.1%}.")
+
+
 def report(results):
     """The markdown section: the dynamic programme's ceiling, each controller's share of
     trials survived with and without exploration, and what it means for a learner."""
     config = results["config"]
     table = results["table"]
     xi = config.greedy_probability
-    limit = config.time_limit
-    rows = []
-    for entry in results["runs"]:
-        s = entry["stats"]
-        exploring = "off (ξ = 1)" if entry["greedy_probability"] == 1 and xi < 1 else \
-            f"ξ = {entry['greedy_probability']:g}"
-        rows.append(
-            f"| {entry['controller']} | {exploring} | {s['survived']}/{s['trials']} "
-            f"| **{s['share']:.0%}** | {s['low']:.0%}–{s['high']:.0%} | {s['min_s']:.3g} "
-            f"| {s['q1_s']:.4g} | {s['median_s']:.4g} | {s['q3_s']:.4g} "
-            f"| {s['cpu_per_trial_s']:.3g} |")
+    limit = f"{config.time_limit:g} s"
     best = next(r for r in results["runs"]
                 if r["controller"] == results["best"] and r["greedy_probability"] == xi)
-    p = best["stats"]["share"]
+    stats = best["stats"]
     ceiling = table["ceiling"]
-    bound_words = ("exact up to its grid" if config.track_limit is None else
-                   "an upper bound: it leaves the track limit out")
-    meaning = []
-    for name, share in (("the dynamic programme's ceiling", ceiling),
-                        (f"the best controller's measured share ({best['controller']})", p)):
-        meaning.append(
-            f"- At p = {share:.2f} ({name}): expected failures before the first 600 s trial "
-            f"(1 − p)/p = {common.fmt(expected_failures(share))}; a success within "
-            f"{CHAPTER_TRIAL} trials {within(share, CHAPTER_TRIAL):.1%}, within 10 trials "
-            f"{within(share, 10):.1%}.")
+    unbounded = config.track_limit is None
+    bound_words = ("exact up to its grid" if unbounded else
+                   "an upper bound here: it leaves the track limit out")
+    place = ("inside" if stats["low"] <= ceiling <= stats["high"] else
+             "above" if ceiling > stats["high"] else "below")
+    meaning = "\n".join(_meaning(name, share).format(limit=limit) for name, share in (
+        ("the dynamic programme's ceiling", ceiling),
+        (f"the best controller's share, {best['controller']}", stats["share"])))
+    if within(ceiling, LAB_BUDGET) > 0.99 and ceiling >= 0.05:
+        verdict = (f"The exploration caps a trial's chance of lasting {limit} at about "
+                   f"{ceiling:.0%}, but it does not forbid balancing early: a learner as good "
+                   f"as the best of these would fail about {common.fmt(expected_failures(ceiling), 2)} "
+                   f"times on average before its first {limit} trial once it had learned. A "
+                   f"learner that fails judgement (a) in every one of hundreds of trials is held "
+                   f"back by what it learned, not by the exploration alone.")
+    else:
+        verdict = (f"At about {ceiling:.1%} per trial, even a perfect controller would likely "
+                   f"not last {limit} within {LAB_BUDGET} trials: here the exploration itself "
+                   f"bounds the judgement.")
     settings = (f"lqr deadband {config.lqr_deadband:g}·F; expectimax depth "
                 f"{config.expectimax_depth}, failure cost {config.expectimax_failure_cost:g}; "
                 f"survival depth {config.survival_depth} on a {config.table_angle_points}×"
                 f"{config.table_rate_points} table after {config.table_steps} backups")
+    rows = "\n".join(_row(entry, xi) for entry in results["runs"])
     return f"""## A ceiling for judgement (a)
 
 `scripts/ceiling.py`: judgement (a) asks the learning trial itself, explored with constant
-ξ = {xi:g}, to last {limit:g} s ({config.steps} periods of 0.02 s). Controllers that know the
+ξ = {xi:g}, to last {limit} ({config.steps} periods of 0.02 s). Here controllers that know the
 true model take the learner's place in that trial: {_task_words(config)}, failure at
-|θ| ≥ 12°; each seed's trial starts at the initial angle and draws the exploration stream of
+|θ| ≥ 12°. Each seed's trial starts at the initial angle and draws the exploration stream of
 SVIC's first learning trial of that seed, and with probability {1 - xi:.2g} the chosen action is
 replaced by a uniform one of the {config.num_actions} (which may be the one chosen), by SVIC's own
 rule. Seeds {config.first_seed}–{config.first_seed + config.seeds - 1}; the settings ({settings})
 were chosen on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[1]}. The trials run on the MuJoCo
 simulator; the controllers search the published equations (one RK4 step per period, which
-matches it to ~1e-7).
+predicts the simulator to within its dry friction's effect, ~1e-5).
 
 **The ceiling.** On an unbounded track (θ, θ̇) evolve by themselves, so the least chance of
-failing, over every controller, is a dynamic programme on that plane
-(`rl.survival.SurvivalTable`, {config.table_angle_points}×{config.table_rate_points} nodes, {bound_words}):
-its best chance of lasting {limit:g} s from upright rest is **{ceiling:.1%}** (a hazard of
-{table['hazard']:.3g} per period past its first {config.table_steps} periods, {table['cpu_s']:.0f} s
-of CPU). Every controller below does no better, within sampling error.
+failing over every controller is a dynamic programme on that plane
+(`rl.survival.SurvivalTable`, {config.table_angle_points}×{config.table_rate_points} nodes, {bound_words}).
+Its best chance of lasting {limit} from upright rest is **{ceiling:.1%}**: past its first
+{config.table_steps} periods {table['hazard'] * 1e5:.3g} of every 10⁵ surviving trials fail each
+period ({table['cpu_s']:.0f} s of CPU). The best controller here, {best['controller']}, lasted
+{limit} in {stats['share']:.0%} of its trials ({stats['low']:.0%}–{stats['high']:.0%}); the ceiling
+lies {place} that interval.
 
 ![survival](survival.png)
 
-| controller | exploration | trials lasting {limit:g} s | share | Wilson 95% | shortest [s] | Q1 [s] | median [s] | Q3 [s] | CPU per trial [s] |
-|---|---|---|---|---|---|---|---|---|---|
-{chr(10).join(rows)}
+| controller | exploration | trials lasting {limit} | share | Wilson 95% | failures per 10⁵ periods (95%) | shortest [s] | Q1 [s] | median [s] | Q3 [s] | CPU per trial [s] |
+|---|---|---|---|---|---|---|---|---|---|---|
+{rows}
 
-(Times are seconds lasted; a trial that lasted {limit:g} s counts as {limit:g}.)
+Times are seconds lasted, a trial that lasted {limit} counting as {limit}; failures per period
+use every period lasted, so they compare controllers more finely than the share does.
 
 **What it means for a learner.** With per-trial success p, failures before the first success
 are geometric: expected (1 − p)/p, and a success within N trials has chance 1 − (1 − p)^N.
 
-{chr(10).join(meaning)}
+{meaning}
 
-So under constant exploration no controller, learned or not, can be expected to last {limit:g} s
-in more than about {ceiling:.0%} of its trials. The bound caps a learner's per-trial success
-but does not forbid success after 38 failures: a learner whose greedy policy were as good as
-these would need about {common.fmt(expected_failures(p))} failed trials on average once it
-had learned. A learner that fails under judgement (a) in every one of hundreds of trials
-is held back by what it learned, not by the exploration alone.
+{verdict}
 """
 
 
@@ -388,9 +422,8 @@ def plot_survival(results, path):
     ceiling = np.where(steps < solved.size, solved[np.minimum(steps, solved.size - 1)],
                        solved[-1] * np.exp(-table["hazard"] * extra))
     ax.plot(times, ceiling, "k--", lw=1.5, label="dynamic programme: best possible")
-    for i, entry in enumerate(results["runs"]):
-        if entry["greedy_probability"] != config.greedy_probability:
-            continue
+    explored = [r for r in results["runs"] if r["greedy_probability"] == config.greedy_probability]
+    for i, entry in enumerate(explored):
         lasted = np.sort(entry["outcome"]["steps"])
         share = 1 - np.searchsorted(lasted, steps, side="right") / lasted.size
         share[-1] = entry["stats"]["share"]
