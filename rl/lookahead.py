@@ -111,7 +111,8 @@ class _Controller:
         if track_limit is not None:     # the cart's terms as much as the pole's
             weights = (1 / self.task.track_limit**2, weights[1], 1 / self.task.track_limit**2,
                        weights[3])
-        self.gain, self.cost_to_go = lqr(weights, FORCE_WEIGHT * (logic.FORCE / self.task.force)**2)
+        force_weight = FORCE_WEIGHT * (logic.FORCE / self.task.force)**2
+        self.gain, self.cost_to_go = lqr(weights, force_weight)
 
     @property
     def num_actions(self):

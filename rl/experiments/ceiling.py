@@ -321,7 +321,8 @@ def _row(entry, xi):
     per = 1e5
     return (f"| {entry['controller']} | {_exploring(entry, xi)} | {s['survived']}/{s['trials']} "
             f"| **{s['share']:.0%}** | {s['low']:.0%}–{s['high']:.0%} "
-            f"| {s['hazard'] * per:.3g} ({s['hazard_low'] * per:.2g}–{s['hazard_high'] * per:.2g}) "
+            f"| {s['hazard'] * per:.3g} "
+            f"({s['hazard_low'] * per:.2g}–{s['hazard_high'] * per:.2g}) "
             f"| {s['min_s']:.3g} | {s['q1_s']:.4g} | {s['median_s']:.4g} | {s['q3_s']:.4g} "
             f"| {s['cpu_per_trial_s']:.3g} |")
 
@@ -355,7 +356,8 @@ def report(results):
     if within(ceiling, LAB_BUDGET) > 0.99 and ceiling >= 0.05:
         verdict = (f"The exploration caps a trial's chance of lasting {limit} at about "
                    f"{ceiling:.0%}, but it does not forbid balancing early: a learner as good "
-                   f"as the best of these would fail about {common.fmt(expected_failures(ceiling), 2)} "
+                   f"as the best of these would fail about "
+                   f"{common.fmt(expected_failures(ceiling), 2)} "
                    f"times on average before its first {limit} trial once it had learned. A "
                    f"learner that fails judgement (a) in every one of hundreds of trials is held "
                    f"back by what it learned, not by the exploration alone.")
@@ -446,8 +448,9 @@ def write(results, out):
     for entry in results["runs"]:
         o = entry["outcome"]
         for i, seed in enumerate(results["seeds"]):
-            rows.append([entry["controller"], entry["greedy_probability"], seed,
-                         int(o["steps"][i]), round(float(o["steps"][i]) * logic.CONTROL_TIMESTEP, 2),
+            steps = int(o["steps"][i])
+            rows.append([entry["controller"], entry["greedy_probability"], seed, steps,
+                         round(steps * logic.CONTROL_TIMESTEP, 2),
                          int(o["survived"][i]), float(o["peak_speed"][i]),
                          float(o["final_position"][i])])
     io.write_csv_atomic(out / "trials.csv", header, rows)
