@@ -107,6 +107,9 @@ def test_run_and_write_at_a_tiny_size(tmp_path):
     assert "| lqr | ξ = 0.85 | 2/2 | **100%** |" in text
     assert f"**{results['table']['ceiling']:.1%}**" in text
     assert (tmp_path / "survival.png").stat().st_size > 0
+    with open(tmp_path / "ceiling.csv") as f:
+        curve = list(csv.DictReader(f))
+    assert curve[0] == {"seconds": "0.0", "survival": "1.0"} and len(curve) == 1
 
 
 @pytest.mark.parametrize("field, value", [

@@ -22,7 +22,7 @@ on an unbounded track; an upper bound on survival with a track limit, which it l
 out). Each controller also runs with the exploration off (ξ = 1 in the trial).
 
     results = run(CeilingConfig(seeds=4, time_limit=2.0))
-    write(results, "out/ceiling")        # trials.csv, survival.png, report.md
+    write(results, "out/ceiling")    # trials.csv, ceiling.csv, survival.png, report.md
 """
 
 import dataclasses
@@ -66,6 +66,11 @@ class CeilingConfig:
       table_angle_points, table_rate_points, table_steps: the survival table's grid
         nodes over θ and θ̇ (odd) and the backups it runs before it is used.
       exploration_off: also run every controller with ξ = 1 in the trial.
+
+    The controllers' defaults were chosen on seeds 3000-3015 (600 s, ξ = 0.85, by
+    failures per period lasted): deadband 0.25 (of 0, 0.25, 0.5, 1), depth 4 (of 2, 4;
+    a failure cost of 100 or 1000 made no difference) and survival depth 3 (of 1-3).
+    Those 16 seeds cannot tell the good controllers apart (9-14 failures each).
     """
 
     seeds: int = 64
@@ -327,9 +332,14 @@ def _row(entry, xi):
             f"| {s['cpu_per_trial_s']:.3g} |")
 
 
+def _failures_words(share):
+    failures = expected_failures(share)
+    return "—" if math.isinf(failures) else f"{failures:.2f}"
+
+
 def _meaning(name, share):
     return (f"- p = {share:.2f} ({name}): expected failures before the first {{limit}} trial "
-            f"(1 − p)/p = {common.fmt(expected_failures(share), 2)}; a success within 10 trials "
+            f"(1 − p)/p = {_failures_words(share)}; a success within 10 trials "
             f"{within(share, 10):.1%}, within {CHAPTER_TRIAL} {within(share, CHAPTER_TRIAL):.1%}, "
             f"within {LAB_BUDGET} {within(share, LAB_BUDGET):.1%}.")
 
@@ -356,9 +366,8 @@ def report(results):
     if within(ceiling, LAB_BUDGET) > 0.99 and ceiling >= 0.05:
         verdict = (f"The exploration caps a trial's chance of lasting {limit} at about "
                    f"{ceiling:.0%}, but it does not forbid balancing early: a learner as good "
-                   f"as the best of these would fail about "
-                   f"{common.fmt(expected_failures(ceiling), 2)} "
-                   f"times on average before its first {limit} trial once it had learned. A "
+                   f"as the best of these would fail {_failures_words(ceiling)} times on average "
+                   f"before its first {limit} trial once it had learned. A "
                    f"learner that fails judgement (a) in every one of hundreds of trials is held "
                    f"back by what it learned, not by the exploration alone.")
     else:
@@ -410,19 +419,26 @@ are geometric: expected (1 − p)/p, and a success within N trials has chance 1 
 """
 
 
+def ceiling_curve(results, every=round(1 / logic.CONTROL_TIMESTEP)):
+    """(seconds, best chance of lasting them) every `every` periods up to the time
+    limit: the survival table's own values, then its hazard's extrapolation."""
+    table = results["table"]
+    solved = table["survivals"]
+    steps = np.arange(0, results["config"].steps + 1, every)
+    extra = np.maximum(steps - (solved.size - 1), 0)
+    curve = np.where(steps < solved.size, solved[np.minimum(steps, solved.size - 1)],
+                     solved[-1] * np.exp(-table["hazard"] * extra))
+    return steps * logic.CONTROL_TIMESTEP, curve
+
+
 def plot_survival(results, path):
     """Share of trials still up against time, each controller under exploration, and the
     dynamic programme's best chance."""
     plt = common.pyplot()
     config = results["config"]
     figure, ax = plt.subplots(figsize=(6.5, 4.2))
-    times = np.arange(config.steps + 1) * logic.CONTROL_TIMESTEP
-    table = results["table"]
-    solved = table["survivals"]
+    times, ceiling = ceiling_curve(results, every=1)
     steps = np.arange(config.steps + 1)
-    extra = np.maximum(steps - (solved.size - 1), 0)
-    ceiling = np.where(steps < solved.size, solved[np.minimum(steps, solved.size - 1)],
-                       solved[-1] * np.exp(-table["hazard"] * extra))
     ax.plot(times, ceiling, "k--", lw=1.5, label="dynamic programme: best possible")
     explored = [r for r in results["runs"] if r["greedy_probability"] == config.greedy_probability]
     for i, entry in enumerate(explored):
@@ -440,7 +456,8 @@ def plot_survival(results, path):
 
 
 def write(results, out):
-    """Writes trials.csv, survival.png and report.md into `out`; returns it."""
+    """Writes trials.csv, ceiling.csv (the dynamic programme's best chance of lasting
+    each whole second), survival.png and report.md into `out`; returns it."""
     out = pathlib.Path(out)
     header = ["controller", "greedy_probability", "seed", "steps", "seconds", "survived",
               "peak_speed", "final_position"]
@@ -454,6 +471,8 @@ def write(results, out):
                          int(o["survived"][i]), float(o["peak_speed"][i]),
                          float(o["final_position"][i])])
     io.write_csv_atomic(out / "trials.csv", header, rows)
+    io.write_csv_atomic(out / "ceiling.csv", ["seconds", "survival"],
+                        [[round(t, 2), p] for t, p in zip(*ceiling_curve(results))])
     plot_survival(results, out / "survival.png")
     io.write_text_atomic(out / "report.md", report(results))
     return out
