@@ -2,7 +2,11 @@
 survival table and the experiment at a tiny size."""
 
 import csv
+import json
 import math
+import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -121,3 +125,19 @@ def test_run_and_write_at_a_tiny_size(tmp_path):
 def test_bad_config_fields_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         ceiling.CeilingConfig(**{field: value})
+
+
+def test_the_script_writes_a_run_directory_and_names_a_bad_flag(tmp_path):
+    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "ceiling.py"
+    tiny = ["--seeds", "2", "--time-limit", "0.2", "--controllers", "lqr",
+            "--table-angle-points", "31", "--table-rate-points", "61", "--table-steps", "5"]
+    done = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "run"), *tiny],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["controllers"] == "lqr"
+    assert "## A ceiling for judgement (a)" in (tmp_path / "run" / "report.md").read_text()
+    bad = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "bad"),
+                          "--greedy-probability", "2"], capture_output=True, text=True,
+                         timeout=300)
+    assert bad.returncode == 2 and "--greedy-probability" in bad.stderr
+    assert not (tmp_path / "bad").exists()
