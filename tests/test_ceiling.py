@@ -95,7 +95,7 @@ def test_wilson_interval():
 
 
 def test_run_and_write_at_a_tiny_size(tmp_path):
-    config = ceiling.CeilingConfig(seeds=2, time_limit=0.4, expectimax_depth=2,
+    config = ceiling.CeilingConfig(seeds=2, time_limit=0.39, expectimax_depth=2,
                                    survival_depth=1, table_angle_points=31,
                                    table_rate_points=61, table_steps=20)
     calls = []

@@ -45,6 +45,8 @@ from tasks.checks import check_count, is_real
 
 CONTROLLERS = ("lqr", "lqr-next", "expectimax", "survival")
 TUNING_SEEDS = (3000, 3015)     # the seeds the defaults were chosen on
+TUNED = ("lqr_deadband", "expectimax_depth", "expectimax_failure_cost", "survival_depth",
+         "table_angle_points", "table_rate_points", "table_steps")
 WILSON_Z = 1.959963984540054    # the normal quantile of a 95% interval
 
 
@@ -134,8 +136,8 @@ class CeilingConfig:
 
     @property
     def steps(self):
-        """Control periods a trial must last."""
-        return round(self.time_limit / logic.CONTROL_TIMESTEP)
+        """Control periods a trial must last (the simulator's truncation step)."""
+        return math.ceil(round(self.time_limit / logic.CONTROL_TIMESTEP, 9))
 
     def task(self):
         return {"force": self.force, "num_actions": self.num_actions,
@@ -200,7 +202,8 @@ def trials(config, controller, greedy_probability, progress=None):
     peak = np.zeros(size)
     chosen = np.zeros(size, np.int64)
     start = time.process_time()
-    for period in range(config.steps):
+    period = 0
+    while alive.any():                  # the simulator ends each trial: failure or time
         chosen[alive] = controller(states[alive])
         actions = explored_actions(chosen, greedy_probability, exploration.take(alive),
                                    config.num_actions)
@@ -211,15 +214,14 @@ def trials(config, controller, greedy_probability, progress=None):
         ended = alive & timestep.last()
         survived |= ended & timestep.truncated
         alive &= ~ended
-        if progress is not None:
-            progress(period)
-        if not alive.any():
-            break
         if ended.any():
             sim.freeze(np.flatnonzero(ended))
+        period += 1
+        if progress is not None:
+            progress(period)
     if progress is not None:
-        for rest in range(period + 1, config.steps):
-            progress(rest)
+        for rest in range(period, config.steps):
+            progress(rest + 1)
     return {"steps": steps, "survived": survived, "peak_speed": peak,
             "final_position": np.abs(states[:, 0]), "cpu_s": time.process_time() - start}
 
@@ -378,6 +380,11 @@ def report(results):
                 f"{config.expectimax_depth}, failure cost {config.expectimax_failure_cost:g}; "
                 f"survival depth {config.survival_depth} on a {config.table_angle_points}×"
                 f"{config.table_rate_points} table after {config.table_steps} backups")
+    defaults = CeilingConfig()
+    tuned = all(getattr(config, name) == getattr(defaults, name) for name in TUNED)
+    provenance = (f"are the defaults, chosen on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[1]}"
+                  if tuned else "are set by hand, not the defaults chosen on seeds "
+                  f"{TUNING_SEEDS[0]}–{TUNING_SEEDS[1]}")
     rows = "\n".join(_row(entry, xi) for entry in results["runs"])
     return f"""## A ceiling for judgement (a)
 
@@ -388,7 +395,7 @@ true model take the learner's place in that trial: {_task_words(config)}, failur
 SVIC's first learning trial of that seed, and with probability {1 - xi:.2g} the chosen action is
 replaced by a uniform one of the {config.num_actions} (which may be the one chosen), by SVIC's own
 rule. Seeds {config.first_seed}–{config.first_seed + config.seeds - 1}; the settings ({settings})
-were chosen on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[1]}. The trials run on the MuJoCo
+{provenance}. The trials run on the MuJoCo
 simulator; the controllers search the published equations (one RK4 step per period, which
 predicts the simulator to within its dry friction's effect, ~1e-5).
 
