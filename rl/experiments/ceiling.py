@@ -45,8 +45,7 @@ from tasks.checks import check_count, is_real
 
 CONTROLLERS = ("lqr", "lqr-next", "expectimax", "survival")
 TUNING_SEEDS = (3000, 3015)     # the seeds the defaults were chosen on
-TUNED = ("lqr_deadband", "expectimax_depth", "expectimax_failure_cost", "survival_depth",
-         "table_angle_points", "table_rate_points", "table_steps")
+TUNED = ("lqr_deadband", "expectimax_depth", "expectimax_failure_cost", "survival_depth")
 WILSON_Z = 1.959963984540054    # the normal quantile of a 95% interval
 
 
