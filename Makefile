@@ -32,8 +32,9 @@ reproduce: $(STAMP)
 benchmark: $(STAMP)
 	$(BIN)/python scripts/benchmark.py --out $(OUT)
 
-# Re-resolves the lock from pyproject.toml (dependencies, every extra, the build system) with
-# the newest releases the index serves; run `make test reproduce` on it before committing it.
+# Resolves the lock from pyproject.toml (dependencies, every extra, the build system), keeping
+# the current lock's pins (scripts/lock.py --upgrade takes the newest releases the index serves);
+# run `make test reproduce` on it before committing it.
 lock:
 	@$(call CHECK_PYTHON,$(PYTHON))
 	$(PYTHON) -m venv .venv-lock

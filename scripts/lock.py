@@ -3,10 +3,14 @@
 The lock pins every transitive dependency of the project, of all its extras and of its
 build system at one version with the hashes of every file of that version, resolved
 for the one Python that pyproject.toml's requires-python admits, on every platform.
+The resolution starts from the current lock (`--out`), so every pin it holds stays and
+only what pyproject.toml newly asks for is resolved; `--upgrade` re-resolves everything
+to the newest releases the index serves.
 """
 
 import argparse
 import pathlib
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -21,16 +25,22 @@ def main(argv=None):
     parser.add_argument("--uv", default="uv", help="the uv executable (default: uv on PATH)")
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "requirements.lock",
                         help="the lock file to write (default: requirements.lock)")
+    parser.add_argument("--upgrade", action="store_true",
+                        help="re-resolve every pin to the newest release (default: keep the "
+                             "pins of the current lock)")
     args = parser.parse_args(argv)
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
     with tempfile.TemporaryDirectory() as tmp:
         build = pathlib.Path(tmp) / "build-system.in"
         build.write_text("\n".join(project["build-system"]["requires"]) + "\n")
         staged = pathlib.Path(tmp) / "requirements.lock"
+        if args.out.exists():       # uv keeps the pins of an existing output file
+            shutil.copyfile(args.out, staged)
         subprocess.run([args.uv, "pip", "compile", "--quiet", str(ROOT / "pyproject.toml"),
                         str(build), "--all-extras", "--universal", "--generate-hashes",
                         "--custom-compile-command", "make lock",
-                        "--output-file", str(staged)], check=True, cwd=ROOT)
+                        "--output-file", str(staged),
+                        *(["--upgrade"] if args.upgrade else [])], check=True, cwd=ROOT)
         text = staged.read_text().replace(f"-r {build}", BUILD_SOURCE)
     args.out.write_text(text)
     print(f"wrote {args.out}")
