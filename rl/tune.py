@@ -1,0 +1,418 @@
+"""Optuna studies over a learner's config: which settings balance after the fewest failures.
+
+A tuning searches ranges of fields of a config dataclass (`rl.svic.SVICConfig`,
+`rl.ase_ace.ASEACEConfig`, ...) with Optuna's seeded TPE sampler. Each trial runs the
+learner on the tuning seeds and scores it by the censored median of the failures before
+balance under one judgement (a seed that never balanced counts as its trial budget,
+`censored_median`), minimised; the share of seeds balanced is kept with the trial and
+breaks ties between equal medians (`best_trial`). The study ends by re-running the best
+settings, and the base settings beside them, on report seeds disjoint from the tuning seeds.
+
+    tuning = Tuning.from_toml("scripts/tune/svic-chapter-a.toml", EXPERIMENTS)
+    results = run(tuning, "runs/tune")      # study.db, config.json, trials.csv, best.json,
+                                            # study.png, report.md
+
+The study lives in an Optuna storage, by default the SQLite file study.db in the run
+directory, so a killed run resumes where it stopped: the trials it finished are kept
+and only the rest of `trials` are run. Any storage URL Optuna takes shares one study
+among processes on several machines (each `run` on the same storage and study name
+adds trials until the study has `trials` finished ones; each process finishes the trial
+it started, so W workers may end up to W − 1 over). A study records its search
+(`Tuning.fingerprint`) and refuses a process that brings another one.
+
+The runner takes what it runs as a value, an `Experiment`, and never imports
+`rl.experiments` (where the lab's experiments are listed for `scripts/tune.py`).
+"""
+
+import dataclasses
+import datetime
+import os
+import pathlib
+import socket
+import tempfile
+import time
+import tomllib
+import typing
+
+import numpy as np
+import optuna
+
+from rl import io, tune_report
+from rl.tune_space import Param, plain, tuples
+from tasks.checks import check_count, check_seeds, is_real
+
+STUDY_DB = "study.db"
+_FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+
+
+class Experiment(typing.NamedTuple):
+    """What a study tunes: a frozen config dataclass, `run_seeds(config, seeds)` -> a dict
+    per seed, and, per judgement, the key of a seed's failures before balance in that dict
+    (None: it never balanced). `budget` names the config's field of trials per seed,
+    the count an unbalanced seed is censored at."""
+
+    name: str
+    config_type: type
+    run_seeds: typing.Callable
+    judgements: dict
+    budget: str = "max_trials"
+
+
+# -- the objective, as a pure function --------------------------------------------------
+
+
+def censored_median(failures, budget):
+    """The median of failures before balance, a seed that never balanced (None) counting
+    as `budget`: the lower middle order statistic (numpy's "inverted_cdf", as
+    `rl.experiments.common.censored_quantiles`), so it is a measured count, or the budget
+    where fewer than half the seeds balanced."""
+    values = [budget if f is None else f for f in failures]
+    if not values:
+        raise ValueError("censored_median needs at least one seed")
+    if not all(is_real(v) and v >= 0 for v in values):
+        raise ValueError(f"failures must be counts >= 0 or None, got {list(failures)}")
+    return float(np.quantile(np.asarray(values, dtype=float), 0.5, method="inverted_cdf"))
+
+
+def share_balanced(failures):
+    """The share of seeds that balanced (whose failures are not None)."""
+    return sum(f is not None for f in failures) / len(failures)
+
+
+# -- the tuning -------------------------------------------------------------------------
+
+
+def _seeds(name, value):
+    """Seeds from a list of integers or {first, count}."""
+    if isinstance(value, dict):
+        if set(value) != {"first", "count"}:
+            raise ValueError(f"{name} as a table must have exactly 'first' and 'count', "
+                             f"got {sorted(value)}")
+        first = check_count(f"{name}.first", value["first"], minimum=0)
+        value = range(first, first + check_count(f"{name}.count", value["count"]))
+    try:
+        return check_seeds(value)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name}: {error}") from None
+
+
+@dataclasses.dataclass(frozen=True)
+class Tuning:
+    """A study's search, checked whole before any trial runs.
+
+    Attributes:
+      experiment: the `Experiment` tuned.
+      params: the searched fields, `Param`s.
+      seeds: the tuning seeds every trial runs.
+      report_seeds: the seeds the best settings are reported on (none of `seeds`).
+      judgement: a key of the experiment's judgements ("learning", "greedy").
+      base: fixed settings over the config's defaults (the budget among them).
+      trials: finished trials the study should hold.
+      seed: the TPE sampler's seed.
+      study: the study's name in its storage ("" names it experiment-judgement).
+    """
+
+    experiment: Experiment
+    params: tuple
+    seeds: tuple
+    report_seeds: tuple
+    judgement: str = "learning"
+    base: dict = dataclasses.field(default_factory=dict)
+    trials: int = 20
+    seed: int = 0
+    study: str = ""
+
+    def __post_init__(self):
+        experiment = self.experiment
+        if not isinstance(experiment, Experiment):
+            raise TypeError(f"experiment must be an rl.tune.Experiment, got {experiment!r}")
+        if self.judgement not in experiment.judgements:
+            raise ValueError(f"judgement must be one of {sorted(experiment.judgements)} for "
+                             f"{experiment.name}, got {self.judgement!r}")
+        object.__setattr__(self, "seeds", _seeds("seeds", self.seeds))
+        object.__setattr__(self, "report_seeds", _seeds("report_seeds", self.report_seeds))
+        overlap = sorted(set(self.seeds) & set(self.report_seeds))
+        if overlap:
+            raise ValueError(f"report_seeds must not be tuning seeds; both hold {overlap}")
+        object.__setattr__(self, "trials", check_count("trials", self.trials))
+        object.__setattr__(self, "seed", check_count("seed", self.seed, minimum=0))
+        if not isinstance(self.study, str):
+            raise ValueError(f"study must be a name, got {self.study!r}")
+        if not self.study:
+            object.__setattr__(self, "study", f"{experiment.name}-{self.judgement}")
+        if not isinstance(self.base, dict):
+            raise ValueError(f"base must be a table of settings, got {self.base!r}")
+        base = {k: tuples(v) for k, v in self.base.items()}
+        fields = {f.name for f in dataclasses.fields(experiment.config_type)}
+        unknown = sorted(set(base) - fields)
+        if unknown:
+            raise ValueError(f"base: unknown {experiment.config_type.__name__} fields "
+                             f"{unknown}; fields are {sorted(fields)}")
+        try:
+            experiment.config_type(**base)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"base: {error}") from None
+        object.__setattr__(self, "base", base)
+        params = tuple(self.params)
+        if not params or not all(isinstance(p, Param) for p in params):
+            raise ValueError("a tuning needs at least one parameter (rl.tune.Param) to search")
+        names = [p.name for p in params]
+        if len(set(names)) != len(names):
+            raise ValueError(f"each parameter is searched once, got {names}")
+        for param in params:
+            if param.name == experiment.budget:
+                raise ValueError(f"parameter {param.name}: it is the trial budget the "
+                                 f"objective censors at; set it in base instead")
+            param.check(experiment.config_type, base)
+        object.__setattr__(self, "params", params)
+
+    def config(self, settings):
+        """The config of `settings` (searched values) over `base`."""
+        return self.experiment.config_type(**{**self.base,
+                                              **{k: tuples(v) for k, v in settings.items()}})
+
+    def fingerprint(self):
+        """What a study must agree on to share trials: the experiment, the judgement,
+        the tuning seeds, the base and the space."""
+        return {"experiment": self.experiment.name, "judgement": self.judgement,
+                "seeds": list(self.seeds), "base": plain(self.base),
+                "params": {p.name: p.to_dict() for p in self.params}}
+
+    def to_dict(self):
+        return {**self.fingerprint(), "report_seeds": list(self.report_seeds),
+                "trials": self.trials, "seed": self.seed, "study": self.study}
+
+    @classmethod
+    def from_dict(cls, data, experiments):
+        """A tuning from a TOML document: experiment (a key of `experiments`), seeds and
+        report_seeds (lists or {first, count}), [params] (a table per field), and
+        optionally judgement, [base], trials, seed, study."""
+        if not isinstance(data, dict):
+            raise ValueError(f"a tuning must be a table, got {type(data).__name__}")
+        keys = {"experiment", "judgement", "seeds", "report_seeds", "base", "params",
+                "trials", "seed", "study"}
+        unknown = sorted(set(data) - keys)
+        missing = sorted({"experiment", "seeds", "report_seeds", "params"} - set(data))
+        if unknown or missing:
+            raise ValueError(f"a tuning needs experiment, seeds, report_seeds and [params], "
+                             f"and may have judgement, [base], trials, seed, study; "
+                             f"missing {missing}, unknown {unknown}")
+        if data["experiment"] not in experiments:
+            raise ValueError(f"experiment must be one of {sorted(experiments)}, "
+                             f"got {data['experiment']!r}")
+        if not isinstance(data["params"], dict):
+            raise ValueError("params must be a table of parameters")
+        params = tuple(Param.from_dict(n, d) for n, d in data["params"].items())
+        rest = {k: data[k] for k in ("judgement", "base", "trials", "seed", "study") if k in data}
+        return cls(experiments[data["experiment"]], params, data["seeds"],
+                   data["report_seeds"], **rest)
+
+    @classmethod
+    def from_toml(cls, path, experiments):
+        """A tuning from a TOML file (see `from_dict`); ValueError naming the file."""
+        try:
+            data = tomllib.loads(pathlib.Path(path).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+            raise ValueError(f"{path} is not a readable TOML file: {error}") from None
+        try:
+            return cls.from_dict(data, experiments)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path}: {error}") from None
+
+
+# -- the study --------------------------------------------------------------------------
+
+
+def storage_url(out, storage=None):
+    """`storage`, or the SQLite file study.db in the run directory `out`."""
+    if storage is not None:
+        return storage
+    return f"sqlite:///{(pathlib.Path(out) / STUDY_DB).resolve()}"
+
+
+def shown_url(url):
+    """A storage URL without its password, for files and messages."""
+    from sqlalchemy.engine import make_url
+
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:       # not a URL sqlalchemy reads: Optuna will say so
+        return url
+
+
+def open_study(tuning, url):
+    """The study `tuning.study` in the storage at `url`, created if new (SQLite waits
+    up to a minute for another worker's write); ValueError if it holds another search.
+    Its TPE sampler is seeded by `tuning.seed` and the trials the study already has,
+    so that a resumed process does not repeat the first one's draws."""
+    if url.startswith("sqlite:///"):
+        pathlib.Path(url[len("sqlite:///"):]).parent.mkdir(parents=True, exist_ok=True)
+        storage = optuna.storages.RDBStorage(
+            url, engine_kwargs={"connect_args": {"timeout": 60}})
+    else:
+        storage = url
+    study = optuna.create_study(storage=storage, study_name=tuning.study,
+                                direction="minimize", load_if_exists=True)
+    recorded = study.user_attrs.get("tuning")
+    if recorded is None:
+        study.set_user_attr("tuning", tuning.fingerprint())
+    elif recorded != tuning.fingerprint():
+        changed = sorted(k for k in recorded if recorded[k] != tuning.fingerprint().get(k))
+        raise ValueError(f"study {tuning.study!r} in {shown_url(url)} searches another "
+                         f"tuning (it differs in {', '.join(changed)}); give another --study "
+                         f"or the same search")
+    state = np.random.SeedSequence([tuning.seed, len(study.trials)]).generate_state(1)[0]
+    study.sampler = optuna.samplers.TPESampler(seed=int(state))
+    return study
+
+
+def finished(study):
+    """The study's finished trials (complete, or pruned as a refused combination)."""
+    return study.get_trials(deepcopy=False, states=_FINISHED)
+
+
+def objective(tuning):
+    """Optuna's objective for `tuning`: the censored median of failures before balance
+    on the tuning seeds. A combination of values the config refuses is pruned (its
+    reason in the trial's "refused")."""
+    experiment = tuning.experiment
+    key = experiment.judgements[tuning.judgement]
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+
+    def evaluate(trial):
+        trial.set_user_attr("worker", worker)
+        settings = {p.name: p.suggest(trial) for p in tuning.params}
+        try:
+            config = tuning.config(settings)
+        except (TypeError, ValueError) as error:
+            trial.set_user_attr("refused", str(error))
+            raise optuna.TrialPruned(str(error)) from None
+        start = time.perf_counter()
+        rows = experiment.run_seeds(config, tuning.seeds)
+        failures = [row[key] for row in rows]
+        trial.set_user_attr("seconds", time.perf_counter() - start)
+        trial.set_user_attr("settings", plain(settings))
+        trial.set_user_attr("failures", failures)
+        trial.set_user_attr("balanced", share_balanced(failures))
+        return censored_median(failures, getattr(config, experiment.budget))
+
+    return evaluate
+
+
+def optimize(tuning, study, progress=None):
+    """Runs trials until `study` has `tuning.trials` finished ones (0 if it has);
+    `progress` is called after each. Returns the number this process ran. Ctrl-C
+    (KeyboardInterrupt) marks the running trial failed and propagates."""
+    todo = tuning.trials - len(finished(study))
+    if todo <= 0:
+        return 0
+    before = len(study.trials)
+    callbacks = [optuna.study.MaxTrialsCallback(tuning.trials, states=_FINISHED)]
+    if progress is not None:
+        callbacks.append(lambda study, trial: progress(trial))
+    study.optimize(objective(tuning), n_trials=todo, callbacks=callbacks)
+    return len(study.trials) - before
+
+
+def best_trial(study):
+    """The complete trial of the lowest censored median; among equal medians the one
+    that balanced the larger share of seeds, then the earliest."""
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    if not complete:
+        raise ValueError(f"study {study.study_name!r} has no complete trial")
+    return min(complete, key=lambda t: (t.value, -t.user_attrs["balanced"], t.number))
+
+
+def evaluate(tuning, settings, seeds):
+    """`settings` over the base on `seeds`: per-seed failures before balance (None: not
+    balanced), their censored median and quartiles, and the share balanced."""
+    config = tuning.config(settings)
+    rows = tuning.experiment.run_seeds(config, seeds)
+    failures = [row[tuning.experiment.judgements[tuning.judgement]] for row in rows]
+    budget = getattr(config, tuning.experiment.budget)
+    values = np.array([budget if f is None else f for f in failures], dtype=float)
+    q1, q3 = (float(np.quantile(values, q, method="inverted_cdf")) for q in (0.25, 0.75))
+    return {"seeds": list(seeds), "failures": failures, "budget": budget, "q1": q1,
+            "median": censored_median(failures, budget), "q3": q3,
+            "balanced": share_balanced(failures)}
+
+
+def importances(study):
+    """Optuna's parameter importances of the complete trials ({} where they cannot be
+    told apart: fewer than two trials, or one value for all)."""
+    try:
+        return optuna.importance.get_param_importances(study)
+    except (ValueError, RuntimeError, ZeroDivisionError):
+        return {}
+
+
+def report(tuning, study, url):
+    """The best trial re-run on the report seeds, beside the base settings there: the
+    best settings with their provenance, the study's trials and importances."""
+    best = best_trial(study)
+    return {"settings": plain({**tuning.base, **best.user_attrs["settings"]}),
+            "searched": best.user_attrs["settings"],
+            "provenance": {
+                "study": tuning.study, "storage": shown_url(url),
+                "experiment": tuning.experiment.name, "judgement": tuning.judgement,
+                "tuning_seeds": list(tuning.seeds), "trials": len(finished(study)),
+                "best_trial": best.number, "tuning_median": best.value,
+                "tuning_balanced": best.user_attrs["balanced"],
+                "sampler": f"TPESampler, seed {tuning.seed}", "optuna": optuna.__version__,
+                "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                    timespec="seconds")},
+            "report": evaluate(tuning, best.user_attrs["settings"], tuning.report_seeds),
+            "base_report": evaluate(tuning, {}, tuning.report_seeds),
+            "importances": importances(study),
+            "trials": study.get_trials(deepcopy=False), "tuning": tuning}
+
+
+def run(tuning, out, storage=None, progress=None, write_report=True):
+    """Runs `tuning`'s study to its trial count and writes the run directory `out`:
+    config.json and trials.csv, and with `write_report` the best settings re-run on
+    the report seeds (best.json, study.png, report.md; `tune_report.write`).
+
+    Args:
+      tuning: a `Tuning`.
+      out: the run directory.
+      storage: an Optuna storage URL (default: sqlite:///out/study.db).
+      progress: None, or a callable on each trial this process finishes.
+
+    Returns:
+      (trials this process ran, `report`'s results or None).
+    """
+    out = pathlib.Path(out)
+    url = storage_url(out, storage)
+    study = open_study(tuning, url)
+    io.write_json_atomic(out / "config.json", {**tuning.to_dict(), "storage": shown_url(url)})
+    try:
+        ran = optimize(tuning, study, progress)
+    finally:
+        tune_report.write_trials(tuning, study.get_trials(deepcopy=False), out)
+    if not write_report:
+        return ran, None
+    results = report(tuning, study, url)
+    tune_report.write(results, out)
+    return ran, results
+
+
+def trial_overhead(tuning, rounds=3):
+    """How much a study's trial costs over running its configuration directly: `tuning`
+    narrowed to one point (each parameter at its low end or first choice) on its
+    tuning seeds, run directly and as a trial of a study on SQLite in a temporary
+    directory, in interleaved rounds. Returns the best seconds of each and their
+    ratio (direct / trial: 1 is no overhead)."""
+    point = tuple(Param(p.name, "categorical", choices=(p.values[0],)) for p in tuning.params)
+    narrow = dataclasses.replace(tuning, params=point, trials=1, study="overhead")
+    config = narrow.config({p.name: p.choices[0] for p in point})
+    direct = trial = float("inf")
+    with tempfile.TemporaryDirectory() as tmp:
+        study = open_study(narrow, storage_url(tmp))
+        for _ in range(check_count("rounds", rounds)):
+            start = time.perf_counter()
+            narrow.experiment.run_seeds(config, narrow.seeds)
+            direct = min(direct, time.perf_counter() - start)
+            start = time.perf_counter()
+            study.optimize(objective(narrow), n_trials=1)
+            trial = min(trial, time.perf_counter() - start)
+    return {"direct_s": direct, "trial_s": trial, "ratio": direct / trial}

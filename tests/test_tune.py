@@ -1,0 +1,292 @@
+"""Optuna studies over learner configs (rl.tune, scripts/tune.py), on real SVIC at tiny sizes
+and real SQLite storage."""
+
+import json
+import os
+import pathlib
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import optuna
+import pytest
+
+from rl import tune
+from rl.experiments import common
+from rl.experiments.tuning import EXPERIMENTS
+from rl.tune_space import Param
+
+SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
+sys.path.insert(0, str(SCRIPTS))
+
+import tune as tune_script  # noqa: E402
+
+SVIC = EXPERIMENTS["svic"]
+TINY = {"max_trials": 3, "time_limit": 0.4, "greedy_trials": False}
+TINY_FLAGS = ["--experiment", "svic", "--seeds", "0-1", "--report-seeds", "10-11",
+              "--set", "max_trials=3", "--set", "time_limit=0.4", "--set", "greedy_trials=false",
+              "--float", "learning_rate=0.05:0.9:log", "--int", "num_partitions=2:6"]
+ENV = {**os.environ, "PYTHONPATH": str(SCRIPTS.parent)}
+
+
+def tiny(**kwargs):
+    params = (Param("learning_rate", "float", 0.05, 0.9, log=True),
+              Param("num_partitions", "int", 2, 6))
+    return tune.Tuning(**{"experiment": SVIC, "params": params, "seeds": (0, 1),
+                          "report_seeds": (10, 11), "base": TINY, "trials": 3, **kwargs})
+
+
+def states(url, name):
+    return [t.state.name for t in optuna.load_study(study_name=name, storage=url).trials]
+
+
+# -- the objective ----------------------------------------------------------------------
+
+
+def test_censored_median_counts_an_unbalanced_seed_as_the_budget():
+    assert tune.censored_median([1, 3, None], 10) == 3
+    assert tune.censored_median([None, None, 2], 10) == 10
+    assert tune.censored_median([2, None], 10) == 2          # the lower middle, a measured count
+    assert tune.censored_median([7], 10) == 7
+    assert tune.share_balanced([1, None, None, 4]) == 0.5
+    with pytest.raises(ValueError):
+        tune.censored_median([], 10)
+    with pytest.raises(ValueError):
+        tune.censored_median([-1, 2], 10)
+
+
+def test_censored_median_agrees_with_the_experiments_quartiles():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        count = rng.integers(0, 30, size=rng.integers(1, 9))
+        balanced = rng.random(count.size) < 0.6
+        median = common.censored_quantiles(count, balanced)[1]
+        ours = tune.censored_median([int(c) if b else None for c, b in zip(count, balanced)], 30)
+        assert ours == (30 if np.isinf(median) else median)
+
+
+def test_best_trial_breaks_ties_by_the_share_balanced():
+    study = optuna.create_study()
+    distribution = {"x": optuna.distributions.FloatDistribution(0, 1)}
+    for value, balanced in ((3.0, 0.5), (2.0, 0.25), (2.0, 0.75), (2.0, 0.75)):
+        study.add_trial(optuna.trial.create_trial(value=value, params={"x": 0.5},
+                                                  distributions=distribution,
+                                                  user_attrs={"balanced": balanced}))
+    assert tune.best_trial(study).number == 2
+
+
+# -- validation, before any work --------------------------------------------------------
+
+
+@pytest.mark.parametrize("param, message", [
+    (("bogus", "float", 0.1, 0.5), "parameter bogus: unknown SVICConfig field"),
+    (("learning_rate", "float", 0.5, 0.5), "parameter learning_rate: low must be below high"),
+    (("learning_rate", "float", 0.0, 0.5, True), "learning_rate: a log range needs low > 0"),
+    (("learning_rate", "float", 0.1, 2.0), "learning_rate: SVICConfig refuses 2.0: "
+                                           "learning_rate must lie in"),
+    (("num_partitions", "int", 0, 4), "parameter num_partitions: SVICConfig refuses 0"),
+    (("num_partitions", "float", 1, 4), "num_partitions: a float range over a field of type int"),
+    (("offsets", "float", 0.1, 0.5), "offsets: a float range over a field of type str"),
+    (("learning_rate", "float", "a", 1.0), "learning_rate: low must be a finite number"),
+    (("num_partitions", "int", 1.5, 4), "num_partitions: low must be a finite integer"),
+    (("resolution", "categorical", None, None, False, [3, 4]),
+     "resolution: 3 is not a value of its field's type, tuple"),
+    (("resolution", "categorical", None, None, False, [[3, 3]]),
+     "resolution: SVICConfig refuses \\(3, 3\\)"),
+    (("offsets", "categorical", None, None, False, ["uniform", "bogus"]),
+     "offsets: SVICConfig refuses 'bogus'"),
+    (("offsets", "categorical", None, None, False, ["uniform", "uniform"]),
+     "offsets: choices must be distinct"),
+    (("max_trials", "int", 2, 5), "parameter max_trials: it is the trial budget"),
+    (("time_limit", "float", 0.2, 0.5), "parameter time_limit: it is set in base"),
+])
+def test_a_bad_parameter_is_one_value_error_naming_it(param, message):
+    with pytest.raises(ValueError, match=message) as error:
+        tune.Tuning(SVIC, [Param(*param)], (0, 1), (10, 11), base=TINY)
+    assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"report_seeds": (1, 2)}, "report_seeds must not be tuning seeds; both hold \\[1\\]"),
+    ({"judgement": "chapter"}, "judgement must be one of \\['greedy', 'learning'\\]"),
+    ({"base": {"bogus": 1}}, "base: unknown SVICConfig fields \\['bogus'\\]"),
+    ({"base": {"learning_rate": 3}}, "base: learning_rate must lie in"),
+    ({"params": ()}, "at least one parameter"),
+    ({"seeds": (0, 0)}, "seeds: seeds must be distinct"),
+    ({"trials": 0}, "trials must be an integer >= 1"),
+])
+def test_a_bad_tuning_is_refused(change, message):
+    with pytest.raises(ValueError, match=message):
+        tiny(**change)
+
+
+def test_a_tuning_from_toml_and_from_flags(tmp_path):
+    path = tmp_path / "t.toml"
+    path.write_text('experiment = "svic"\nseeds = {first = 5, count = 2}\nreport_seeds = [9]\n'
+                    '[base]\nmax_trials = 3\n[params]\n'
+                    'learning_rate = {type = "float", low = 0.1, high = 0.9, log = true}\n'
+                    'resolution = {choices = [[3, 3, 3], [4, 4, 4]]}\n')
+    tuning = tune.Tuning.from_toml(path, EXPERIMENTS)
+    assert tuning.seeds == (5, 6) and tuning.study == "svic-learning"
+    assert tuning.params[1].choices == ((3, 3, 3), (4, 4, 4))
+    assert Param.from_flag("categorical", "resolution=[3,3,3],[4,4,4]") == tuning.params[1]
+    assert Param.from_flag("float", "learning_rate=0.1:0.9:log") == tuning.params[0]
+    assert Param.from_flag("categorical", "offsets=uniform,asymmetric").choices == (
+        "uniform", "asymmetric")
+    path.write_text(path.read_text().replace("log = true", "log = true, step = 2"))
+    with pytest.raises(ValueError, match="t.toml: parameter learning_rate: unknown keys"):
+        tune.Tuning.from_toml(path, EXPERIMENTS)
+
+
+def test_the_example_toml_is_a_valid_tuning():
+    example = SCRIPTS.parent / "docs" / "tune" / "svic-chapter-a.toml"
+    tuning = tune.Tuning.from_toml(example, EXPERIMENTS)
+    assert not set(tuning.seeds) & set(tuning.report_seeds)
+
+
+# -- the study --------------------------------------------------------------------------
+
+
+def test_a_study_resumes_and_reports_on_the_report_seeds(tmp_path):
+    out = tmp_path / "run"
+    ran, results = tune.run(tiny(trials=3), out, write_report=False)
+    assert ran == 3 and results is None and not (out / "best.json").exists()
+    url = tune.storage_url(out)
+    assert url == f"sqlite:///{out.resolve()}/study.db" and states(url, "svic-learning") == [
+        "COMPLETE"] * 3
+    ran, results = tune.run(tiny(trials=5), out)        # the same study: only 2 more
+    assert ran == 2 and states(url, "svic-learning") == ["COMPLETE"] * 5
+    assert tune.run(tiny(trials=5), out, write_report=False)[0] == 0
+
+    best = json.loads((out / "best.json").read_text())
+    study = optuna.load_study(study_name="svic-learning", storage=url)
+    chosen = tune.best_trial(study)
+    assert best["provenance"]["best_trial"] == chosen.number
+    assert best["provenance"]["tuning_seeds"] == [0, 1] and best["provenance"]["trials"] == 5
+    assert best["provenance"]["study"] == "svic-learning" and best["provenance"]["date"]
+    assert best["settings"] == {**TINY, **chosen.user_attrs["settings"]}
+    assert set(best["searched"]) == {"learning_rate", "num_partitions"}
+    assert best["report"]["seeds"] == [10, 11]
+    rerun = common.run_seeds(tiny().config(best["searched"]), [10, 11])
+    assert best["report"]["failures"] == [r["learning_failures_to_balance"] for r in rerun]
+    assert chosen.value == tune.censored_median(chosen.user_attrs["failures"], 3)
+
+    lines = (out / "trials.csv").read_text().splitlines()
+    assert lines[0].startswith("number,state,value,balanced,learning_rate,num_partitions")
+    assert len(lines) == 6
+    config = json.loads((out / "config.json").read_text())
+    assert config["trials"] == 5 and config["params"]["num_partitions"]["type"] == "int"
+    assert (out / "study.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| best |" in (out / "report.md").read_text()
+
+
+def test_a_study_refuses_another_search(tmp_path):
+    url = tune.storage_url(tmp_path)
+    tune.open_study(tiny(), url)
+    tune.open_study(tiny(trials=9, seed=4, report_seeds=(20,)), url)   # the same search
+    with pytest.raises(ValueError, match="searches another tuning \\(it differs in params\\)"):
+        tune.open_study(tiny(params=(Param("discount", "float", 0.9, 0.99),)), url)
+
+
+def test_a_combination_the_config_refuses_is_pruned(tmp_path):
+    params = (Param("trace", "float", 0.1, 0.9), Param("return_steps", "int", 1, 3))
+    tuning = tiny(params=params, trials=3)
+    tune.run(tuning, tmp_path, write_report=False)
+    trials = optuna.load_study(study_name=tuning.study, storage=tune.storage_url(tmp_path)).trials
+    pruned = [t for t in trials if t.state.name == "PRUNED"]
+    assert len(trials) == 3 and pruned
+    assert all("choose one" in t.user_attrs["refused"] and t.params["return_steps"] > 1
+               for t in pruned)
+
+
+def test_trial_overhead_compares_one_configuration(tmp_path):
+    measured = tune.trial_overhead(tiny(), rounds=1)
+    assert measured["direct_s"] > 0 and measured["trial_s"] > 0
+    assert measured["ratio"] == pytest.approx(measured["direct_s"] / measured["trial_s"])
+
+
+# -- the script -------------------------------------------------------------------------
+
+
+def script(*args):
+    return subprocess.Popen([sys.executable, str(SCRIPTS / "tune.py"), *args], env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def complete(db):
+    """Complete trials in an Optuna SQLite file, read without Optuna (no schema writes)."""
+    try:
+        with sqlite3.connect(db, timeout=5) as connection:
+            return connection.execute(
+                "SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
+def wait_for_a_trial(process, db, limit=60):
+    deadline = time.monotonic() + limit
+    while complete(db) < 1:
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "no trial finished"
+        time.sleep(0.1)
+
+
+def test_help():
+    result = subprocess.run([sys.executable, str(SCRIPTS / "tune.py"), "--help"], env=ENV,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and "--storage URL" in result.stdout
+
+
+@pytest.mark.parametrize("flag, message", [
+    (["--float", "learning_rate=0.9:0.1"], "parameter learning_rate: low must be below high"),
+    (["--float", "bogus=0:1"], "parameter bogus: unknown SVICConfig field"),
+])
+def test_a_bad_range_exits_2_before_any_work(tmp_path, capsys, flag, message):
+    with pytest.raises(SystemExit) as stop:
+        tune_script.main([*TINY_FLAGS, *flag, "--out", str(tmp_path / "t")])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and message in err and err.count("\n") == 1
+    assert not (tmp_path / "t").exists()
+
+
+def test_two_workers_share_one_study(tmp_path):
+    url = f"sqlite:///{tmp_path / 'shared.db'}"
+    shared = [*TINY_FLAGS, "--storage", url, "--study", "shared", "--trials", "6", "--no-report"]
+    workers = [script(*shared, "--seed", str(i), "--out", str(tmp_path / f"w{i}"))
+               for i in range(2)]
+    for worker in workers:
+        _, err = worker.communicate(timeout=300)
+        assert worker.returncode == 0, err
+    trials = optuna.load_study(study_name="shared", storage=url).trials
+    assert 6 <= len(trials) <= 7            # each worker finishes the trial it started
+    assert [t.number for t in trials] == list(range(len(trials)))
+    assert all(t.state.name == "COMPLETE" for t in trials)
+
+
+def test_a_killed_run_resumes_with_the_same_command(tmp_path):
+    args = [*TINY_FLAGS, "--trials", "4", "--no-report", "--out", str(tmp_path)]
+    first = script(*args)
+    wait_for_a_trial(first, tmp_path / "study.db")
+    first.send_signal(signal.SIGKILL)
+    first.communicate(timeout=60)
+    done = complete(tmp_path / "study.db")
+    second = script(*args)
+    out, err = second.communicate(timeout=300)
+    assert second.returncode == 0, err
+    assert f"{4 - done} of 4 trials to run" in out
+    assert states(tune.storage_url(tmp_path), "svic-learning").count("COMPLETE") == 4
+
+
+def test_ctrl_c_stops_with_one_line_and_status_130(tmp_path):
+    process = script(*TINY_FLAGS, "--trials", "50", "--out", str(tmp_path))
+    wait_for_a_trial(process, tmp_path / "study.db")
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130
+    lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip()]
+    assert lines[-1].startswith("interrupted: study 'svic-learning' keeps its finished trials")
+    assert "Traceback" not in err
+    assert "RUNNING" not in states(tune.storage_url(tmp_path), "svic-learning")
