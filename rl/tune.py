@@ -5,7 +5,8 @@ A tuning searches ranges of fields of a config dataclass (`rl.svic.SVICConfig`,
 learner on the tuning seeds and scores it by the censored median of the failures before
 balance under one judgement (a seed that never balanced counts as its trial budget,
 `censored_median`), minimised; the share of seeds balanced is kept with the trial and
-breaks ties between equal medians (`best_trial`). The study ends by re-running the best
+breaks ties between equal medians (`best_trial`). TPE draws its first 10 trials at random,
+then models the good and the bad trials' settings. The study ends by re-running the best
 settings, and the base settings beside them, on report seeds disjoint from the tuning seeds.
 
     tuning = Tuning.from_toml("scripts/tune/svic-chapter-a.toml", EXPERIMENTS)
@@ -33,9 +34,11 @@ import tempfile
 import time
 import tomllib
 import typing
+import warnings
 
 import numpy as np
 import optuna
+import sqlalchemy
 
 from rl import io, tune_report
 from rl.tune_space import Param, plain, tuples
@@ -171,6 +174,10 @@ class Tuning:
         return self.experiment.config_type(**{**self.base,
                                               **{k: tuples(v) for k, v in settings.items()}})
 
+    def settings(self, params):
+        """The searched fields' values of a trial's `params` (Optuna's, tuples as labels)."""
+        return {p.name: p.value(params[p.name]) for p in self.params}
+
     def fingerprint(self):
         """What a study must agree on to share trials: the experiment, the judgement,
         the tuning seeds, the base and the space."""
@@ -240,17 +247,46 @@ def shown_url(url):
         return url
 
 
-def open_study(tuning, url):
-    """The study `tuning.study` in the storage at `url`, created if new (SQLite waits
-    up to a minute for another worker's write); ValueError if it holds another search.
-    Its TPE sampler is seeded by `tuning.seed` and the trials the study already has,
-    so that a resumed process does not repeat the first one's draws."""
-    if url.startswith("sqlite:///"):
+def _write_ahead(connection, record):
+    """SQLite's write-ahead log, synced at its checkpoints rather than at each commit: a
+    killed process loses no commit, and readers do not wait for the writer."""
+    connection.execute("PRAGMA journal_mode=WAL")
+    connection.execute("PRAGMA synchronous=NORMAL")
+
+
+def _storage(url, attempts=5):
+    """Optuna's RDBStorage at `url`. Workers that start together on a new database race
+    to create its tables (optuna/optuna#1092): the loser tries again once they exist."""
+    sqlite = url.startswith("sqlite:///")
+    if sqlite:
         pathlib.Path(url[len("sqlite:///"):]).parent.mkdir(parents=True, exist_ok=True)
-        storage = optuna.storages.RDBStorage(
-            url, engine_kwargs={"connect_args": {"timeout": 60}})
-    else:
-        storage = url
+    for attempt in range(attempts):
+        try:
+            storage = optuna.storages.RDBStorage(
+                url, engine_kwargs={"connect_args": {"timeout": 60}} if sqlite else None)
+            break
+        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.OperationalError,
+                sqlalchemy.exc.ProgrammingError) as error:
+            if attempt == attempts - 1:
+                raise ValueError(f"cannot open the storage {shown_url(url)}: "
+                                 f"{' '.join(str(error).split())}") from None
+            time.sleep(0.2 * (attempt + 1))
+        except (ImportError, sqlalchemy.exc.ArgumentError) as error:
+            raise ValueError(f"storage {shown_url(url)} is not a database Optuna can open: "
+                             f"{' '.join(str(error).split())}") from None
+    if sqlite:
+        sqlalchemy.event.listen(storage.engine, "connect", _write_ahead)
+        storage.engine.dispose()        # connections from here on are write-ahead
+    return storage
+
+
+def open_study(tuning, url):
+    """The study `tuning.study` in the storage at `url`, created if new (SQLite in
+    write-ahead mode, waiting up to a minute for another worker's write); ValueError
+    if it holds another search. Its TPE sampler is seeded by `tuning.seed` and the
+    trials the study already has, so that a resumed process does not repeat the
+    first one's draws."""
+    storage = _storage(url)
     study = optuna.create_study(storage=storage, study_name=tuning.study,
                                 direction="minimize", load_if_exists=True)
     recorded = study.user_attrs.get("tuning")
@@ -273,8 +309,10 @@ def finished(study):
 
 def objective(tuning):
     """Optuna's objective for `tuning`: the censored median of failures before balance
-    on the tuning seeds. A combination of values the config refuses is pruned (its
-    reason in the trial's "refused")."""
+    on the tuning seeds. A trial's user attributes: "worker" (host:pid), "balanced"
+    (the share of seeds), "outcome" (each seed's failures, None if it did not balance,
+    and the run's seconds). A combination of values the config refuses is pruned (its
+    reason in "refused")."""
     experiment = tuning.experiment
     key = experiment.judgements[tuning.judgement]
     worker = f"{socket.gethostname()}:{os.getpid()}"
@@ -290,9 +328,8 @@ def objective(tuning):
         start = time.perf_counter()
         rows = experiment.run_seeds(config, tuning.seeds)
         failures = [row[key] for row in rows]
-        trial.set_user_attr("seconds", time.perf_counter() - start)
-        trial.set_user_attr("settings", plain(settings))
-        trial.set_user_attr("failures", failures)
+        trial.set_user_attr("outcome", {"failures": failures,
+                                        "seconds": time.perf_counter() - start})
         trial.set_user_attr("balanced", share_balanced(failures))
         return censored_median(failures, getattr(config, experiment.budget))
 
@@ -338,10 +375,12 @@ def evaluate(tuning, settings, seeds):
 
 
 def importances(study):
-    """Optuna's parameter importances of the complete trials ({} where they cannot be
-    told apart: fewer than two trials, or one value for all)."""
+    """Optuna's parameter importances of the complete trials ({} where it finds none;
+    equal where too few trials tell them apart, which it would warn of)."""
     try:
-        return optuna.importance.get_param_importances(study)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            return optuna.importance.get_param_importances(study)
     except (ValueError, RuntimeError, ZeroDivisionError):
         return {}
 
@@ -350,8 +389,8 @@ def report(tuning, study, url):
     """The best trial re-run on the report seeds, beside the base settings there: the
     best settings with their provenance, the study's trials and importances."""
     best = best_trial(study)
-    return {"settings": plain({**tuning.base, **best.user_attrs["settings"]}),
-            "searched": best.user_attrs["settings"],
+    searched = tuning.settings(best.params)
+    return {"settings": plain({**tuning.base, **searched}), "searched": plain(searched),
             "provenance": {
                 "study": tuning.study, "storage": shown_url(url),
                 "experiment": tuning.experiment.name, "judgement": tuning.judgement,
@@ -361,7 +400,7 @@ def report(tuning, study, url):
                 "sampler": f"TPESampler, seed {tuning.seed}", "optuna": optuna.__version__,
                 "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
                     timespec="seconds")},
-            "report": evaluate(tuning, best.user_attrs["settings"], tuning.report_seeds),
+            "report": evaluate(tuning, searched, tuning.report_seeds),
             "base_report": evaluate(tuning, {}, tuning.report_seeds),
             "importances": importances(study),
             "trials": study.get_trials(deepcopy=False), "tuning": tuning}
@@ -396,23 +435,31 @@ def run(tuning, out, storage=None, progress=None, write_report=True):
     return ran, results
 
 
+def _timed(call):
+    """(wall seconds, CPU seconds of this process) of `call()`."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    call()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
 def trial_overhead(tuning, rounds=3):
     """How much a study's trial costs over running its configuration directly: `tuning`
     narrowed to one point (each parameter at its low end or first choice) on its
     tuning seeds, run directly and as a trial of a study on SQLite in a temporary
-    directory, in interleaved rounds. Returns the best seconds of each and their
-    ratio (direct / trial: 1 is no overhead)."""
+    directory, in interleaved rounds. Returns the best wall and CPU seconds of each
+    and their ratios, direct / trial (1: no overhead)."""
     point = tuple(Param(p.name, "categorical", choices=(p.values[0],)) for p in tuning.params)
     narrow = dataclasses.replace(tuning, params=point, trials=1, study="overhead")
     config = narrow.config({p.name: p.choices[0] for p in point})
-    direct = trial = float("inf")
+    best = {"direct": (np.inf, np.inf), "trial": (np.inf, np.inf)}
     with tempfile.TemporaryDirectory() as tmp:
         study = open_study(narrow, storage_url(tmp))
+        calls = {"direct": lambda: narrow.experiment.run_seeds(config, narrow.seeds),
+                 "trial": lambda: study.optimize(objective(narrow), n_trials=1)}
         for _ in range(check_count("rounds", rounds)):
-            start = time.perf_counter()
-            narrow.experiment.run_seeds(config, narrow.seeds)
-            direct = min(direct, time.perf_counter() - start)
-            start = time.perf_counter()
-            study.optimize(objective(narrow), n_trials=1)
-            trial = min(trial, time.perf_counter() - start)
-    return {"direct_s": direct, "trial_s": trial, "ratio": direct / trial}
+            for name, call in calls.items():
+                best[name] = tuple(map(min, best[name], _timed(call)))
+    (direct, direct_cpu), (trial, trial_cpu) = best["direct"], best["trial"]
+    return {"direct_s": direct, "trial_s": trial, "ratio": direct / trial,
+            "direct_cpu_s": direct_cpu, "trial_cpu_s": trial_cpu,
+            "cpu_ratio": direct_cpu / trial_cpu}

@@ -38,7 +38,8 @@ def trial_rows(tuning, trials):
         rows.append([t.number, t.state.name, "" if t.value is None else t.value,
                      attrs.get("balanced", ""),
                      *(t.params.get(p.name, "") for p in tuning.params),
-                     attrs.get("seconds", ""), attrs.get("worker", ""), attrs.get("refused", ""),
+                     attrs.get("outcome", {}).get("seconds", ""), attrs.get("worker", ""),
+                     attrs.get("refused", ""),
                      t.datetime_start.isoformat() if t.datetime_start else "",
                      t.datetime_complete.isoformat() if t.datetime_complete else ""])
     return header, rows
@@ -101,7 +102,9 @@ def markdown(results):
         f"{_count(r['median'], budget)} | {_count(r['q3'], budget)} |"
         for name, r in (("best", best), ("base", base)))
     counts = (f"{states.count('COMPLETE')} complete trials ({states.count('PRUNED')} "
-              f"combinations the config refused, {states.count('FAIL')} failed or interrupted)")
+              f"combinations the config refused, {states.count('FAIL')} failed or interrupted"
+              + (f", {states.count('RUNNING')} running or left by a killed process"
+                 if "RUNNING" in states else "") + ")")
     return f"""# Tuning {tuning.experiment.name}: failures before balance, {tuning.judgement} judgement
 
 Study `{tuning.study}` in `{provenance['storage']}`: Optuna {provenance['optuna']}'s

@@ -149,8 +149,14 @@ class Param:
             return trial.suggest_float(self.name, self.low, self.high, log=self.log)
         if self.kind == "int":
             return trial.suggest_int(self.name, self.low, self.high, log=self.log)
-        label = trial.suggest_categorical(self.name, [_label(c) for c in self.choices])
-        return next(c for c in self.choices if _label(c) == label)
+        return self.value(trial.suggest_categorical(self.name,
+                                                    [_label(c) for c in self.choices]))
+
+    def value(self, stored):
+        """The config value of what Optuna stores for this parameter (a label for a tuple)."""
+        if self.kind != "categorical":
+            return stored
+        return next(c for c in self.choices if _label(c) == stored)
 
     def describe(self):
         if self.kind == "categorical":

@@ -127,6 +127,8 @@ def main(argv=None):
         print(f"interrupted: study {tuning.study!r} keeps its finished trials; the same "
               f"command goes on", file=sys.stderr)
         raise SystemExit(130) from None
+    except ValueError as error:         # e.g. no complete trial to report
+        sys.exit(f"tune.py: {error}")
     if results is not None:
         r, b = results["report"], results["base_report"]
         print(f"best: {results['searched']} (trial {results['provenance']['best_trial']}); "

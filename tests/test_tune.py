@@ -2,6 +2,7 @@
 and real SQLite storage."""
 
 import json
+import multiprocessing
 import os
 import pathlib
 import signal
@@ -167,12 +168,14 @@ def test_a_study_resumes_and_reports_on_the_report_seeds(tmp_path):
     assert best["provenance"]["best_trial"] == chosen.number
     assert best["provenance"]["tuning_seeds"] == [0, 1] and best["provenance"]["trials"] == 5
     assert best["provenance"]["study"] == "svic-learning" and best["provenance"]["date"]
-    assert best["settings"] == {**TINY, **chosen.user_attrs["settings"]}
+    assert best["settings"] == {**TINY, **chosen.params}
     assert set(best["searched"]) == {"learning_rate", "num_partitions"}
     assert best["report"]["seeds"] == [10, 11]
     rerun = common.run_seeds(tiny().config(best["searched"]), [10, 11])
     assert best["report"]["failures"] == [r["learning_failures_to_balance"] for r in rerun]
-    assert chosen.value == tune.censored_median(chosen.user_attrs["failures"], 3)
+    failures = chosen.user_attrs["outcome"]["failures"]
+    assert chosen.value == tune.censored_median(failures, 3)
+    assert chosen.user_attrs["balanced"] == tune.share_balanced(failures)
 
     lines = (out / "trials.csv").read_text().splitlines()
     assert lines[0].startswith("number,state,value,balanced,learning_rate,num_partitions")
@@ -189,6 +192,30 @@ def test_a_study_refuses_another_search(tmp_path):
     tune.open_study(tiny(trials=9, seed=4, report_seeds=(20,)), url)   # the same search
     with pytest.raises(ValueError, match="searches another tuning \\(it differs in params\\)"):
         tune.open_study(tiny(params=(Param("discount", "float", 0.9, 0.99),)), url)
+
+
+def _open_together(url, barrier, results):
+    barrier.wait()
+    try:
+        tune.open_study(tiny(), url)
+        results.put("ok")
+    except Exception as error:      # reported to the test
+        results.put(repr(error))
+
+
+def test_workers_that_start_together_on_a_new_database_all_open_it(tmp_path):
+    context = multiprocessing.get_context("fork")
+    for round in range(3):
+        url = tune.storage_url(tmp_path / str(round))
+        barrier, results = context.Barrier(4), context.Queue()
+        workers = [context.Process(target=_open_together, args=(url, barrier, results))
+                   for _ in range(4)]
+        for worker in workers:
+            worker.start()
+        outcomes = [results.get(timeout=120) for _ in workers]
+        for worker in workers:
+            worker.join()
+        assert outcomes == ["ok"] * 4
 
 
 def test_a_combination_the_config_refuses_is_pruned(tmp_path):
@@ -290,3 +317,19 @@ def test_ctrl_c_stops_with_one_line_and_status_130(tmp_path):
     assert lines[-1].startswith("interrupted: study 'svic-learning' keeps its finished trials")
     assert "Traceback" not in err
     assert "RUNNING" not in states(tune.storage_url(tmp_path), "svic-learning")
+
+
+def test_ase_ace_is_tuned_by_the_same_runner(tmp_path):
+    experiment = EXPERIMENTS["ase_ace"]
+    base = {"max_trials": 4, "balance_steps": 150}
+    with pytest.raises(ValueError, match="judgement must be one of \\['chapter', 'learning'\\]"):
+        tune.Tuning(experiment, [Param("discount", "float", 0.8, 0.99)], (0,), (5,), "greedy",
+                    base)
+    tuning = tune.Tuning(experiment, [Param("critic_learning_rate", "float", 0.1, 1.0)],
+                         (0, 1), (5, 6), base=base, trials=2)
+    _, results = tune.run(tuning, tmp_path)
+    rows = experiment.run_seeds(tuning.config(results["searched"]), [5, 6])
+    assert results["report"]["failures"] == [r["learning_failures_to_balance"] for r in rows]
+    assert all(r["learning_failures_to_balance"] in (None, r["failures"]) for r in rows)
+    assert json.loads((tmp_path / "best.json").read_text())["provenance"]["experiment"] == (
+        "ase_ace")
