@@ -9,9 +9,9 @@ breaks ties between equal medians (`best_trial`). TPE draws its first 10 trials 
 then models the good and the bad trials' settings. The study ends by re-running the best
 settings, and the base settings beside them, on report seeds disjoint from the tuning seeds.
 
-    tuning = Tuning.from_toml("scripts/tune/svic-chapter-a.toml", EXPERIMENTS)
-    results = run(tuning, "runs/tune")      # study.db, config.json, trials.csv, best.json,
-                                            # study.png, report.md
+    tuning = Tuning.from_toml("docs/tune/svic-chapter-a.toml", EXPERIMENTS)
+    ran, results = run(tuning, "runs/tune")   # study.db, config.json, trials.csv, best.json,
+                                              # study.png, report.md
 
 The study lives in an Optuna storage, by default the SQLite file study.db in the run
 directory, so a killed run resumes where it stopped: the trials it finished are kept
@@ -239,11 +239,9 @@ def storage_url(out, storage=None):
 
 def shown_url(url):
     """A storage URL without its password, for files and messages."""
-    from sqlalchemy.engine import make_url
-
     try:
-        return make_url(url).render_as_string(hide_password=True)
-    except Exception:       # not a URL sqlalchemy reads: Optuna will say so
+        return sqlalchemy.engine.make_url(url).render_as_string(hide_password=True)
+    except sqlalchemy.exc.ArgumentError:    # not a URL: opening it will say so
         return url
 
 
@@ -317,7 +315,7 @@ def objective(tuning):
     key = experiment.judgements[tuning.judgement]
     worker = f"{socket.gethostname()}:{os.getpid()}"
 
-    def evaluate(trial):
+    def score(trial):
         trial.set_user_attr("worker", worker)
         settings = {p.name: p.suggest(trial) for p in tuning.params}
         try:
@@ -333,7 +331,7 @@ def objective(tuning):
         trial.set_user_attr("balanced", share_balanced(failures))
         return censored_median(failures, getattr(config, experiment.budget))
 
-    return evaluate
+    return score
 
 
 def optimize(tuning, study, progress=None):

@@ -108,7 +108,7 @@ def parse(argv=None):
 
 
 def main(argv=None):
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)     # a failed trial raises anyway
     tuning, url, study, args = parse(argv)
     todo = max(0, tuning.trials - len(tune.finished(study)))
     print(f"{todo} of {tuning.trials} trials to run in study {tuning.study!r} "
