@@ -26,6 +26,11 @@ def _count(value, budget):
     return "—" if value >= budget else f"{value:g}"
 
 
+def _shown(value):
+    """A setting for a table: floats to 4 significant digits, the rest as they are."""
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
 def trial_rows(tuning, trials):
     """The trials as CSV rows: number, state, the censored median, the share balanced,
     each parameter (a tuple choice as its label), seconds, worker, why a combination
@@ -93,7 +98,7 @@ def markdown(results):
     best, base = results["report"], results["base_report"]
     states = [t.state.name for t in results["trials"]]
     budget = best["budget"]
-    rows = "\n".join(f"| `{p.name}` | {p.describe()} | {results['searched'][p.name]} |"
+    rows = "\n".join(f"| `{p.name}` | {p.describe()} | {_shown(results['searched'][p.name])} |"
                      for p in tuning.params)
     fixed = ", ".join(f"`{k}` = {v}" for k, v in results["settings"].items()
                       if k not in results["searched"]) or "none"
@@ -105,7 +110,9 @@ def markdown(results):
               f"combinations the config refused, {states.count('FAIL')} failed or interrupted"
               + (f", {states.count('RUNNING')} running or left by a killed process"
                  if "RUNNING" in states else "") + ")")
-    return f"""# Tuning {tuning.experiment.name}: failures before balance, {tuning.judgement} judgement
+    title = (f"Tuning {tuning.experiment.name}: failures before balance, "
+             f"{tuning.judgement} judgement")
+    return f"""# {title}
 
 Study `{tuning.study}` in `{provenance['storage']}`: Optuna {provenance['optuna']}'s
 {provenance['sampler']}, {counts}, each on the tuning seeds {_seed_text(tuning.seeds)}.

@@ -193,8 +193,8 @@ class Param:
         name, equals, rest = text.partition("=")
         name = name.strip()
         if not equals or not name:
-            raise ValueError(f"expected NAME={'LOW:HIGH[:log]' if kind != 'categorical' else 'V1,V2'}"
-                             f", got {text!r}")
+            form = "V1,V2,..." if kind == "categorical" else "LOW:HIGH[:log]"
+            raise ValueError(f"expected NAME={form}, got {text!r}")
         if kind == "categorical":
             try:
                 choices = json.loads(f"[{rest}]")
