@@ -1,22 +1,26 @@
 """Configurations × seeds of an experiment on a local process pool or a Dask cluster, into
 one resumable JSON Lines log.
 
-A sweep is an experiment, its seeds, base settings, a grid (every combination of the
-listed values) and named variants (each a set of settings); each configuration is one
-job over all the seeds, batched as the learners are. Finished jobs are appended to
-`results.jsonl` in the run directory as they come in, one line each (`rl.io.append_jsonl`:
-whole lines with their digest, synced); a rerun into the same directory skips the
-jobs that succeeded and runs the rest, and refuses a directory made by another sweep.
+A sweep is an experiment (an `Experiment` value: the runner imports no experiment;
+`rl.experiments.registry` names the lab's), its seeds, base settings, a grid (every
+combination of the listed values) and named variants (each a set of settings); each
+configuration is one job over all the seeds, batched as the learners are. Finished
+jobs are appended to `results.jsonl` in the run directory as they come in, one line
+each (`rl.io.append_jsonl`: whole lines with their digest, synced); a rerun into the
+same directory skips the jobs that succeeded and runs the rest, and refuses a
+directory made by another sweep. Files and job keys name the experiment by its name.
 
-    sweep = Sweep.from_toml("study.toml")        # or Sweep("svic", seeds=range(8), grid=...)
+    from rl.experiments.registry import EXPERIMENTS
+    sweep = Sweep.from_toml("study.toml", EXPERIMENTS)   # or Sweep(EXPERIMENTS["svic"], ...)
     run(sweep, "runs/study", Engine(workers=2))  # local pool (spawn), one worker per core
     run(sweep, "runs/study", Engine(scheduler="tcp://host:8786"))   # a Dask cluster
     records = load("runs/study")                 # one record per job, in the sweep's order
 
 Engines do no scheduling of their own: the local pool is a `ProcessPoolExecutor`
 (spawn), Dask's are its futures, `as_completed` and `retries`; a Dask worker that dies
-mid-job has the job rescheduled by the scheduler. A local worker that dies breaks
-its pool (`BrokenProcessPool`): the jobs finished so far are recorded and `run` raises
+mid-job has the job rescheduled by the scheduler. Dask's loggers stay at WARNING
+unless `Engine(verbose=True)`. A local worker that dies breaks its pool
+(`BrokenProcessPool`): the jobs finished so far are recorded and `run` raises
 `WorkerLost`; running the same sweep again finishes the rest.
 """
 
@@ -45,8 +49,6 @@ import typing
 import numpy as np
 
 from rl import io
-from rl.experiments import cmac_fit, common, stabilization
-from rl.svic import SVICConfig
 from tasks.checks import check_count, is_integer
 
 RESULTS = "results.jsonl"
@@ -55,25 +57,49 @@ _LOCK = ".sweep.lock"
 _ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-class Experiment(typing.NamedTuple):
-    """What a sweep can run: a frozen config dataclass, `run_seeds(config, seeds)` -> a
-    dict per seed, and the per-seed metrics the summary reports (None: not reached)."""
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+    """What a sweep can run.
 
+    Attributes:
+      name: the experiment's name in sweep files, manifests and job keys ("svi").
+      config_type: a frozen config dataclass; a job's settings go over its defaults.
+      run_seeds: `run_seeds(config, seeds)` -> a dict per seed. Local pool workers and
+        Dask's get it pickled, so it is a module-level function (pickled by name).
+      metrics: per-seed result -> what it measures, for the summary (None: not reached).
+    """
+
+    name: str
     config_type: type
     run_seeds: typing.Callable
     metrics: dict
 
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"name must be a non-empty string, got {self.name!r}")
+        if not (isinstance(self.config_type, type) and dataclasses.is_dataclass(self.config_type)):
+            raise TypeError(f"config_type must be a dataclass type, got {self.config_type!r}")
+        if not callable(self.run_seeds):
+            raise TypeError(f"run_seeds must be callable, got {self.run_seeds!r}")
+        if not (isinstance(self.metrics, dict) and self.metrics
+                and all(isinstance(k, str) and isinstance(v, str)
+                        for k, v in self.metrics.items())):
+            raise ValueError(f"metrics must be a non-empty dict of name -> description, "
+                             f"got {self.metrics!r}")
 
-EXPERIMENTS = {
-    "svi": Experiment(stabilization.StabilizationConfig, stabilization.run_seeds,
-                      {"time": "policy stabilization time [iterations]"}),
-    "svic": Experiment(SVICConfig, common.run_seeds,
-                       {"learning_failures_to_balance":
-                        "failures before (a) the learning trial lasts the time limit",
-                        "greedy_failures_to_balance":
-                        "failures before (b) a greedy trial lasts the time limit"}),
-    "cmac": Experiment(cmac_fit.CMACFitConfig, cmac_fit.run_seeds, {"rmse": "test RMSE"}),
-}
+
+def _check_experiment(experiment):
+    if not isinstance(experiment, Experiment):
+        raise TypeError(f"experiment must be an Experiment, got {experiment!r}")
+    return experiment
+
+
+def _named(experiments, name):
+    """`experiments[name]` (a mapping of names to `Experiment`s), or ValueError naming
+    the experiments there are."""
+    if name not in experiments:
+        raise ValueError(f"experiment must be one of {sorted(experiments)}, got {name!r}")
+    return _check_experiment(experiments[name])
 
 
 class WorkerLost(RuntimeError):
@@ -104,10 +130,8 @@ def _digest(obj):
 
 def build_config(experiment, settings):
     """`experiment`'s config with `settings` (a dict of its fields) over its defaults;
-    ValueError naming an unknown experiment or field, or the config's own error."""
-    if experiment not in EXPERIMENTS:
-        raise ValueError(f"experiment must be one of {sorted(EXPERIMENTS)}, got {experiment!r}")
-    config_type = EXPERIMENTS[experiment].config_type
+    ValueError naming an unknown field, or the config's own error."""
+    config_type = _check_experiment(experiment).config_type
     fields = {f.name for f in dataclasses.fields(config_type)}
     unknown = sorted(set(settings) - fields)
     if unknown:
@@ -155,14 +179,14 @@ class Sweep:
     """An experiment's configurations × seeds.
 
     Attributes:
-      experiment: a key of `EXPERIMENTS` ("svi", "svic", "cmac").
+      experiment: the `Experiment` its jobs run; files and job keys name it by its name.
       seeds: the seeds every job runs, batched.
       base: settings every job shares, over the config's defaults.
       grid: setting -> the values it takes; the jobs are every combination.
       variants: (name, settings) pairs; each is combined with every grid point.
     """
 
-    experiment: str
+    experiment: Experiment
     seeds: tuple
     base: dict = dataclasses.field(default_factory=dict)
     grid: dict = dataclasses.field(default_factory=dict)
@@ -170,6 +194,7 @@ class Sweep:
     _jobs: tuple = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        _check_experiment(self.experiment)
         object.__setattr__(self, "seeds", _seeds(self.seeds))
         for name in ("base", "grid"):
             if not isinstance(getattr(self, name), dict):
@@ -216,22 +241,23 @@ class Sweep:
                 name = ", ".join([variant] * bool(variant)
                                  + [f"{k}={value_label(v)}" for k, v in chosen.items()]) or "base"
                 config = _plain(dataclasses.asdict(config))
-                key = _digest([self.experiment, name, config, list(self.seeds)])[:16]
+                key = _digest([self.experiment.name, name, config, list(self.seeds)])[:16]
                 out.append(Job(key, name, params, config, list(self.seeds)))
         return out
 
     def fingerprint(self):
         """A digest of the jobs (names, settings, seeds): equal for the same sweep."""
-        return _digest([self.experiment, [job.key for job in self.jobs()]])
+        return _digest([self.experiment.name, [job.key for job in self.jobs()]])
 
     def to_dict(self):
-        return _plain({"experiment": self.experiment, "seeds": self.seeds, "base": self.base,
+        return _plain({"experiment": self.experiment.name, "seeds": self.seeds, "base": self.base,
                        "grid": self.grid, "variants": [list(v) for v in self.variants]})
 
     @classmethod
-    def from_dict(cls, data):
-        """A sweep from a dict (a TOML or JSON document): experiment, seeds, and the
-        optional tables base and grid and list variants (each a table with a name)."""
+    def from_dict(cls, data, experiments):
+        """A sweep from a dict (a TOML or JSON document): experiment (a name in
+        `experiments`, a mapping of names to `Experiment`s), seeds, and the optional
+        tables base and grid and list variants (each a table with a name)."""
         if not isinstance(data, dict):
             raise TypeError(f"a sweep must be a table, got {type(data).__name__}")
         unknown = sorted(set(data) - {"experiment", "seeds", "base", "grid", "variants"})
@@ -246,18 +272,19 @@ class Sweep:
                 variants.append(tuple(entry))
             else:
                 raise ValueError(f"each variant must be a table with a 'name', got {entry!r}")
-        return cls(data["experiment"], data["seeds"], data.get("base", {}),
+        return cls(_named(experiments, data["experiment"]), data["seeds"],
+                   data.get("base", {}),
                    data.get("grid", {}), tuple(variants))
 
     @classmethod
-    def from_toml(cls, path):
+    def from_toml(cls, path, experiments):
         """A sweep from a TOML file (see `from_dict`); ValueError naming the file."""
         try:
             data = tomllib.loads(pathlib.Path(path).read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
             raise ValueError(f"{path} is not a readable TOML file: {error}") from None
         try:
-            return cls.from_dict(data)
+            return cls.from_dict(data, experiments)
         except (TypeError, ValueError) as error:
             raise ValueError(f"{path}: {error}") from None
 
@@ -266,16 +293,21 @@ class Sweep:
 class Engine:
     """Where jobs run: `workers` local processes (1: in this process), or a Dask
     cluster at `scheduler` ("tcp://host:8786"), or a `distributed.LocalCluster` of
-    `local_cluster` worker processes on 127.0.0.1. `retries`: Dask's, per job."""
+    `local_cluster` worker processes on 127.0.0.1. `retries`: Dask's, per job.
+    `verbose`: Dask's INFO logs on stderr (this process's and a LocalCluster's
+    workers'); else its loggers are at WARNING."""
 
     workers: int = 1
     scheduler: str | None = None
     local_cluster: int | None = None
     retries: int = 1
+    verbose: bool = False
 
     def __post_init__(self):
         check_count("workers", self.workers)
         check_count("retries", self.retries, minimum=0)
+        if not isinstance(self.verbose, bool):
+            raise TypeError(f"verbose must be True or False, got {self.verbose!r}")
         if self.scheduler is not None and self.local_cluster is not None:
             raise ValueError("give a scheduler address or a local cluster size, not both")
         if self.scheduler is not None and not (isinstance(self.scheduler, str)
@@ -312,7 +344,7 @@ def run_job(experiment, config, seeds):
     config built from `config` (a dict of its settings). Returns its per-seed results
     as JSON data, the wall and CPU time (of this process) and where it ran."""
     start, cpu = time.perf_counter(), time.process_time()
-    results = EXPERIMENTS[experiment].run_seeds(build_config(experiment, config), seeds)
+    results = experiment.run_seeds(build_config(experiment, config), seeds)
     return {"results": _plain(results), "wall_s": time.perf_counter() - start,
             "cpu_s": time.process_time() - cpu,
             "versions": versions(), "host": socket.gethostname(), "pid": os.getpid()}
@@ -362,15 +394,36 @@ def local_pool(experiment, jobs, workers):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+@contextlib.contextmanager
+def _quiet_dask():
+    """Dask's loggers ("distributed" and below) at WARNING, here and in the worker
+    processes a LocalCluster's nannies spawn (which read DASK_LOGGING__DISTRIBUTED as
+    they import distributed)."""
+    import dask
+
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.DASK_LOGGING__DISTRIBUTED":
+                              "warning"}):
+            yield
+    finally:
+        logger.setLevel(level)
+
+
 def _dask(experiment, jobs, engine):
     from distributed import Client, LocalCluster, as_completed
 
     with contextlib.ExitStack() as stack:
+        if not engine.verbose:
+            stack.enter_context(_quiet_dask())
         address = engine.scheduler
         if engine.local_cluster is not None:
             address = stack.enter_context(LocalCluster(
                 n_workers=engine.local_cluster, threads_per_worker=1, processes=True,
-                host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR))
+                host="127.0.0.1", dashboard_address=None,
+                silence_logs=False if engine.verbose else logging.WARNING))
         client = stack.enter_context(Client(address))
         futures = {client.submit(run_job, experiment, job.config, job.seeds,
                                  key=f"sweep-{job.key}", pure=False, retries=engine.retries): job
@@ -387,8 +440,7 @@ def _dask(experiment, jobs, engine):
 def execute(experiment, jobs, engine=Engine()):
     """Runs `jobs` of `experiment` on `engine`, yielding each job's record as it
     finishes (in no fixed order); a job that raises yields a record of its error."""
-    if experiment not in EXPERIMENTS:
-        raise ValueError(f"experiment must be one of {sorted(EXPERIMENTS)}, got {experiment!r}")
+    _check_experiment(experiment)
     if not isinstance(engine, Engine):
         raise TypeError(f"engine must be an Engine, got {type(engine).__name__}")
     jobs = list(jobs)

@@ -11,7 +11,9 @@ from the flags. The run directory gets sweep.json (the sweep, its fingerprint, t
 lab's version and the lock's hash), results.jsonl (one line per finished job, with
 per-seed results, versions, wall time, or the error and its traceback) and the
 summary: summary.md, summary.csv and sweep_<setting>.png. Killed at any moment, the
-same command finishes the rest; a directory made by another sweep is refused.
+same command finishes the rest; a directory made by another sweep is refused. Dask's
+logs below WARNING (its scheduler's and workers' start-up and connections) are shown
+only with --verbose.
 """
 
 import json
@@ -23,6 +25,7 @@ from tqdm import tqdm
 import cli
 from rl import sweep
 from rl.experiments import sweep_summary
+from rl.experiments.registry import EXPERIMENTS
 
 
 def setting(text):
@@ -52,7 +55,7 @@ def parser():
     p = cli.Parser(description=__doc__.splitlines()[0])
     p.add_argument("spec", nargs="?", help="the sweep's TOML file")
     cli.add_out(p, "runs/sweep")
-    p.add_argument("--experiment", choices=sorted(sweep.EXPERIMENTS),
+    p.add_argument("--experiment", choices=sorted(EXPERIMENTS),
                    help="without a TOML file: the experiment")
     p.add_argument("--seeds", type=cli.seed_list, help="without a TOML file: e.g. 0-7")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -67,6 +70,7 @@ def parser():
     engine.add_argument("--local-cluster", type=int, metavar="N",
                         help="start a Dask LocalCluster of N worker processes")
     p.add_argument("--retries", type=int, default=1, help="Dask retries per job (default: 1)")
+    p.add_argument("--verbose", action="store_true", help="show Dask's INFO logs on stderr")
     return p
 
 
@@ -79,14 +83,15 @@ def parse(argv=None):
             if args.experiment or args.seeds or args.set or args.grid:
                 raise ValueError("give a TOML file or --experiment/--seeds/--set/--grid, "
                                  "not both")
-            spec = sweep.Sweep.from_toml(args.spec)
+            spec = sweep.Sweep.from_toml(args.spec, EXPERIMENTS)
         else:
             if args.experiment is None or args.seeds is None:
                 raise ValueError("without a TOML file, --experiment and --seeds are needed")
-            spec = sweep.Sweep(args.experiment, args.seeds, dict(map(setting, args.set)),
-                               dict(map(values, args.grid)))
+            spec = sweep.Sweep(EXPERIMENTS[args.experiment], args.seeds,
+                               dict(map(setting, args.set)), dict(map(values, args.grid)))
         engine = sweep.Engine(workers=args.workers, scheduler=args.scheduler,
-                              local_cluster=args.local_cluster, retries=args.retries)
+                              local_cluster=args.local_cluster, retries=args.retries,
+                              verbose=args.verbose)
         args.out.mkdir(parents=True, exist_ok=True)
         sweep.claim(spec, args.out)
     except (TypeError, ValueError) as error:

@@ -5,6 +5,7 @@ import json
 import logging
 import os
 import pathlib
+import pickle
 import re
 import signal
 import subprocess
@@ -17,6 +18,7 @@ import pytest
 
 from rl import io, sweep
 from rl.experiments import svic_study, sweep_summary
+from rl.experiments.registry import EXPERIMENTS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # SVI jobs of about a second each (the kill tests need jobs that are still running).
@@ -24,7 +26,7 @@ LONG = {"steps": 400_000}
 
 
 def svi_sweep(seeds=range(4), **base):
-    return sweep.Sweep("svi", seeds, {"steps": 2000, **base},
+    return sweep.Sweep(EXPERIMENTS["svi"], seeds, {"steps": 2000, **base},
                        {"greedy_probability": [0.5, 0.85], "learning_rate": [0.1, 0.2]})
 
 
@@ -36,7 +38,8 @@ def by_key(records):
 
 
 def test_grid_expands_variants_times_grid_with_later_settings_winning():
-    spec = sweep.Sweep("svi", {"first": 10, "count": 3}, {"steps": 1000, "discount": 0.3},
+    spec = sweep.Sweep(EXPERIMENTS["svi"], {"first": 10, "count": 3},
+                       {"steps": 1000, "discount": 0.3},
                        {"discount": [0.4, 0.5], "window": [100, 200, 300]},
                        (("slow", {"learning_rate": 0.05}), ("greedy", {"greedy_probability": 1.0,
                                                                       "discount": 0.9})))
@@ -53,8 +56,8 @@ def test_grid_expands_variants_times_grid_with_later_settings_winning():
                            "steps": 1000, "window": 300}
     assert all(j.seeds == [10, 11, 12] for j in jobs)
     # The fingerprint names the jobs: other seeds or values make another sweep.
-    assert spec.fingerprint() == sweep.Sweep.from_dict(spec.to_dict()).fingerprint()
-    assert spec.fingerprint() != sweep.Sweep("svi", [10, 11], spec.base, spec.grid,
+    assert spec.fingerprint() == sweep.Sweep.from_dict(spec.to_dict(), EXPERIMENTS).fingerprint()
+    assert spec.fingerprint() != sweep.Sweep(EXPERIMENTS["svi"], [10, 11], spec.base, spec.grid,
                                              spec.variants).fingerprint()
 
 
@@ -63,7 +66,7 @@ def test_toml_sweep_with_tuple_settings(tmp_path):
     path.write_text('experiment = "svic"\nseeds = [0, 1]\n[base]\nmax_trials = 2\n'
                     '[grid]\nresolution = [[3, 3, 3], [4, 4, 4]]\n'
                     '[[variants]]\nname = "trace"\ntrace = 0.8\n')
-    spec = sweep.Sweep.from_toml(path)
+    spec = sweep.Sweep.from_toml(path, EXPERIMENTS)
     assert [j.name for j in spec.jobs()] == ["trace, resolution=3,3,3", "trace, resolution=4,4,4"]
     assert spec.jobs()[1].config["resolution"] == [4, 4, 4]
 
@@ -81,15 +84,66 @@ def test_toml_sweep_with_tuple_settings(tmp_path):
 def test_bad_sweeps_fail_naming_the_value(kwargs, message):
     fields = {"experiment": "svi", "seeds": [0], **kwargs}
     with pytest.raises(ValueError) as error:
-        sweep.Sweep(**fields)
+        sweep.Sweep.from_dict(fields, EXPERIMENTS)
     assert message in str(error.value)
+
+
+def test_a_sweep_runs_an_experiment_value_not_a_name():
+    with pytest.raises(TypeError, match="experiment must be an Experiment, got 'svi'"):
+        sweep.Sweep("svi", [0])
+    with pytest.raises(TypeError, match="experiment must be an Experiment"):
+        list(sweep.execute("svi", svi_sweep([0]).jobs()))
+    with pytest.raises(TypeError, match="config_type must be a dataclass type"):
+        sweep.Experiment("x", dict, len, {"m": "a metric"})
+    with pytest.raises(ValueError, match="metrics must be a non-empty dict"):
+        sweep.Experiment("x", EXPERIMENTS["svi"].config_type, len, {})
+
+
+def test_the_registry_names_each_experiment_by_its_name_and_pickles_by_reference():
+    assert sorted(EXPERIMENTS) == ["cmac", "svi", "svic"]
+    for name, experiment in EXPERIMENTS.items():
+        assert experiment.name == name
+        data = pickle.dumps(experiment)       # what a spawned local worker receives
+        assert experiment.run_seeds.__module__.encode() in data
+        assert pickle.loads(data) == experiment
+
+
+# Keys and fingerprints of sweeps whose run directories exist: they must never change.
+PINNED = [
+    ({"experiment": "svi", "seeds": {"first": 10, "count": 3},
+      "base": {"steps": 1000, "discount": 0.3},
+      "grid": {"discount": [0.4, 0.5], "window": [100, 200]},
+      "variants": [{"name": "slow", "learning_rate": 0.05},
+                   {"name": "greedy", "greedy_probability": 1.0}]},
+     "8912fb5e8b3e658cb5309946c8cbf62464643cc887b3229a152934d63bdc6718",
+     ["369bde7d7a1616a1", "6213419969dba3de", "1de12e57a758324c", "9e8d7681c475d723",
+      "5bf774fe0ed83e0b", "c9feaeebeaa1716e", "62c61cd1182d7fe1", "56d7428ec1389e9b"]),
+    ({"experiment": "cmac", "seeds": [0, 1, 2], "base": {"samples": 500},
+      "grid": {"num_storage": [16, 64]}},
+     "59d3e868fd2c53d4181d9d54bade6d6aa5e225c8ed687e32c2554806056236f4",
+     ["f983bade5021b11b", "45bfe0b2ca4230fb"]),
+]
+
+
+@pytest.mark.parametrize("data, fingerprint, keys", PINNED)
+def test_job_keys_fingerprints_and_manifests_stay_as_they_were(tmp_path, data, fingerprint, keys):
+    spec = sweep.Sweep.from_dict(data, EXPERIMENTS)
+    assert [job.key for job in spec.jobs()] == keys
+    assert spec.fingerprint() == fingerprint
+    saved = spec.to_dict()
+    assert saved["experiment"] == data["experiment"] and json.loads(json.dumps(saved)) == saved
+    assert sweep.Sweep.from_dict(saved, EXPERIMENTS).fingerprint() == fingerprint
+    # A run directory made before is still this sweep's.
+    (tmp_path / sweep.MANIFEST).write_text(json.dumps({"sweep": saved, "fingerprint": fingerprint,
+                                                       "jobs": len(keys), "versions": {}}))
+    assert sweep.claim(spec, tmp_path) == tmp_path
 
 
 def test_the_readme_sweep_file_is_a_sweep(tmp_path):
     readme = (ROOT / "README.md").read_text()
     block = next(b for b in re.findall(r"```toml\n(.*?)```", readme, re.S) if "experiment" in b)
     (tmp_path / "xi.toml").write_text(block)
-    spec = sweep.Sweep.from_toml(tmp_path / "xi.toml")
+    spec = sweep.Sweep.from_toml(tmp_path / "xi.toml", EXPERIMENTS)
     assert len(spec.jobs()) == 12 and spec.seeds == tuple(range(100))
 
 
@@ -97,8 +151,8 @@ def test_the_readme_sweep_file_is_a_sweep(tmp_path):
                                                   ("cmac", {"samples": 3000, "num_storage": 16}),
                                                   ("svic", {"max_trials": 3, "time_limit": 1.0})])
 def test_a_seeds_result_does_not_depend_on_its_batch(experiment, settings):
-    config = sweep.build_config(experiment, settings)
-    run_seeds = sweep.EXPERIMENTS[experiment].run_seeds
+    config = sweep.build_config(EXPERIMENTS[experiment], settings)
+    run_seeds = EXPERIMENTS[experiment].run_seeds
     alone = run_seeds(config, [7])
     batch = run_seeds(config, [3, 7, 11])
     assert [r["seed"] for r in batch] == [3, 7, 11]
@@ -192,7 +246,7 @@ def test_a_killed_sweep_resumes_running_only_the_rest(tmp_path):
     assert {r["key"] for r in ran}.isdisjoint(r["key"] for r in before)
     logged, _ = io.read_jsonl(out / sweep.RESULTS)
     assert sorted(r["key"] for r in logged) == sorted(j.key for j in spec.jobs())
-    reference = list(sweep.execute("svi", spec.jobs()))
+    reference = list(sweep.execute(spec.experiment, spec.jobs()))
     assert ({k: r["results"] for k, r in by_key(records).items()}
             == {k: r["results"] for k, r in by_key(reference).items()})
     assert records[0]["versions"]["lab"] == json.loads(
@@ -263,7 +317,7 @@ def test_a_raising_job_is_recorded_with_its_traceback_and_the_sweep_goes_on(clus
     # A job whose worker rejects its settings (as a worker of another lab version would).
     jobs[1] = jobs[1]._replace(config={**jobs[1].config, "greedy_probability": 2.0})
     engine = sweep.Engine(scheduler=cluster.scheduler_address, retries=1)
-    records = by_key(sweep.execute("svi", jobs, engine))
+    records = by_key(sweep.execute(spec.experiment, jobs, engine))
     assert sorted(records) == sorted(j.key for j in jobs)
     bad = records[jobs[1].key]
     assert bad["status"] == "error" and bad["results"] is None
@@ -325,7 +379,7 @@ def test_a_worker_killed_mid_job_costs_only_a_rerun(cluster, tmp_path):
     job = next(j for j in spec.jobs() if f"sweep-{j.key}" in killed["keys"])
     rerun = by_key(records)[job.key]
     assert rerun["pid"] != killed["pid"]       # it finished on another worker process
-    assert rerun["results"] == sweep.run_job("svi", job.config, job.seeds)["results"]
+    assert rerun["results"] == sweep.run_job(spec.experiment, job.config, job.seeds)["results"]
 
 
 # -- the command line -------------------------------------------------------------------
@@ -346,3 +400,20 @@ def test_a_bad_command_line_exits_2_with_one_line(tmp_path, args, message):
     errors = [line for line in result.stderr.splitlines() if "sweep.py: error" in line]
     assert len(errors) == 1 and message in errors[0]
     assert not (tmp_path / "run" / sweep.RESULTS).exists()
+
+
+@pytest.mark.parametrize("verbose", [False, True])
+def test_dask_logs_below_warning_show_only_with_verbose(tmp_path, verbose):
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"),
+                             "--experiment", "cmac", "--seeds", "0", "--set", "samples=200",
+                             "--local-cluster", "1", "--out", str(tmp_path),
+                             *["--verbose"] * verbose],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert [r["status"] for r in sweep.load(tmp_path)] == ["ok"]
+    info = [line for line in result.stderr.splitlines() if "INFO" in line]
+    if verbose:     # the scheduler's (this process) and the worker's (its own process)
+        assert any("distributed.scheduler" in line for line in info), result.stderr
+        assert any("distributed.worker" in line for line in info), result.stderr
+    else:
+        assert info == []

@@ -10,4 +10,5 @@ call them and write the run directory.
     stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
     cmac_fit        a CMAC fitting a target from noisy samples, on many seeds
     sweep_summary   a sweep's (rl.sweep) table and plots per swept setting
+    registry        the experiments a sweep runs by name ("svi", "svic", "cmac")
 """

@@ -22,6 +22,7 @@ import numpy as np
 from rl import io
 from rl import sweep as rl_sweep
 from rl.experiments import common, sweep_summary
+from rl.experiments.registry import EXPERIMENTS
 from rl.svic import SVICConfig, TrialRecord
 from tasks.checks import check_count
 
@@ -127,7 +128,7 @@ class StudyConfig:
 
 def sweep(config):
     """The study as a sweep (`rl.sweep`): one SVIC job per selected variant."""
-    return rl_sweep.Sweep("svic", config.seed_list,
+    return rl_sweep.Sweep(EXPERIMENTS["svic"], config.seed_list,
                           {"max_trials": config.max_trials, "time_limit": config.time_limit},
                           variants=tuple((name, overrides)
                                          for name, _, overrides in config.selected()))
@@ -144,7 +145,8 @@ def run(config, progress=None):
     study = sweep(config)
     start = time.perf_counter()
     done = {}
-    for record in rl_sweep.execute("svic", study.jobs(), rl_sweep.Engine(workers=config.workers)):
+    engine = rl_sweep.Engine(workers=config.workers)
+    for record in rl_sweep.execute(study.experiment, study.jobs(), engine):
         if record["status"] != "ok":
             raise RuntimeError(f"variant {record['name']!r} failed: {record['error']}\n"
                                f"{record['traceback']}")

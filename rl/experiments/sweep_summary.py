@@ -17,7 +17,7 @@ import numpy as np
 
 from rl import io
 from rl.experiments import common
-from rl.sweep import EXPERIMENTS, value_label
+from rl.sweep import value_label
 
 
 def _stats(values):
@@ -30,7 +30,7 @@ def _stats(values):
 def summarize(sweep, records):
     """The summary of `records` (`rl.sweep.load`) of `sweep`: a dict of per-job and
     per-setting statistics, the failed jobs and the jobs not yet run."""
-    metrics = EXPERIMENTS[sweep.experiment].metrics
+    metrics = sweep.experiment.metrics
     by_key = {r["key"]: r for r in records}
     jobs, missing = [], []
     for job in sweep.jobs():
@@ -79,7 +79,7 @@ def _table(first, rows, metrics):
 def report(summary):
     """The markdown section: the jobs, a table and a plot per swept setting, failures."""
     sweep, metrics = summary["sweep"], summary["metrics"]
-    parts = [f"## Sweep: {sweep.experiment}, {len(sweep.jobs())} configurations × "
+    parts = [f"## Sweep: {sweep.experiment.name}, {len(sweep.jobs())} configurations × "
              f"{len(sweep.seeds)} seeds", "",
              "Metrics (per seed; \"reached\" is the share of seeds with a value, — is "
              "beyond what was reached): "
@@ -117,7 +117,7 @@ def plot(summary, parameter, path):
         ax.set_xlabel(metric)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel(parameter)
-    figure.suptitle(f"{summary['sweep'].experiment}: median and quartiles over seeds",
+    figure.suptitle(f"{summary['sweep'].experiment.name}: median and quartiles over seeds",
                     fontsize=9)
     common.save_figure(figure, path)
 

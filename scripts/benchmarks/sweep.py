@@ -1,11 +1,13 @@
 """Sweeps (`rl.sweep`): 2 local workers against 1, and Dask's cost per job against the pool's.
 
-Scaling. Ours: 8 equal jobs (CMAC fits on 8 seeds, each its own hash seed; about 2.5 s
-of CPU each) on `rl.sweep.local_pool` of 2 workers, the spawn pool of `Engine(workers=2)`;
-peer: the same jobs on a pool of 1 worker. Both count their pool's start-up (a worker
-imports the lab and compiles its kernels, about 1.5 s), as a sweep does. Jobs per second,
-target 1.6. (Against `Engine(workers=1)`, which runs jobs in the calling process, already
-warm, 8 jobs of 1.4 s measured 1.03-1.5: the start-up is then the 2-worker side's alone.)
+Scaling. Ours: 8 equal jobs (4 with --quick; CMAC fits on 8 seeds, each its own hash
+seed; about 2.5 s of CPU each in both modes) on `rl.sweep.local_pool` of 2 workers, the
+spawn pool of `Engine(workers=2)`; peer: the same jobs on a pool of 1 worker. Both count
+their pool's start-up (a worker imports the lab and compiles its kernels, about 1.5 s),
+as a sweep does, so jobs must be long for it to amortise: --quick runs fewer jobs, never
+shorter ones (jobs of 0.3 s measured 1.36). Jobs per second, target 1.6. (Against
+`Engine(workers=1)`, which runs jobs in the calling process, already warm, 8 jobs of
+1.4 s measured 1.03-1.5: the start-up is then the 2-worker side's alone.)
 
 Overhead. Tiny jobs (SVI on one seed for one step) submitted to a warm
 `distributed.LocalCluster` of 2 worker processes on 127.0.0.1 (ours) and to a warm
@@ -21,34 +23,37 @@ import time
 
 from benchmarks.common import Comparison
 from rl import sweep
+from rl.experiments.registry import EXPERIMENTS
 
 JOBS = 8
+SAMPLES = 240_000   # per job: about 2.5 s of CPU
 TINY_JOBS = 64
 
 
 def _seconds(workers, jobs):
     start = time.perf_counter()
-    records = list(sweep.local_pool("cmac", jobs, workers))
+    records = list(sweep.local_pool(EXPERIMENTS["cmac"], jobs, workers))
     assert all(r["status"] == "ok" for r in records), [r["error"] for r in records]
     return time.perf_counter() - start
 
 
 def scaling(quick):
-    samples = 30_000 if quick else 240_000
-    jobs = sweep.Sweep("cmac", range(8), {"samples": samples},
-                       {"hash_seed": list(range(JOBS))}).jobs()
+    count = JOBS // 2 if quick else JOBS
+    jobs = sweep.Sweep(EXPERIMENTS["cmac"], range(8), {"samples": SAMPLES},
+                       {"hash_seed": list(range(count))}).jobs()
     one = _seconds(1, jobs)
     two = _seconds(2, jobs)
-    return Comparison(f"sweep {JOBS} equal jobs (CMAC fits, {samples} samples), 2 local workers "
-                      f"vs 1", JOBS / two, JOBS / one, "jobs/s", 1.6)
+    return Comparison(f"sweep {count} equal jobs (CMAC fits, {SAMPLES} samples), 2 local "
+                      f"workers vs 1", count / two, count / one, "jobs/s", 1.6)
 
 
 def _rate(submit, count):
-    job = sweep.Sweep("svi", [0], {"steps": 1, "window": 1}).jobs()[0]
-    for future in [submit(sweep.run_job, "svi", job.config, job.seeds) for _ in range(2)]:
+    svi = EXPERIMENTS["svi"]
+    job = sweep.Sweep(svi, [0], {"steps": 1, "window": 1}).jobs()[0]
+    for future in [submit(sweep.run_job, svi, job.config, job.seeds) for _ in range(2)]:
         future.result()         # warm: every worker has imported the lab
     start = time.perf_counter()
-    futures = [submit(sweep.run_job, "svi", job.config, job.seeds) for _ in range(count)]
+    futures = [submit(sweep.run_job, svi, job.config, job.seeds) for _ in range(count)]
     for future in futures:
         future.result()
     return count / (time.perf_counter() - start)
