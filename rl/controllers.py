@@ -9,7 +9,7 @@ run one (rendering, watching) take the same `--controller` values.
 import json
 import pathlib
 
-from rl.experiments import training
+from rl.policies import CHECKPOINT, POLICIES, load_policies
 from rl.svic import SVIC
 from tasks import checks
 from tasks.controllers import BangBang, RandomActions
@@ -50,11 +50,11 @@ def load(source, seed=None):
 def _trained(path):
     """{seed: GreedyPolicy} of the run at `path` (a directory or a bundle's JSON)."""
     if path.is_dir():
-        for name in (training.POLICIES, training.CHECKPOINT):
+        for name in (POLICIES, CHECKPOINT):
             if (path / f"{name}.json").exists():
                 return _trained(path / f"{name}.json")
-        raise ValueError(f"{path} holds neither {training.POLICIES}.json nor "
-                         f"{training.CHECKPOINT}.json; give --controller one of "
+        raise ValueError(f"{path} holds neither {POLICIES}.json nor "
+                         f"{CHECKPOINT}.json; give --controller one of "
                          f"{list(BUILT_IN)} or a training run")
     if not path.exists():
         raise ValueError(f"controller {str(path)!r} is neither one of {list(BUILT_IN)} "
@@ -66,4 +66,4 @@ def _trained(path):
     if kind == "SVIC":
         learner = SVIC.load(path)
         return {seed: learner.policy(run) for run, seed in enumerate(learner.seeds)}
-    return training.load_policies(path)
+    return load_policies(path)

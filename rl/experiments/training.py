@@ -22,20 +22,11 @@ import numpy as np
 import tasks
 from rl import io
 from rl.experiments import common
-from rl.svic import SVIC, GreedyPolicy, SVICConfig, TrialRecord
+from rl.policies import CHECKPOINT, POLICIES, load_policies, save_policies  # noqa: F401
+from rl.svic import SVIC, SVICConfig, TrialRecord
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
-CHECKPOINT = "checkpoint"
-POLICIES = "policies"
 TRIALS = "trials.csv"
-
-
-def _weights(learner):
-    """Every seed's CMAC storage: (B, K, M), or (L, B, K, M) for multiresolution."""
-    approximator = learner.cmac
-    if hasattr(approximator, "levels"):
-        return np.stack([level.weights for level in approximator.levels])
-    return np.asarray(approximator.weights)
 
 
 class TrialLog:
@@ -143,25 +134,6 @@ def train(run_dir, learner, log, checkpoint_every=1000, progress=None, on_tick=N
     save_policies(run_dir / POLICIES, learner)
     plot(learner.records, learner.seeds, learner.config, run_dir / "training.png")
     return learner
-
-
-def save_policies(path, learner):
-    """The greedy policy of every seed (its CMACs' weights) as an `rl.io` bundle."""
-    return io.save_bundle(path, {"kind": "SVIC policies", "config": learner.config.to_dict(),
-                                 "seeds": list(learner.seeds)},
-                          {"weights": _weights(learner)})
-
-
-def load_policies(path):
-    """The policies `save_policies` wrote: {seed: GreedyPolicy}."""
-    metadata, arrays = io.load_bundle(path)
-    if metadata.get("kind") != "SVIC policies":
-        raise ValueError(f"{path}: field 'kind' must be 'SVIC policies', "
-                         f"got {metadata.get('kind')!r}")
-    config = SVICConfig.from_dict(metadata["config"])
-    weights = arrays["weights"]
-    return {seed: GreedyPolicy(config, weights[..., i, :, :])
-            for i, seed in enumerate(metadata["seeds"])}
 
 
 def evaluate(policies, config, episodes=1, time_limit=None, first_seed=10_000):
