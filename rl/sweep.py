@@ -395,11 +395,12 @@ def local_pool(experiment, jobs, workers):
 
 
 @contextlib.contextmanager
-def _quiet_dask():
-    """Dask's loggers ("distributed" and below) at WARNING, here and in the worker
-    processes a LocalCluster's nannies spawn (which read DASK_LOGGING__DISTRIBUTED as
-    they import distributed)."""
+def quiet_dask():
+    """Within it, Dask's loggers ("distributed" and below) are at WARNING, here and in
+    the worker processes a LocalCluster's nannies spawn (which read
+    DASK_LOGGING__DISTRIBUTED as they import distributed)."""
     import dask
+    import distributed  # noqa: F401  (its import sets its loggers' levels: first)
 
     logger = logging.getLogger("distributed")
     level = logger.level
@@ -417,7 +418,7 @@ def _dask(experiment, jobs, engine):
 
     with contextlib.ExitStack() as stack:
         if not engine.verbose:
-            stack.enter_context(_quiet_dask())
+            stack.enter_context(quiet_dask())
         address = engine.scheduler
         if engine.local_cluster is not None:
             address = stack.enter_context(LocalCluster(

@@ -402,6 +402,11 @@ def test_a_bad_command_line_exits_2_with_one_line(tmp_path, args, message):
     assert not (tmp_path / "run" / sweep.RESULTS).exists()
 
 
+def test_engine_verbose_is_a_bool():
+    with pytest.raises(TypeError, match="verbose must be True or False, got 'yes'"):
+        sweep.Engine(local_cluster=1, verbose="yes")
+
+
 @pytest.mark.parametrize("verbose", [False, True])
 def test_dask_logs_below_warning_show_only_with_verbose(tmp_path, verbose):
     result = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"),

@@ -66,8 +66,9 @@ def overhead(quick):
     with concurrent.futures.ProcessPoolExecutor(
             2, mp_context=multiprocessing.get_context("spawn")) as pool:
         local = _rate(pool.submit, count)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+    with sweep.quiet_dask(), \
+            LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         dask = _rate(lambda *a: client.submit(*a, pure=False), count)
     extra = 1e3 * (1 / dask - 1 / local)
