@@ -8,29 +8,19 @@ directory holds (`rl.experiments.training` writes them; `rl.controllers` reads t
     policies = load_policies(run_dir / POLICIES)     # {seed: GreedyPolicy}
 """
 
-import numpy as np
-
 from rl import io
-from rl.svic import GreedyPolicy, SVICConfig
+from rl.svic import GreedyPolicy, SVICConfig, cmac_weights
 
 CHECKPOINT = "checkpoint"
 POLICIES = "policies"
 KIND = "SVIC policies"
 
 
-def _weights(learner):
-    """Every seed's CMAC storage: (B, K, M), or (L, B, K, M) for multiresolution."""
-    approximator = learner.cmac
-    if hasattr(approximator, "levels"):
-        return np.stack([level.weights for level in approximator.levels])
-    return np.asarray(approximator.weights)
-
-
 def save_policies(path, learner):
     """The greedy policy of every seed (its CMACs' weights) as an `rl.io` bundle."""
     return io.save_bundle(path, {"kind": KIND, "config": learner.config.to_dict(),
                                  "seeds": list(learner.seeds)},
-                          {"weights": _weights(learner)})
+                          {"weights": cmac_weights(learner.cmac)})
 
 
 def load_policies(path):
