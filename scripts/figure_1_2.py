@@ -1,205 +1,24 @@
 """Figure 1-2: policy stabilization time against exploration on Howard's taxicab.
 
-SVI (Figure 1-1) with γ = 0.4 and β = 0.1, for exploration 1 - ξ on a grid from 0
-to 1, many runs per point, all in one batch. A run's policy stabilization time is
-the iteration at which its greedy policy first takes a value that then holds for
-500 iterations (its earliest stable policy). Writes into the run directory:
-figure_1_2.png, runs.csv (one row per run), config.json and report.md, which
-checks the chapter's claims against the measurements.
+Runs `rl.experiments.figure_1_2` (SVI with γ = 0.4 and β = 0.1, exploration 1 - ξ on a
+grid from 0 to 1, 100 runs per point in one batch; a run's policy stabilization time is
+the iteration at which its greedy policy first takes a value that then holds for 500
+iterations) and writes into the run directory: figure_1_2.png, runs.csv (one row per
+run), config.json and report.md, which checks the chapter's claims against the
+measurements.
 """
 
-import dataclasses
-
-import numpy as np
 from tqdm import tqdm
 
 import cli
-import tasks
-from rl import io, planning
-from rl.experiments import stabilization
-from tasks.checks import check_count
-from rl.svi import SVI, SVIConfig
-
-
-MAX_RUNS = 1 << 16  # runs in one batch: SVI holds 32 KiB of draws per run
-
-
-@dataclasses.dataclass(frozen=True)
-class Figure12Config:
-    """The experiment; defaults are the chapter's (γ = 0.4, β = 0.1, window 500)."""
-
-    discount: float = 0.4
-    learning_rate: float = 0.1
-    points: int = 21
-    runs_per_point: int = 100
-    steps: int = 20_000
-    window: int = 500
-    seed: int = 0
-
-    def __post_init__(self):
-        SVIConfig(discount=self.discount, learning_rate=self.learning_rate)
-        check_count("points", self.points, minimum=2, maximum=MAX_RUNS // 2)
-        check_count("runs_per_point", self.runs_per_point, maximum=MAX_RUNS // self.points)
-        check_count("window", self.window)
-        check_count("steps", self.steps, minimum=self.window)
-        check_count("seed", self.seed, minimum=0)
-
-    @property
-    def exploration(self):
-        """The grid of 1 - ξ, from 0 to 1."""
-        return np.linspace(0.0, 1.0, self.points)
-
-
-def run(config):
-    """Runs the experiment; returns a dict of per-run arrays and the optimal policy."""
-    env = tasks.load("howard", "taxicab")
-    optimal = planning.policy_iteration(env.transitions, env.rewards, config.discount,
-                                        env.available).policy
-    exploration = np.repeat(config.exploration, config.runs_per_point)
-    learner = SVI(env.transitions, env.rewards, env.available,
-                  greedy_probability=1.0 - exploration, seed=config.seed,
-                  config=SVIConfig(discount=config.discount, learning_rate=config.learning_rate))
-    with tqdm(total=config.steps, desc="Figure 1-2 SVI", unit="step") as bar:
-        results = stabilization.measure(learner, optimal, config.steps, config.window,
-                                        progress=bar.update)
-    return {"exploration": exploration, **results, "optimal": optimal}
-
-
-def summarize(config, results):
-    """Per grid point: median and quartiles of stabilization time, with runs that
-    never stabilized counted at the horizon (so they are not dropped), and the
-    shares of runs that stabilized and whose earliest stable policy is optimal."""
-    time = np.where(results["stabilized"], results["time"], config.steps)
-    rows = []
-    for point in config.exploration:
-        at = np.isclose(results["exploration"], point)
-        optimal_times = results["time"][at & results["stable_optimal"]]
-        rows.append({
-            "exploration": point,
-            "stabilized": results["stabilized"][at].mean(),
-            "median": np.median(time[at]),
-            "q25": np.percentile(time[at], 25),
-            "q75": np.percentile(time[at], 75),
-            "median_optimal": np.median(optimal_times) if optimal_times.size else np.nan,
-            "stable_optimal": results["stable_optimal"][at].mean(),
-            "final_optimal": results["final_optimal"][at].mean(),
-        })
-    return rows
-
-
-def average_ranks(values):
-    """Ranks 1..n of `values`, ties sharing the mean of their ranks (for Spearman's ρ)."""
-    _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
-    upper = np.cumsum(counts)
-    return ((upper - counts + 1 + upper) / 2)[inverse]
-
-
-def plot(config, summary, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    x = 100 * np.array([row["exploration"] for row in summary])
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    ax.fill_between(x, [r["q25"] for r in summary], [r["q75"] for r in summary],
-                    alpha=0.25, color="C0", label="interquartile range")
-    ax.plot(x, [r["median"] for r in summary], "o-", color="C0", label="median")
-    ax.set_yscale("symlog", linthresh=10)
-    ax.set_ylim(bottom=0)
-    ax.set_xlabel("exploration 1 − ξ (%)")
-    ax.set_ylabel("policy stabilization time (iterations)")
-    share = ax.twinx()
-    share.plot(x, [100 * r["stable_optimal"] for r in summary], "s--", color="C3",
-               label="earliest stable policy optimal")
-    share.set_ylabel("runs whose earliest stable policy is optimal (%)", color="C3")
-    share.set_ylim(-3, 103)
-    lines = ax.get_legend_handles_labels()
-    more = share.get_legend_handles_labels()
-    ax.legend(lines[0] + more[0], lines[1] + more[1], loc="lower right", fontsize=8)
-    ax.set_title(f"Figure 1-2: SVI on the taxicab, γ = {config.discount}, "
-                 f"β = {config.learning_rate}, {config.runs_per_point} runs per point",
-                 fontsize=9)
-    fig.tight_layout()
-    io.write_figure_atomic(path, fig)
-    plt.close(fig)
-
-
-def _verdict(holds, fails):
-    return "**holds**" if holds else ("**does not hold**" if fails else "**partly holds**")
-
-
-def report(config, results, summary):
-    """The chapter's claims, each with the measurement that checks it and a verdict."""
-    names = np.array(tasks.load("howard", "taxicab").action_names)
-    explore, optimal_share = results["exploration"], results["stable_optimal"]
-    low, scarce = 1 - explore < 0.7 - 1e-9, explore < 0.3 - 1e-9
-    high = ~low
-    never = int((~results["stabilized"]).sum())
-    time = np.where(results["stabilized"], results["time"], config.steps)
-    rank = np.corrcoef(average_ranks(explore), average_ranks(time))[0, 1]
-    low_points = [r["stable_optimal"] for r in summary if 1 - r["exploration"] < 0.7 - 1e-9]
-    first, middle, last = summary[0], summary[len(summary) // 2], summary[-1]
-    table = "\n".join(
-        f"| {100 * r['exploration']:.0f}% | {r['median']:.0f} | {r['q25']:.0f}–{r['q75']:.0f} "
-        f"| {100 * r['stabilized']:.0f}% | {100 * r['stable_optimal']:.0f}% "
-        f"| {100 * r['final_optimal']:.0f}% |"
-        for r in summary)
-    return f"""## Figure 1-2: policy stabilization on the taxicab
-
-SVI with γ = {config.discount}, β = {config.learning_rate}, {config.points} exploration levels
-1 − ξ from 0 to 1, {config.runs_per_point} runs each ({explore.size} runs in one batch),
-{config.steps} iterations, stabilization window {config.window}, seed {config.seed}. The
-optimal policy (policy iteration) is ({" ".join(names[results["optimal"]])}) in states
-(1, 2, 3). {never} runs never held a policy for {config.window} iterations within the horizon;
-they count as not optimal, and at the horizon in the times (the "stabilized" column).
-
-![Figure 1-2](figure_1_2.png)
-
-| exploration 1 − ξ | median stabilization time | interquartile range | stabilized | earliest stable policy optimal | greedy policy optimal at the end |
-|---|---|---|---|---|---|
-{table}
-
-The chapter's claims, measured:
-
-- *For ξ < 0.7 the earliest stable policy is optimal*:
-  {_verdict(min(low_points) >= 0.9, optimal_share[low].mean() < 0.5)}. Optimal in
-  {100 * optimal_share[low].mean():.1f}% of the {low.sum()} runs with ξ < 0.7; per point
-  from {100 * min(low_points):.0f}% to {100 * max(low_points):.0f}%.
-- *For ξ ≥ 0.7 it often is not*:
-  {_verdict(optimal_share[high].mean() < 0.5, optimal_share[high].mean() > 0.9)}. Optimal in
-  {100 * optimal_share[high].mean():.1f}% of the {high.sum()} runs with ξ ≥ 0.7.
-- *Too little exploration (< 30%) appears to settle on a suboptimal policy*:
-  {_verdict(optimal_share[scarce].mean() < 0.5, optimal_share[scarce].mean() > 0.9)}.
-  {100 * (1 - optimal_share[scarce].mean()):.1f}% of those runs' earliest stable policies are
-  suboptimal, while at the horizon {100 * results["final_optimal"][scarce].mean():.1f}% of them
-  hold the optimal policy (the chapter: in the limit the optimal policy prevails).
-- *More exploration speeds stabilization*: {_verdict(rank < -0.1, rank > 0.1)}. The rank
-  correlation between exploration and stabilization time is {rank:+.2f}; the median time is
-  {first["median"]:.0f} iterations at {100 * first["exploration"]:.0f}% exploration,
-  {middle["median"]:.0f} at {100 * middle["exploration"]:.0f}% and {last["median"]:.0f} at
-  {100 * last["exploration"]:.0f}%. Among runs whose earliest stable policy is optimal the median
-  is {middle["median_optimal"]:.0f} at {100 * middle["exploration"]:.0f}% and
-  {last["median_optimal"]:.0f} at {100 * last["exploration"]:.0f}%.
-"""
+from rl.experiments import figure_1_2
 
 
 def main(argv=None):
-    config, out = cli.parse_config(Figure12Config, __doc__, "out/figure_1_2", argv)
-    results = run(config)
-    summary = summarize(config, results)
-    names = np.array(tasks.load("howard", "taxicab").action_names)
-    io.write_csv_atomic(out / "runs.csv", [
-        "run", "exploration", "greedy_probability", "stabilized", "stabilization_time",
-        "earliest_stable_policy", "earliest_stable_optimal", "final_policy", "final_optimal"],
-        [[run, f"{e:.4f}", f"{1 - e:.4f}", int(s), int(t),
-          " ".join(names[p]) if s else "", int(o), " ".join(names[f]), int(fo)]
-         for run, (e, s, t, p, o, f, fo) in enumerate(zip(
-             results["exploration"], results["stabilized"], results["time"],
-             results["stable_policy"], results["stable_optimal"], results["final_policy"],
-             results["final_optimal"]))])
-    plot(config, summary, out / "figure_1_2.png")
-    io.write_text_atomic(out / "report.md", report(config, results, summary))
+    config, out = cli.parse_config(figure_1_2.Figure12Config, __doc__, "out/figure_1_2", argv)
+    with tqdm(total=config.steps, desc="Figure 1-2 SVI", unit="step") as bar:
+        results = figure_1_2.run(config, progress=bar.update)
+    figure_1_2.write(results, out)
     print(f"wrote {out}")
     return out
 
