@@ -34,6 +34,24 @@ def target_2d(x):
 TARGETS = {1: target_1d, 2: target_2d}
 
 
+def unit_box(dims, resolution, **fields):
+    """A `CMACConfig` over the unit box [0, 1]^dims; `fields` its other settings."""
+    return CMACConfig((0.0,) * dims, (1.0,) * dims, resolution, **fields)
+
+
+def grid(dims, runs, points=None):
+    """Test inputs for `runs` runs, (runs, points^dims, dims): a grid of `points` per axis
+    (`GRID_POINTS[dims]` by default) over the unit box."""
+    points = GRID_POINTS[dims] if points is None else points
+    axes = np.meshgrid(*[np.linspace(0, 1, points)] * dims, indexing="ij")
+    return np.repeat(np.stack(axes, -1).reshape(1, -1, dims), runs, axis=0)
+
+
+def rmse(model, target, test):
+    """The RMSE of each run's `model.predict` against `target` on `test` (runs, N, d)."""
+    return np.sqrt(np.mean((model.predict(test) - target(test)) ** 2, axis=1))
+
+
 @dataclasses.dataclass(frozen=True)
 class CMACFitConfig:
     """One fit; the defaults are the demonstrations' 1-D storage sweep at M = 64.
@@ -68,9 +86,9 @@ class CMACFitConfig:
 
     @property
     def cmac_config(self):
-        return CMACConfig((0.0,) * self.dims, (1.0,) * self.dims, self.resolution,
-                          num_partitions=self.num_partitions, num_storage=self.num_storage,
-                          offsets=self.offsets, hash_seed=self.hash_seed)
+        return unit_box(self.dims, self.resolution, num_partitions=self.num_partitions,
+                        num_storage=self.num_storage, offsets=self.offsets,
+                        hash_seed=self.hash_seed)
 
 
 def run_seeds(config, seeds):
@@ -87,9 +105,7 @@ def run_seeds(config, seeds):
     cmac = CMAC(config.cmac_config, len(seeds))
     for t in range(config.samples):
         cmac.update(x[:, t], y[:, t], config.learning_rate)
-    axes = np.meshgrid(*[np.linspace(0, 1, GRID_POINTS[dims])] * dims, indexing="ij")
-    test = np.repeat(np.stack(axes, -1).reshape(1, -1, dims), len(seeds), axis=0)
-    rmse = np.sqrt(np.mean((cmac.predict(test) - target(test)) ** 2, axis=1))
+    error = rmse(cmac, target, grid(dims, len(seeds)))
     collided = cmac.collisions() / config.cmac_config.num_regions
-    return [{"seed": seed, "rmse": float(rmse[i]), "colliding_fraction": float(collided[i])}
+    return [{"seed": seed, "rmse": float(error[i]), "colliding_fraction": float(collided[i])}
             for i, seed in enumerate(seeds)]
