@@ -2,6 +2,11 @@
 `report(results) -> markdown` and its plots; the scripts in `scripts/` parse flags,
 call them and write the run directory.
 
+    planning_table  the optimal taxicab policy against γ, the two-state threshold
+    figure_1_2      SVI's policy stabilization against exploration (Figure 1-2)
+    explicit_model  the explicit-model approach against SVI over experience (section 3)
+    cmac_demo       CMAC demonstrations: hashing, offsets, multiresolution, drift, TD(0)
+                    (its report and figures in cmac_demo_report)
     figure_1_4      SVIC's failures before balance over many seeds (Figure 1-4),
                     the cart's drift, a track-limited rerun, a value picture
     svic_study      SVIC's settings varied one at a time, on a separate seed range
@@ -10,4 +15,7 @@ call them and write the run directory.
     stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
     cmac_fit        a CMAC fitting a target from noisy samples, on many seeds
     sweep_summary   a sweep's (rl.sweep) table and plots per swept setting
+    common, taxicab, markdown
+                    what the SVIC experiments, the taxicab experiments and every
+                    report share
 """

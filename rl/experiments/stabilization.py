@@ -4,7 +4,7 @@ many seeds.
 SVI (Figure 1-1) runs B seeds in lockstep; a run's policy stabilization time is the
 iteration at which its greedy policy η first takes a value that then holds for
 `window` iterations. `measure` is the experiment's core, shared with
-`scripts/figure_1_2.py`; `run_seeds` is one job of a sweep (`rl.sweep`).
+`rl.experiments.figure_1_2`; `run_seeds` is one job of a sweep (`rl.sweep`).
 
     results = run_seeds(StabilizationConfig(greedy_probability=0.5), seeds=range(100))
     results[0]["time"]       # seed 0's stabilization time (None: never within the steps)
