@@ -1,7 +1,8 @@
 """Results and checkpoints written atomically, never with pickle.
 
 A file is written to a temporary sibling and renamed over the target, so a reader
-sees the old file or the new one, never half of one. A bundle (JSON metadata beside
+sees the old file or the new one, never half of one, with the mode a plain `open`
+would give it (0o666 & ~umask, `tasks.files`). A bundle (JSON metadata beside
 an .npz of arrays) is atomic as a pair: its arrays go to a new file named by their
 digest, and the JSON that names that file is the one commit point. A JSON Lines log
 grows by whole lines, each carrying its own digest, so a line cut short by a killed
@@ -14,17 +15,18 @@ import dataclasses
 import json
 import os
 import pathlib
-import tempfile
 import zipfile
 from io import BytesIO
 
 import numpy as np
 
+from tasks.files import temporary_sibling
+
 
 def _atomic(path, write, mode):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = temporary_sibling(path)
     try:
         with os.fdopen(fd, mode) as f:
             write(f)
@@ -228,7 +230,7 @@ def open_jsonl(path):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     _, end = read_jsonl(path)
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
     try:
         if os.fstat(fd).st_size != end:
             os.truncate(path, end)

@@ -7,17 +7,17 @@
 An MP4's frames go to the encoder one at a time, so memory stays flat however long
 the video; a GIF keeps its frames, palette-quantised (a byte a pixel), until it is
 closed, so it suits clips of seconds. Either is written under a temporary name in
-the target's directory and renamed over the target when closed; a failure leaves
-no half-written file.
+the target's directory and renamed over the target when closed, with the mode a
+plain `open` gives (`tasks.files`); a failure leaves no half-written file.
 """
 
 import os
 import pathlib
-import tempfile
 
 import numpy as np
 
 from tasks import checks
+from tasks.files import temporary_sibling
 
 FORMATS = (".mp4", ".gif")
 
@@ -36,10 +36,8 @@ class VideoWriter:
         suffix = self.path.suffix.lower()
         self.frames = 0
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.",
-                                   suffix=f".partial{suffix}")
+        fd, self._tmp = temporary_sibling(self.path, suffix=f".partial{suffix}")
         os.close(fd)
-        self._tmp = pathlib.Path(tmp)
         self._gif = [] if suffix == ".gif" else None
         self._encoder = None
         if self._gif is None:
