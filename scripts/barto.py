@@ -11,9 +11,12 @@ from rl.experiments import barto
 
 
 def main(argv=None):
-    config, out = cli.parse_config(barto.BartoConfig, __doc__, "out/barto", argv)
+    config, out = cli.parse_config(barto.BartoConfig, __doc__, "out/barto", argv, describe={
+        "integrators": f"comma-separated, of {', '.join(barto.INTEGRATORS)}, e.g. rk4,euler",
+        "learners": (f"comma-separated, of {', '.join(barto.LEARNER_KEYS)}, e.g. ase_ace,svic",
+                     "all of them")})
     return cli.run_experiment(barto, config, out, len(config.jobs()), "run")
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

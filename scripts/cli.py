@@ -1,17 +1,23 @@
-"""The command line every experiment shares: its config's fields as flags, --out.
+"""The command line every experiment shares: its config's fields as flags, --out, Ctrl-C.
 
 A bad command line exits with status 2 and one line on stderr that names the flag,
-before any work starts and before anything is written.
+before any work starts and before anything is written. Ctrl-C in a long run exits
+with status 130 and one line on stderr (`main_interruptible`). At module level it
+imports only the standard library, so scripts/lock.py can use it in `make lock`'s
+bare environment.
 """
 
 import argparse
 import dataclasses
 import pathlib
 import re
+import sys
 import types
 import typing
 
-from rl import io
+# What a flag of a JSON object of SVICConfig fields takes, and what its default ("") means.
+LEARNER_FLAG = ("a JSON object of SVICConfig fields to change, e.g. "
+                '\'{"trace": 0.8, "exploration_decay": 1000}\'', "{}: SVICConfig's, the chapter's")
 
 
 class Parser(argparse.ArgumentParser):
@@ -33,6 +39,33 @@ def out_directory(text):
     return path
 
 
+def out_file(text):
+    """`text` as a path that is, or can be made, a file: not a directory, and no file
+    on the way to it."""
+    path = pathlib.Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{path} is a directory, not a file")
+    out_directory(path.parent)
+    return path
+
+
+class Interrupted(KeyboardInterrupt):
+    """A Ctrl-C that says what the interrupted run kept: `main_interruptible` prints
+    `interrupted: <message>`."""
+
+
+def main_interruptible(main, argv=None):
+    """Runs `main(argv)` and returns what it returns. Ctrl-C (KeyboardInterrupt) ends
+    it with one line on stderr, `interrupted` (and what was kept, when the script
+    raised an `Interrupted` that says so), and exit status 130, without a traceback."""
+    try:
+        return main(argv)
+    except KeyboardInterrupt as error:
+        kept = str(error) if isinstance(error, Interrupted) else ""
+        print(f"interrupted: {kept}" if kept else "interrupted", file=sys.stderr, flush=True)
+        raise SystemExit(130) from None
+
+
 def seed_list(text):
     """ "0-3" (inclusive), "0,4,9" or a mix: the seeds."""
     seeds = []
@@ -52,29 +85,41 @@ def add_out(parser, default, help="run directory"):
                         help=f"{help} (default: {default})")
 
 
-def parse_config(config_type, doc, default_out, argv=None):
+def parse_config(config_type, doc, default_out, argv=None, describe=None):
     """Parses `argv` into a `config_type` (a dataclass of int/float fields) and a run
     directory; creates the directory and writes config.json into it. An invalid
-    setting exits as argparse does for bad flags, naming the flag.
+    setting exits as argparse does for bad flags, naming the flag. `describe`: as
+    `add_config_flags`'.
 
     Returns:
       (config, run directory).
     """
+    from rl import io
+
     parser = Parser(description=doc.splitlines()[0])
     add_out(parser, default_out)
-    add_config_flags(parser, config_type)
+    add_config_flags(parser, config_type, describe=describe)
     args = parser.parse_args(argv)
     config = config_from_args(parser, args, config_type)
     return config, io.prepare_run_dir(args.out, config)
 
 
+def results_not_written(out):
+    """The `Interrupted` of a run stopped before its results were written into `out`."""
+    return Interrupted(f"{out} holds its config.json only; no results were written")
+
+
 def run_experiment(experiment, config, out, total, unit):
     """Runs an `rl.experiments` module's `run(config, progress)` under a progress bar of
-    `total` `unit`s, then its `write(results, out)`; returns the run directory."""
+    `total` `unit`s, then its `write(results, out)`; returns the run directory. Ctrl-C
+    during the run raises `results_not_written(out)`."""
     from tqdm import tqdm
 
-    with tqdm(total=total, desc=f"{unit}s (at most)", unit=unit, leave=False) as bar:
-        results = experiment.run(config, progress=lambda _: bar.update())
+    try:
+        with tqdm(total=total, desc=f"{unit}s (at most)", unit=unit, leave=False) as bar:
+            results = experiment.run(config, progress=lambda _: bar.update())
+    except KeyboardInterrupt:
+        raise results_not_written(out) from None
     experiment.write(results, out)
     print(f"wrote {out}")
     return out
@@ -119,18 +164,41 @@ def _flag_type(field, default):
     return maybe
 
 
-def add_config_flags(parser, config_type, skip=()):
+def shown_default(default):
+    """A config default as its flag is written: tuples as comma lists, None as none."""
+    if isinstance(default, tuple):
+        return ",".join(map(str, default))
+    return "none" if default is None else str(default).lower() if isinstance(
+        default, bool) else str(default)
+
+
+def add_config_flags(parser, config_type, skip=(), describe=None):
     """Adds one flag per field of `config_type` (bools true/false, tuples as comma
-    lists, Optional fields accepting none), defaulting to the config's defaults."""
+    lists, Optional fields accepting none), defaulting to the config's defaults.
+
+    `describe` maps a field to what its flag takes, shown before its default; for a
+    field whose default is "" (none or all of something), to (what it takes, what the
+    default means). Such a field without a description is a ValueError: its help
+    would show an empty default.
+    """
+    describe = dict(describe or {})
+    unknown = set(describe) - {field.name for field in dataclasses.fields(config_type)}
+    if unknown:
+        raise ValueError(f"describe names no field of {config_type.__name__}: {sorted(unknown)}")
     defaults = config_type()
     for field in dataclasses.fields(config_type):
         if field.name in skip:
             continue
         default = getattr(defaults, field.name)
-        shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
+        text = describe.get(field.name)
+        text, shown = text if isinstance(text, tuple) else (text, shown_default(default))
+        if not str(shown).strip():
+            raise ValueError(f"{config_type.__name__}.{field.name} defaults to {default!r}: "
+                             "describe its flag and what that default means")
         parser.add_argument(f"--{field.name.replace('_', '-')}", dest=field.name,
                             type=_flag_type(field, default), default=default,
-                            metavar=field.name.upper(), help=f"default: {shown}")
+                            metavar=field.name.upper(),
+                            help=f"{text} (default: {shown})" if text else f"default: {shown}")
 
 
 def changed_config_flags(args, config_type):

@@ -12,10 +12,11 @@ from rl.experiments import figure_1_4
 
 
 def main(argv=None):
-    config, out = cli.parse_config(figure_1_4.Figure14Config, __doc__, "out/figure_1_4", argv)
+    config, out = cli.parse_config(figure_1_4.Figure14Config, __doc__, "out/figure_1_4", argv,
+                                   describe={"learner": cli.LEARNER_FLAG})
     total = config.seeds * config.max_trials * len(config.runs())
     return cli.run_experiment(figure_1_4, config, out, total, "trial")
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

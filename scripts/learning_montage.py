@@ -16,10 +16,14 @@ from rl.experiments import montage
 
 
 def main(argv=None):
-    config, out = cli.parse_config(montage.MontageConfig, __doc__, "out/montage", argv)
-    with tqdm(total=config.max_trials, desc="trials (at most)", unit="trial",
-              leave=False) as bar:
-        results = montage.run(config, progress=lambda _: bar.update())
+    config, out = cli.parse_config(montage.MontageConfig, __doc__, "out/montage", argv,
+                                   describe={"learner": cli.LEARNER_FLAG})
+    try:
+        with tqdm(total=config.max_trials, desc="trials (at most)", unit="trial",
+                  leave=False) as bar:
+            results = montage.run(config, progress=lambda _: bar.update())
+    except KeyboardInterrupt:
+        raise cli.results_not_written(out) from None
     with tqdm(total=montage.frame_count(results), unit="frame", leave=False) as bar:
         montage.write(results, out, progress=bar.update)
     print(f"wrote {out}")
@@ -27,4 +31,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

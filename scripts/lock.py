@@ -3,38 +3,52 @@
 The lock pins every transitive dependency of the project, of all its extras and of its
 build system at one version with the hashes of every file of that version, resolved
 for the one Python that pyproject.toml's requires-python admits, on every platform.
+It needs only the standard library and uv: `make lock` installs uv into .venv-lock
+and runs this script there.
 """
 
-import argparse
 import pathlib
+import shutil
 import subprocess
 import sys
 import tempfile
 import tomllib
+
+import cli
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BUILD_SOURCE = "pyproject.toml [build-system]"
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = cli.Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--uv", default="uv", help="the uv executable (default: uv on PATH)")
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "requirements.lock",
+    parser.add_argument("--out", type=cli.out_file, default=str(ROOT / "requirements.lock"),
                         help="the lock file to write (default: requirements.lock)")
     args = parser.parse_args(argv)
+    uv = shutil.which(args.uv)
+    if uv is None:
+        parser.error(f"argument --uv: no executable {args.uv!r} (a path, or a name on PATH); "
+                     "`make lock` installs uv and runs this script with it")
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
     with tempfile.TemporaryDirectory() as tmp:
         build = pathlib.Path(tmp) / "build-system.in"
         build.write_text("\n".join(project["build-system"]["requires"]) + "\n")
         staged = pathlib.Path(tmp) / "requirements.lock"
-        subprocess.run([args.uv, "pip", "compile", "--quiet", str(ROOT / "pyproject.toml"),
-                        str(build), "--all-extras", "--universal", "--generate-hashes",
-                        "--custom-compile-command", "make lock",
-                        "--output-file", str(staged)], check=True, cwd=ROOT)
+        compiled = subprocess.run([uv, "pip", "compile", "--quiet", str(ROOT / "pyproject.toml"),
+                                   str(build), "--all-extras", "--universal",
+                                   "--generate-hashes", "--custom-compile-command", "make lock",
+                                   "--output-file", str(staged)], cwd=ROOT)
+        if compiled.returncode != 0:
+            print(f"{parser.prog}: uv pip compile failed (exit {compiled.returncode}, its "
+                  f"message above); {args.out} is unchanged", file=sys.stderr)
+            return 1
         text = staged.read_text().replace(f"-r {build}", BUILD_SOURCE)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
     print(f"wrote {args.out}")
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.main_interruptible(main))

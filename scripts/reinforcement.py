@@ -11,10 +11,11 @@ from rl.experiments import reinforcement
 
 def main(argv=None):
     config, out = cli.parse_config(reinforcement.ReinforcementConfig, __doc__,
-                                   "out/reinforcement", argv)
+                                   "out/reinforcement", argv,
+                                   describe={"learner": cli.LEARNER_FLAG})
     total = config.seeds * (config.continuous_trials + config.goal_trials)
     return cli.run_experiment(reinforcement, config, out, total, "trial")
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

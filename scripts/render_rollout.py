@@ -11,7 +11,7 @@ control step, 50 fps; the tracking camera follows the cart, an arrow shows the f
 the text the trial, time, pole angle and reward. The GL backend is chosen by `tasks`.
 """
 
-import pathlib
+import argparse
 
 import cli
 from rl import controllers
@@ -21,6 +21,14 @@ from tasks import cartpole, gl, rendering, video
 def camera(text):
     """A camera name, or an index given as an integer."""
     return int(text) if text.strip().lstrip("-").isdigit() else text
+
+
+def video_out(text):
+    """--out's type: a path a video can be written to (`tasks.video.VideoWriter.check`)."""
+    try:
+        return video.VideoWriter.check(text, 2, 2, rendering.FPS)[0]
+    except (TypeError, ValueError) as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def main(argv=None):
@@ -40,7 +48,7 @@ def main(argv=None):
     parser.add_argument("--camera", type=camera, default="tracking",
                         help="tracking (follows the cart), fixed, or a camera index "
                              "(default: tracking)")
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/rollout.mp4"),
+    parser.add_argument("--out", type=video_out, default="out/rollout.mp4",
                         help="the video, .mp4 or .gif (default: out/rollout.mp4)")
     args = parser.parse_args(argv)
     try:
@@ -55,14 +63,17 @@ def main(argv=None):
     from tqdm import tqdm
 
     seed = 0 if args.seed is None else args.seed
-    with tqdm(total=max(1, round(args.seconds * rendering.FPS)), unit="frame",
-              leave=False) as bar:
-        path = rendering.render_rollout(args.out, policy, args.task, args.seconds, seed,
-                                        args.width, args.height, args.camera,
-                                        progress=bar.update)
+    try:
+        with tqdm(total=max(1, round(args.seconds * rendering.FPS)), unit="frame",
+                  leave=False) as bar:
+            path = rendering.render_rollout(args.out, policy, args.task, args.seconds, seed,
+                                            args.width, args.height, args.camera,
+                                            progress=bar.update)
+    except KeyboardInterrupt:
+        raise cli.Interrupted(f"{args.out} was not written") from None
     print(f"wrote {path}")
     return path
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

@@ -10,9 +10,14 @@ from rl.experiments import svic_study
 
 
 def main(argv=None):
-    config, out = cli.parse_config(svic_study.StudyConfig, __doc__, "out/svic_study", argv)
+    names = [variant[0] for variant in svic_study.available_variants()]
+    config, out = cli.parse_config(svic_study.StudyConfig, __doc__, "out/svic_study", argv,
+                                   describe={"variants": (
+                                       "comma-separated variant names, e.g. "
+                                       "'defaults,trace 0.8'", f"all {len(names)}: "
+                                       f"{'; '.join(names)}")})
     return cli.run_experiment(svic_study, config, out, len(config.selected()), "variant")
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

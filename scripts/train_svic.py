@@ -33,12 +33,13 @@ FIRST = object()     # --watch without a seed: the run's first
 
 def parser():
     p = cli.Parser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("runs/svic"),
-                   help="run directory (default: runs/svic)")
+    cli.add_out(p, "runs/svic")
     which = p.add_mutually_exclusive_group()
-    which.add_argument("--seeds", type=cli.seed_list, help="seeds, e.g. 0-3 or 0,4,9")
-    which.add_argument("--runs", type=int, help="seeds 0..N-1 (default 1)")
-    p.add_argument("--trials", type=int, help="trials per seed at most (max_trials)")
+    which.add_argument("--seeds", type=cli.seed_list,
+                       help="seeds, e.g. 0-3 or 0,4,9 (default: 0)")
+    which.add_argument("--runs", type=int, help="seeds 0..N-1 (default: 1)")
+    p.add_argument("--trials", type=int, help=f"learning trials per seed at most, SVICConfig's "
+                                              f"max_trials (default: {SVICConfig.max_trials})")
     p.add_argument("--checkpoint-every", type=int, default=1000,
                    help="ticks between checkpoints (default: 1000)")
     mode = p.add_mutually_exclusive_group()
@@ -46,7 +47,8 @@ def parser():
                       help="continue the killed run in RUN_DIR")
     mode.add_argument("--evaluate", type=pathlib.Path, metavar="RUN_DIR",
                       help="run RUN_DIR's greedy policies on tasks.load environments")
-    p.add_argument("--episodes", type=int, default=1, help="--evaluate: trials per policy")
+    p.add_argument("--episodes", type=int, default=1,
+                   help="--evaluate: trials per policy (default: 1)")
     p.add_argument("--eval-time-limit", type=float,
                    help="--evaluate: s per trial (default: the run's time_limit)")
     p.add_argument("--watch", type=int, nargs="?", const=FIRST, metavar="SEED",
@@ -97,14 +99,48 @@ def seeds(args):
     return args.seeds or list(range(args.runs or 1))
 
 
+def judgements(config):
+    """The judgements of balance in use: (letter, name, what it asks, the prefix of its
+    TrialRecord field and `summarize` keys)."""
+    used = [("a", "learning", f"the learning trial lasts the time limit "
+                              f"({config.time_limit:g} s)", "")]
+    if config.greedy_trials:
+        used.append(("b", "greedy", "a greedy trial after it does", "greedy_"))
+    return used
+
+
+def balanced_seeds(records, config):
+    """{prefix: the seeds some record of `records` shows balanced}, one entry for each
+    judgement in use (`judgements`)."""
+    return {prefix: {r.seed for r in records if getattr(r, f"{prefix}balanced")}
+            for *_, prefix in judgements(config)}
+
+
+def balanced_line(balanced, learner):
+    """`balanced: 3/4 learning (a), 4/4 greedy (b)`, from `balanced_seeds`."""
+    return "balanced: " + ", ".join(f"{len(balanced[prefix])}/{learner.num_runs} {name} "
+                                    f"({letter})"
+                                    for letter, name, _, prefix in judgements(learner.config))
+
+
+def judged(row, prefix):
+    """One judgement of a `summarize` row in words."""
+    trial, failures = row[f"{prefix}balanced_trial"], row[f"{prefix}failures"]
+    if trial is None:
+        return f"not balanced in {row['trials']} trials ({failures} failures)"
+    return f"balanced at trial {trial} after {failures} failures"
+
+
 def train(out, learner, log, args, stream):
     total = learner.num_runs * learner.config.max_trials
-    balanced = set()
-    with tqdm(total=total, initial=len(learner.records), desc="trials", unit="trial") as bar:
+    balanced = balanced_seeds(learner.records, learner.config)     # a resumed run's too
+    with tqdm(total=total, initial=len(learner.records), desc="trials (at most)", unit="trial",
+              postfix=balanced_line(balanced, learner)) as bar:
         def progress(record):
-            if record.balanced or record.greedy_balanced:
-                balanced.add(record.seed)
-            bar.set_postfix(balanced=f"{len(balanced)}/{learner.num_runs}", refresh=False)
+            for prefix, seeds in balanced.items():
+                if getattr(record, f"{prefix}balanced"):
+                    seeds.add(record.seed)
+            bar.set_postfix_str(balanced_line(balanced, learner), refresh=False)
             bar.update()
         try:
             training.train(out, learner, log, checkpoint_every=args.checkpoint_every,
@@ -112,16 +148,15 @@ def train(out, learner, log, args, stream):
         except KeyboardInterrupt:
             bar.close()
             if (pathlib.Path(out) / f"{training.CHECKPOINT}.json").exists():
-                print(f"interrupted: {out} keeps its last checkpoint; go on with "
-                      f"--resume {out}", file=sys.stderr)
-            else:
-                print(f"interrupted before the first checkpoint of {out}; start it again",
-                      file=sys.stderr)
-            raise SystemExit(130) from None
+                raise cli.Interrupted(f"{out} keeps its last checkpoint; go on with "
+                                      f"--resume {out}") from None
+            raise cli.Interrupted(f"{out} holds no checkpoint yet; start it again") from None
+    used = judgements(learner.config)
+    print("balanced: " + "; ".join(f"({letter}) {asks}" for letter, _, asks, _ in used))
     for row in learner.summary():
-        print(f"seed {row['seed']}: failures before balance {row['failures']} (learning), "
-              f"{row['greedy_failures']} (greedy); balanced at trial "
-              f"{row['balanced_trial']} / {row['greedy_balanced_trial']}")
+        print(f"seed {row['seed']}: " + "; ".join(f"{name} ({letter}) {judged(row, prefix)}"
+                                                  for letter, name, _, prefix in used))
+    print(balanced_line(balanced_seeds(learner.records, learner.config), learner))
     print(f"wrote {out}")
     return out
 
@@ -140,4 +175,4 @@ def evaluate(args):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(0 if cli.main_interruptible(main) else 1)

@@ -27,7 +27,7 @@ def parser():
                         "directory, policies.json or checkpoint.json (default: bang-bang)")
     p.add_argument("--seed", type=int,
                    help="the trained seed to run (default: the run's first), or the "
-                        "random actions' stream (default 0)")
+                        "random actions' stream (default: 0)")
     p.add_argument("--task", choices=cartpole_logic.TASKS,
                    help="the cart-pole task (default: the run's, else balance)")
     p.add_argument("--env-seed", type=int, default=0,
@@ -63,4 +63,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.main_interruptible(main))
