@@ -127,8 +127,12 @@ def judged(row, prefix):
     """One judgement of a `summarize` row in words."""
     trial, failures = row[f"{prefix}balanced_trial"], row[f"{prefix}failures"]
     if trial is None:
-        return f"not balanced in {row['trials']} trials ({failures} failures)"
-    return f"balanced at trial {trial} after {failures} failures"
+        return f"not balanced in {count(row['trials'], 'trial')} ({count(failures, 'failure')})"
+    return f"balanced at trial {trial} after {count(failures, 'failure')}"
+
+
+def count(number, noun):
+    return f"{number} {noun}{'s' * (number != 1)}"
 
 
 def train(out, learner, log, args, stream):

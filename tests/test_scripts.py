@@ -4,8 +4,10 @@ import csv
 import json
 import os
 import pathlib
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -151,3 +153,64 @@ def test_out_on_a_file_from_the_shell_is_one_line(tmp_path, script):
              and "warnings.warn" not in line]
     assert result.returncode == 2 and len(lines) == 1 and "--out" in lines[0], result.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["a_file"]
+
+
+def test_ctrl_c_in_figure_1_4_is_one_line_and_exit_130(tmp_path):
+    out = tmp_path / "run"
+    process = subprocess.Popen([sys.executable, str(SCRIPTS / "figure_1_4.py"), "--seeds", "2",
+                                "--out", str(out)], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "MUJOCO_GL": "egl"})
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / "config.json").exists():
+        time.sleep(0.02)
+    time.sleep(0.5)                     # into the training
+    assert process.poll() is None, "figure_1_4.py ended before the interrupt"
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and "Traceback" not in stderr, stderr
+    assert stderr.strip().splitlines()[-1] == (
+        f"interrupted: {out} holds its config.json only; no results were written")
+    assert [p.name for p in out.iterdir()] == ["config.json"]
+
+
+def test_main_interruptible_turns_ctrl_c_into_one_line_and_130(capsys):
+    import cli
+
+    def interrupted(kept):
+        def main(argv):
+            assert argv == ["--x"]
+            raise cli.Interrupted(kept) if kept else KeyboardInterrupt
+        return main
+
+    for kept, line in ((None, "interrupted"), ("run/ keeps it", "interrupted: run/ keeps it")):
+        with pytest.raises(SystemExit) as exit_:
+            cli.main_interruptible(interrupted(kept), ["--x"])
+        assert exit_.value.code == 130 and capsys.readouterr().err == line + "\n"
+    assert cli.main_interruptible(lambda argv: argv, ["a"]) == ["a"]
+
+
+# Scripts whose __main__ does not go through cli.main_interruptible yet (Ctrl-C shows a
+# traceback there); a script leaves the list when it does.
+WITHOUT_THE_CTRL_C_LINE = {"benchmark", "cmac_demo", "explicit_model", "figure_1_2",
+                           "planning_table", "reproduce", "sweep"}
+
+
+def main_block_calls(path):
+    """The names of the functions the `if __name__ == "__main__":` block of `path` calls."""
+    import ast
+
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    blocks = [node for node in tree.body if isinstance(node, ast.If)
+              and "__main__" in ast.unparse(node.test)]
+    return {ast.unparse(call.func) for block in blocks for call in ast.walk(block)
+            if isinstance(call, ast.Call)}
+
+
+def test_every_script_stops_on_ctrl_c_with_one_line():
+    scripts = {path.stem: path for path in SCRIPTS.glob("*.py")
+               if 'if __name__ == "__main__":' in path.read_text(encoding="utf-8")}
+    using = {name for name, path in scripts.items()
+             if "cli.main_interruptible" in main_block_calls(path)}
+    assert WITHOUT_THE_CTRL_C_LINE <= set(scripts)
+    assert using == set(scripts) - WITHOUT_THE_CTRL_C_LINE

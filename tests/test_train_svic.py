@@ -3,6 +3,7 @@
 import csv
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -127,3 +128,65 @@ def test_resume_refuses_new_settings(tmp_path):
     assert result.returncode == 2 and "drop --learning-rate, --return-steps" in result.stderr
     result = train("--resume", str(tmp_path / "none"))
     assert result.returncode == 2 and "config.json" in result.stderr
+
+
+JUDGED = (r"(balanced at trial \d+ after \d+ failures?|"
+          r"not balanced in \d+ trials? \(\d+ failures?\))")
+
+
+def bar_states(stderr):
+    """The `balanced: ...` of every state the progress bar drew, in order."""
+    return re.findall(r"(balanced: [^\]\r\n]*)\]", stderr)
+
+
+def test_the_bar_and_the_summary_count_the_same_judgements_in_words(tmp_path):
+    out = tmp_path / "run"
+    result = train("--out", str(out), "--runs", "2", "--trials", "25", "--time-limit", "2")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0] == ("balanced: (a) the learning trial lasts the time limit (2 s); "
+                        "(b) a greedy trial after it does")
+    seeds = [line for line in lines if line.startswith("seed ")]
+    assert len(seeds) == 2 and "None" not in result.stdout
+    for line in seeds:
+        assert re.fullmatch(rf"seed \d+: learning \(a\) {JUDGED}; greedy \(b\) {JUDGED}",
+                            line), line
+    total = lines[-2]
+    assert re.fullmatch(r"balanced: \d/2 learning \(a\), \d/2 greedy \(b\)", total), total
+    records = training_module().read_trials(out / "trials.csv")
+    learning = len({r.seed for r in records if r.balanced})
+    greedy = len({r.seed for r in records if r.greedy_balanced})
+    assert total == f"balanced: {learning}/2 learning (a), {greedy}/2 greedy (b)"
+    assert bar_states(result.stderr)[-1] == total
+    # Resumed, the bar counts the run's records from its first state on.
+    again = train("--resume", str(out))
+    assert again.returncode == 0, again.stderr
+    assert set(bar_states(again.stderr)) == {total} and again.stdout.splitlines()[-2] == total
+
+
+def test_one_judgement_without_greedy_trials(tmp_path):
+    result = train("--out", str(tmp_path / "run"), "--runs", "2", "--trials", "1",
+                   "--time-limit", "2", "--greedy-trials", "false")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0] == "balanced: (a) the learning trial lasts the time limit (2 s)"
+    assert lines[1:3] == [f"seed {s}: learning (a) not balanced in 1 trial (1 failure)"
+                          for s in (0, 1)]
+    assert lines[3] == "balanced: 0/2 learning (a)" == bar_states(result.stderr)[-1]
+
+
+def training_module():
+    sys.path.insert(0, str(ROOT))
+    from rl.experiments import training
+
+    return training
+
+
+def test_out_on_a_file_is_one_line(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("keep")
+    for out in (blocker, blocker / "sub"):
+        result = train("--out", str(out))
+        assert result.returncode == 2 and len(result.stderr.splitlines()) == 1, result.stderr
+        assert "--out" in result.stderr and "Traceback" not in result.stderr
+    assert blocker.read_text() == "keep" and list(tmp_path.iterdir()) == [blocker]
