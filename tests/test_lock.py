@@ -5,6 +5,8 @@ import importlib.metadata
 import os
 import pathlib
 import re
+import subprocess
+import sys
 import tomllib
 
 import pytest
@@ -92,3 +94,16 @@ def test_installed_environment_is_the_lock():
         if installed is None or canonicalize_name(installed) != canonicalize_name(entry.version):
             wrong[entry.name] = (entry.version, installed)
     assert not wrong, f"locked vs installed: {wrong}; run make test to reinstall the lock"
+
+
+def test_lock_without_uv_says_make_lock_provides_it(tmp_path):
+    """lock.py in a bare environment (no site-packages, as `make lock`'s .venv-lock has
+    none of the project's) and no uv on PATH: one line, exit 2, nothing written."""
+    out = tmp_path / "requirements.lock"
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
+    result = subprocess.run([sys.executable, "-S", str(ROOT / "scripts" / "lock.py"),
+                             "--out", str(out)], capture_output=True, text=True, timeout=60,
+                            env={**env, "PATH": str(tmp_path)})
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    assert len(result.stderr.splitlines()) == 1 and "make lock" in result.stderr
+    assert "--uv" in result.stderr and not out.exists()
