@@ -17,7 +17,7 @@ import typing
 
 # What a flag of a JSON object of SVICConfig fields takes, and what its default ("") means.
 LEARNER_FLAG = ("a JSON object of SVICConfig fields to change, e.g. "
-                '\'{"trace": 0.8, "exploration_decay": 1000}\'', "{}: SVICConfig's, the chapter's")
+                '\'{"trace": 0.8, "exploration_decay": 1000}\'', "{}, the chapter's SVICConfig")
 
 
 class Parser(argparse.ArgumentParser):
@@ -168,8 +168,9 @@ def shown_default(default):
     """A config default as its flag is written: tuples as comma lists, None as none."""
     if isinstance(default, tuple):
         return ",".join(map(str, default))
-    return "none" if default is None else str(default).lower() if isinstance(
-        default, bool) else str(default)
+    if default is None or isinstance(default, bool):
+        return str(default).lower()
+    return str(default)
 
 
 def add_config_flags(parser, config_type, skip=(), describe=None):

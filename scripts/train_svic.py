@@ -14,7 +14,6 @@ the first) to MuJoCo Studio's web viewer while the batch trains: its latest stat
 at a steady frame rate, as learning runs faster than real time (`rl.watching`).
 """
 
-import argparse
 import contextlib
 import pathlib
 import sys

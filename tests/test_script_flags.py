@@ -74,8 +74,8 @@ def test_an_out_that_cannot_be_written_is_one_line_and_exit_2(tmp_path, capsys, 
     cases.append(tmp_path if name in FILE_OUT else blocker)
     for out in cases:
         status, err = refused(capsys, main, ["--out", str(out)])
-        assert status == 2 and "--out" in err and str(out.parent if out != tmp_path else out) \
-            in err, err
+        assert status == 2 and "--out" in err, err
+        assert str(tmp_path if out == tmp_path else blocker) in err, err
     assert [p.name for p in tmp_path.iterdir()] == ["a_file"]
     assert blocker.read_text() == "keep"
 

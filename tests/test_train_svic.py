@@ -9,8 +9,6 @@ import subprocess
 import sys
 import time
 
-import pytest
-
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "train_svic.py"
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
