@@ -390,6 +390,12 @@ def local_pool(experiment, jobs, workers):
         if lost is not None:
             raise WorkerLost(f"a local worker process died ({lost}); the finished jobs are "
                              "recorded, run the same sweep again to run the rest")
+    except BaseException:
+        # Ctrl-C, or the caller stopped early: the running jobs are abandoned, not awaited
+        # (ProcessPoolExecutor.terminate_workers arrives in Python 3.14).
+        for process in list((pool._processes or {}).values()):
+            process.terminate()
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 

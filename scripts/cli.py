@@ -109,15 +109,17 @@ def results_not_written(out):
     return Interrupted(f"{out} holds its config.json only; no results were written")
 
 
-def run_experiment(experiment, config, out, total, unit):
+def run_experiment(experiment, config, out, total, unit, counts=False):
     """Runs an `rl.experiments` module's `run(config, progress)` under a progress bar of
-    `total` `unit`s, then its `write(results, out)`; returns the run directory. Ctrl-C
-    during the run raises `results_not_written(out)`."""
+    `total` `unit`s, then its `write(results, out)`; returns the run directory. The run
+    calls `progress(item)` once per unit, or with `counts` `progress(n)` for n units.
+    Ctrl-C during the run raises `results_not_written(out)`."""
     from tqdm import tqdm
 
     try:
         with tqdm(total=total, desc=f"{unit}s (at most)", unit=unit, leave=False) as bar:
-            results = experiment.run(config, progress=lambda _: bar.update())
+            results = experiment.run(
+                config, progress=bar.update if counts else lambda _: bar.update())
     except KeyboardInterrupt:
         raise results_not_written(out) from None
     experiment.write(results, out)

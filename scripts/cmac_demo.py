@@ -9,8 +9,6 @@ writes into the run directory: config.json, one CSV of metrics per demonstration
 figures and report.md (a section for out/REPORT.md), which it also prints.
 """
 
-from tqdm import tqdm
-
 import cli
 from rl.experiments import cmac_demo
 
@@ -18,12 +16,10 @@ from rl.experiments import cmac_demo
 def main(argv=None):
     """Runs every demonstration into `--out`; returns the run directory."""
     config, out = cli.parse_config(cmac_demo.DemoConfig, __doc__, "out/cmac_demo", argv)
-    with tqdm(total=config.total_steps, desc="cmac demo", unit="step") as bar:
-        results = cmac_demo.run(config, progress=bar.update)
-    cmac_demo.write(results, out)
+    cli.run_experiment(cmac_demo, config, out, config.total_steps, "step", counts=True)
     print((out / "report.md").read_text())
     return out
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

@@ -8,20 +8,14 @@ run), config.json and report.md, which checks the chapter's claims against the
 measurements.
 """
 
-from tqdm import tqdm
-
 import cli
 from rl.experiments import figure_1_2
 
 
 def main(argv=None):
     config, out = cli.parse_config(figure_1_2.Figure12Config, __doc__, "out/figure_1_2", argv)
-    with tqdm(total=config.steps, desc="Figure 1-2 SVI", unit="step") as bar:
-        results = figure_1_2.run(config, progress=bar.update)
-    figure_1_2.write(results, out)
-    print(f"wrote {out}")
-    return out
+    return cli.run_experiment(figure_1_2, config, out, config.steps, "step", counts=True)
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

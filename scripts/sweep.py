@@ -108,6 +108,9 @@ def main(argv=None):
             records = sweep.run(spec, out, engine, progress=lambda _: bar.update())
     except (sweep.WorkerLost, ValueError) as error:
         sys.exit(f"sweep.py: {error}")
+    except KeyboardInterrupt:
+        raise cli.Interrupted(f"{out} keeps the finished jobs; the same command runs the "
+                              "rest") from None
     summary = sweep_summary.summarize(spec, records)
     sweep_summary.write(summary, out)
     failed = len(summary["failed"])
@@ -116,4 +119,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

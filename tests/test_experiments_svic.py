@@ -107,6 +107,12 @@ def test_every_study_variant_is_a_valid_config():
     assert len(config.selected()) >= 20 and config.selected()[0][0] == "defaults"
 
 
+def test_every_study_variant_can_be_chosen_by_name():
+    for name, *_ in svic_study.available_variants():
+        chosen = svic_study.StudyConfig(seeds=1, max_trials=1, variants=name).selected()
+        assert [v[0] for v in chosen] == [name]
+
+
 def test_reinforcement_small_run(tmp_path):
     config = reinforcement.ReinforcementConfig(seeds=2, continuous_trials=3, goal_trials=10,
                                                goal_time_limit=0.5)

@@ -1,6 +1,7 @@
 """Sweeps (rl.sweep): the grid, the JSONL log under a kill, resume, the local pool and a
 real Dask LocalCluster on the loopback address with a worker killed mid-job."""
 
+import contextlib
 import json
 import logging
 import os
@@ -252,6 +253,35 @@ def test_a_killed_sweep_resumes_running_only_the_rest(tmp_path):
     assert records[0]["versions"]["lab"] == json.loads(
         (out / sweep.MANIFEST).read_text())["versions"]["lab"]
     assert sweep.run(spec, out, progress=ran.append) == records and len(ran) == 4 - len(before)
+
+
+def test_ctrl_c_stops_a_pool_of_two_at_once_with_one_line(tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, str(ROOT / "scripts" / "sweep.py"), "--experiment", "svi",
+               "--seeds", "0", "--set", "steps=100000000", "--grid",
+               "greedy_probability=0.5,0.85", "--workers", "2", "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True)
+    parent = psutil.Process(process.pid)
+    workers = []
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and sum(
+                child.cpu_times().user > 0.5 for child in parent.children()) < 2:
+            assert process.poll() is None, "the sweep ended before the interrupt"
+            time.sleep(0.1)
+        workers = parent.children(recursive=True)
+        process.send_signal(signal.SIGINT)          # the parent alone, as `kill -INT` does
+        _, stderr = process.communicate(timeout=30)
+        assert process.returncode == 130 and "Traceback" not in stderr, stderr
+        assert stderr.strip().splitlines()[-1] == (
+            f"interrupted: {out} keeps the finished jobs; the same command runs the rest")
+        _, alive = psutil.wait_procs(workers, timeout=10)
+        assert alive == []
+    finally:
+        for leftover in [process, *workers]:
+            with contextlib.suppress(psutil.NoSuchProcess, ProcessLookupError):
+                leftover.kill()
 
 
 def test_a_directory_of_another_sweep_is_refused(tmp_path):

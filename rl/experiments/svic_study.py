@@ -37,7 +37,7 @@ VARIANTS = (
     ("resolution 4", "resolution", {"resolution": (4, 4, 4)}),
     ("resolution 6", "resolution", {"resolution": (6, 6, 6)}),
     ("ẋ bound ±1.5", "bounds", {"lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}),
-    ("θ̇, ẋ bounds ×2", "bounds", {"lower": (-_THETA, -4.0, -6.0), "upper": (_THETA, 4.0, 6.0)}),
+    ("θ̇ and ẋ bounds ×2", "bounds", {"lower": (-_THETA, -4.0, -6.0), "upper": (_THETA, 4.0, 6.0)}),
     ("β 0.2", "β", {"learning_rate": 0.2}),
     ("β 0.9", "β", {"learning_rate": 0.9}),
     ("γ 0.9", "γ", {"discount": 0.9}),
