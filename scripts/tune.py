@@ -123,12 +123,11 @@ def main(argv=None):
                     bar.set_postfix(best=f"{best:g}", refresh=False)
                 bar.update()
             _, results = tune.run(tuning, args.out, url, progress, not args.no_report)
-    except KeyboardInterrupt:
-        print(f"interrupted: study {tuning.study!r} keeps its finished trials; the same "
-              f"command goes on", file=sys.stderr)
-        raise SystemExit(130) from None
     except ValueError as error:         # e.g. no complete trial to report
         sys.exit(f"tune.py: {error}")
+    except KeyboardInterrupt:
+        raise cli.Interrupted(f"study {tuning.study!r} keeps its finished trials; the same "
+                              "command goes on") from None
     if results is not None:
         r, b = results["report"], results["base_report"]
         print(f"best: {results['searched']} (trial {results['provenance']['best_trial']}); "
@@ -139,4 +138,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)
