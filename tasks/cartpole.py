@@ -27,6 +27,7 @@ import functools
 import importlib.resources
 
 from dm_control import mujoco
+import mujoco as mj
 from dm_control.mujoco.wrapper.mjbindings import enums
 from dm_control.rl import control
 from dm_control.suite import base
@@ -39,6 +40,8 @@ from tasks import checks
 from tasks import gl
 
 SUITE = containers.TaggedTasks()
+_RK4 = mj.mjtIntegrator.mjINT_RK4.value
+_mj_step, _mj_step1 = mj.mj_step, mj.mj_step1
 
 
 @functools.cache
@@ -151,12 +154,33 @@ class Physics(mujoco.Physics):
         return self._diverged
 
     def step(self, nstep=1):
-        qpos, qvel, time = self.data.qpos.copy(), self.data.qvel.copy(), self.data.time
-        try:
-            super().step(nstep)
-        except control.PhysicsError:
-            self.data.qpos[:], self.data.qvel[:], self.data.time = qpos, qvel, time
-            self._diverged = True
+        """dm_control's step; one that raises MuJoCo's warnings is undone instead.
+
+        For an RK4 model stepped as dm_control's environments do (`legacy_step`:
+        mj_step, then mj_step1) with warnings raising, the same MuJoCo calls are
+        made here with dm_control's warning check inlined: the same states, at a
+        third of an environment step's Python time less (`scripts/benchmarks/cartpole.py`).
+        """
+        data = self._data.ptr
+        qpos, qvel, time = data.qpos.copy(), data.qvel.copy(), data.time
+        model = data.model
+        if not (self.legacy_step and self._warnings_cause_exception
+                and model.opt.integrator == _RK4):
+            try:
+                super().step(nstep)
+            except control.PhysicsError:
+                self._undo(qpos, qvel, time)
+            return
+        warnings = self._warnings
+        before = warnings.copy()
+        _mj_step(model, data, nstep)
+        _mj_step1(model, data)
+        if (warnings > before).any():       # dm_control's PhysicsError
+            self._undo(qpos, qvel, time)
+
+    def _undo(self, qpos, qvel, time):
+        self.data.qpos[:], self.data.qvel[:], self.data.time = qpos, qvel, time
+        self._diverged = True
 
     def reset(self, keyframe_id=None):
         self._diverged = False

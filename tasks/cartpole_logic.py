@@ -142,6 +142,9 @@ def forces(actions, force, shape=(), num_actions=NUM_ACTIONS):
     Raises:
       ValueError: for actions of another shape, type or value; nothing is applied.
     """
+    if (not shape and isinstance(actions, (int, np.integer)) and not isinstance(actions, bool)
+            and 0 <= actions < num_actions):     # one environment's action, checked at once
+        return force * ACTION_DIRECTIONS[actions]
     actions = np.asarray(actions)
     if actions.shape != shape:
         raise ValueError(f"actions must have shape {shape}, got shape {actions.shape}")
@@ -162,7 +165,7 @@ def observation(qpos, qvel):
     and `cart_position` (...) = x, both new float64 arrays."""
     qpos = np.asarray(qpos, dtype=np.float64)
     qvel = np.asarray(qvel, dtype=np.float64)
-    state = np.stack([qpos[..., 1], qvel[..., 1], qvel[..., 0]], axis=-1)
+    state = np.concatenate([qpos[..., 1:2], qvel[..., ::-1]], axis=-1)     # θ; θ̇, ẋ
     return collections.OrderedDict(state=state, cart_position=qpos[..., 0].copy())
 
 
