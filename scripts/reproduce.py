@@ -1,13 +1,27 @@
-"""Runs every experiment of the lab with its defaults and writes out/REPORT.md.
+"""Runs the experiments (the SVIC ones at smaller trial budgets) and the benchmark: out/REPORT.md.
 
-Each experiment writes its own run directory under --out (figures, CSV,
-config.json, report.md); the report joins their sections with the benchmark.
+The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
+experiments at smaller trial budgets and the montage at a smaller picture
+(`SVIC_SIZES`), so that the whole run takes about 9 minutes on 2 idle cores.
+REPORT.md's header names each section's size beside its default, and, with --only,
+the sections that ran and those left out.
+
+Sections run --jobs at a time (2 by default), each in its own process and run
+directory under --out, the heaviest first (`CPU_SECONDS`); the report joins them in
+a fixed order whatever order they finish in. The montage follows Figure 1-4 in the
+same process and takes seed 0's trial records from it, so that it does not run the
+600 s greedy trial inside its learner again (`rl.experiments.montage`). The
+benchmark runs last, alone: its ratios need quiet cores.
 """
 
+import concurrent.futures
+import dataclasses
 import json
+import multiprocessing
 import pathlib
 import platform
 import re
+import resource
 import sys
 import time
 
@@ -25,45 +39,132 @@ from rl.experiments import barto, figure_1_4, montage, reinforcement, svic_study
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
-# study with 30 instead of 40, continuous reinforcement with 60 instead of 100. Measured
-# on 2 cores: 324 s together (503 s with other jobs on the cores), the study most of it.
-# Their reports name the budget.
+# study with 30 instead of 40, continuous reinforcement with 60 instead of 100. Their
+# reports name the budget.
 SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
     svic_study: svic_study.StudyConfig(max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
-    # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances; about 30 s at 320×240
+    # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
                                    head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
     # ASE/ACE beside SVIC on Barto's task, 64 seeds, MuJoCo's RK4 only, 50 trials per
     # seed instead of pole.c's 100 (the cost is the 100,000-step trials and the long
     # failed ones; each seed's first 50 trials are those of the 100-trial run); the
-    # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`.
-    # Measured at this size on 2 nearly idle cores: 117 s (ASE/ACE 106 s beside SVIC 16 s +
-    # 97 s); 100 trials would take about 300 s (ASE/ACE's 12.4 million steps, 4.4 here).
+    # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
+    # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
     barto: barto.BartoConfig(max_trials=50),
 }
+SCRIPTS = {"planning": planning_table, "figure_1_2": figure_1_2,
+           "explicit_model": explicit_model, "cmac": cmac_demo}
+MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
+           "reinforcement": reinforcement, "montage": montage, "barto": barto}
+# The report's order; the names --only takes.
+EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
+               "svic_study", "reinforcement", "montage", "barto")
+# CPU seconds of each section at these sizes, measured one at a time (the study and
+# Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
+# which they start, heaviest first.
+CPU_SECONDS = {"planning": 1, "figure_1_2": 17, "explicit_model": 9, "cmac": 108,
+               "figure_1_4": 170, "svic_study": 330, "reinforcement": 70, "montage": 30,
+               "barto": 230}
+BENCHMARK = "benchmark"
+# Fields that change how a run is spread over processes, not what it computes.
+NOT_SIZES = ("workers",)
 
 
-def experiment(module):
-    """`module`'s run and write at its reproduction size, as a `main(["--out", dir])`."""
-    def main(argv):
-        out = io.prepare_run_dir(argv[argv.index("--out") + 1], SVIC_SIZES[module])
-        return module.write(module.run(SVIC_SIZES[module]), out)
-    return main
+def _text(value):
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
-EXPERIMENTS = {
-    "planning": planning_table.main,
-    "figure_1_2": figure_1_2.main,
-    "explicit_model": explicit_model.main,
-    "cmac": cmac_demo.main,
-    "figure_1_4": experiment(figure_1_4),
-    "svic_study": experiment(svic_study),
-    "reinforcement": experiment(reinforcement),
-    "montage": experiment(montage),
-    "barto": experiment(barto),
-}
+def size(name, quick_benchmark=False):
+    """(what ran, the default) of section `name`, as report text: the fields of its
+    config that differ from the default's, or "its defaults"."""
+    if name == BENCHMARK:
+        return ("quick sizes (--quick)" if quick_benchmark else "full sizes"), "full sizes"
+    if name in SCRIPTS:
+        return "its defaults", "its defaults"
+    config = SVIC_SIZES[MODULES[name]]
+    default = type(config)()
+    changed = [f.name for f in dataclasses.fields(config) if f.name not in NOT_SIZES
+               and getattr(config, f.name) != getattr(default, f.name)]
+    if not changed:
+        return "its defaults", "its defaults"
+    return tuple(", ".join(f"{field} {_text(getattr(c, field))}" for field in changed)
+                 for c in (config, default))
+
+
+def _cpu_seconds():
+    """CPU seconds of this process and of its children that have ended."""
+    own, children = (resource.getrusage(who) for who in
+                     (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def _run_section(name, out, shared):
+    """Runs section `name` into `out`; returns its run directory. `shared` carries
+    Figure 1-4's first run (the chapter's track) to the montage in the same process."""
+    if name in SCRIPTS:
+        return SCRIPTS[name].main(["--out", str(out)])
+    module, config = MODULES[name], SVIC_SIZES[MODULES[name]]
+    run_dir = io.prepare_run_dir(out, config)
+    if module is montage:
+        first = shared.get("figure_1_4")
+        trained = None if first is None else (first["svic"], first["records"])
+        results = montage.run(config, trained=trained)
+    else:
+        results = module.run(config)
+    if module is figure_1_4:
+        shared["figure_1_4"] = results["runs"][0]
+    return module.write(results, run_dir)
+
+
+def run_job(names, out):
+    """Runs the sections `names`, in order, in this process, each into `out`/name.
+
+    Returns:
+      {name: (run directory, wall seconds, CPU seconds)}.
+    """
+    shared, done = {}, {}
+    for name in names:
+        start, cpu = time.perf_counter(), _cpu_seconds()
+        run_dir = _run_section(name, pathlib.Path(out) / name, shared)
+        done[name] = (str(run_dir), time.perf_counter() - start, _cpu_seconds() - cpu)
+        print(f"{name}: {done[name][1]:.0f} s ({done[name][2]:.0f} CPU s)", flush=True)
+    return done
+
+
+def jobs(names):
+    """The jobs of sections `names`, heaviest first: one per section, but the montage
+    after Figure 1-4 in the same job where both run."""
+    out = [[name] for name in names if not (name == "montage" and "figure_1_4" in names)]
+    if "montage" in names and "figure_1_4" in names:
+        out[[job[0] for job in out].index("figure_1_4")].append("montage")
+    return sorted(out, key=lambda job: -sum(CPU_SECONDS[name] for name in job))
+
+
+def run_sections(names, out, workers):
+    """Runs the sections `names` on `workers` processes (in this one for 1 worker or
+    1 job); returns run_job's {name: (run directory, wall, CPU)} for all of them."""
+    planned = jobs(names)
+    if workers == 1 or len(planned) == 1:
+        return {name: value for job in planned for name, value in run_job(job, out).items()}
+    done = {}
+    pool = concurrent.futures.ProcessPoolExecutor(
+        min(workers, len(planned)), mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = [pool.submit(run_job, job, out) for job in planned]
+        for future in concurrent.futures.as_completed(futures):
+            done.update(future.result())
+    finally:
+        pool.shutdown(cancel_futures=True)
+    return done
+
+
+def section_text(name, run_dir):
+    """The section's report.md, its links pointing into its run directory from out/."""
+    return re.sub(r"(!?\[[^\]]*\])\(([^/)]+)\)", rf"\1({name}/\2)",
+                  (pathlib.Path(run_dir) / "report.md").read_text())
 
 
 def benchmark_section(path):
@@ -82,32 +183,71 @@ machines and runs, the ratios are what to compare.
 """
 
 
+def _minutes(seconds):
+    return f"{int(seconds // 60)} min {seconds % 60:.0f} s" if seconds >= 60 else f"{seconds:.0f} s"
+
+
+def header(names, timings, wall, workers, quick_benchmark=False):
+    """REPORT.md's header: what ran, at what size against its default, and how long."""
+    left_out = [name for name in (*EXPERIMENTS, BENCHMARK) if name not in names]
+    experiments = [name for name in names if name != BENCHMARK]
+    if left_out:
+        ran = (f"`scripts/reproduce.py --only` ran only {', '.join(names)}; left out: "
+               f"{', '.join(left_out)}. This is not the whole reproduction.")
+    else:
+        ran = ("`scripts/reproduce.py` (what `make reproduce` runs) ran every experiment of "
+               "the lab and the benchmark.")
+    side_by_side = min(workers, len(jobs(experiments)))
+    how = ("" if not experiments else f"{side_by_side} sections at a time" if side_by_side > 1
+           else "one section at a time")
+    if BENCHMARK in names:
+        how += ", then the benchmark alone" if how else "the benchmark alone"
+    sizes = {name: size(name, quick_benchmark) for name in names}
+    smaller = [name for name in names if sizes[name][0] != sizes[name][1]]
+    note = (f" {', '.join(smaller)} ran smaller than {'its' if len(smaller) == 1 else 'their'} "
+            f"defaults, to keep the run short; the table names the fields that differ."
+            if smaller else " Every section ran at its defaults.")
+    rows = "\n".join(f"| {name} | {sizes[name][0]} | {sizes[name][1]} | {timings[name][0]:.0f} s "
+                     f"| {timings[name][1]:.0f} s |" for name in names)
+    return f"""# RL Control Lab: reproduction report
+
+{ran} It took {_minutes(wall)}, {how} (Python {platform.python_version()},
+{platform.machine()}).{note}
+
+| section | ran at | default | wall | CPU |
+|---|---|---|---|---|
+{rows}
+
+Each section's files are in the directory named in its figure links.
+"""
+
+
 def main(argv=None):
     parser = cli.Parser(description=__doc__.splitlines()[0])
     cli.add_out(parser, "out", help="output directory")
-    parser.add_argument("--only", choices=sorted(EXPERIMENTS), action="append",
-                        help="run only these experiments (repeatable)")
+    parser.add_argument("--only", choices=[*EXPERIMENTS, BENCHMARK], action="append",
+                        help="run only these sections (repeatable); the report says which ran")
+    parser.add_argument("--jobs", type=int, default=2,
+                        help="sections run side by side, each in its own process (default: 2)")
     parser.add_argument("--quick-benchmark", action="store_true",
                         help="run the benchmark at its quick sizes")
     args = parser.parse_args(argv)
-    sections, timings = [], []
-    for name in args.only or EXPERIMENTS:
-        start = time.perf_counter()
-        run_dir = EXPERIMENTS[name](["--out", str(args.out / name)])
-        timings.append(f"{name} {time.perf_counter() - start:.0f} s")
-        # The section links its files beside it; from out/ they are in its run directory.
-        sections.append(re.sub(r"(!?\[[^\]]*\])\(([^/)]+)\)", rf"\1({name}/\2)",
-                               (run_dir / "report.md").read_text()))
-    benchmark.main(["--out", str(args.out)] + (["--quick"] if args.quick_benchmark else []))
-    sections.append(benchmark_section(args.out / "benchmark.json"))
-    header = f"""# RL Control Lab: reproduction report
-
-Every experiment of the lab, run by `make reproduce` with its defaults (Python
-{platform.python_version()}, {platform.machine()}); each section's files are in the directory
-named in its figure links. Times: {", ".join(timings)}.
-"""
-    path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([header, *sections]))
+    if args.jobs < 1:
+        parser.error(f"argument --jobs: must be at least 1, got {args.jobs}")
+    names = [name for name in [*EXPERIMENTS, BENCHMARK] if not args.only or name in args.only]
+    start = time.perf_counter()
+    done = run_sections([name for name in names if name != BENCHMARK], args.out, args.jobs)
+    timings = {name: value[1:] for name, value in done.items()}
+    sections = [section_text(name, done[name][0]) for name in EXPERIMENTS if name in done]
+    if BENCHMARK in names:
+        bench, cpu = time.perf_counter(), _cpu_seconds()
+        benchmark.main(["--out", str(args.out)] + (["--quick"] if args.quick_benchmark else []))
+        timings[BENCHMARK] = (time.perf_counter() - bench, _cpu_seconds() - cpu)
+        sections.append(benchmark_section(args.out / "benchmark.json"))
+    text = header(names, timings, time.perf_counter() - start, args.jobs, args.quick_benchmark)
+    path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([text, *sections]))
     print(f"wrote {path}")
+    return path
 
 
 if __name__ == "__main__":

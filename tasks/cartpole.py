@@ -25,6 +25,7 @@ which for these rewards (≤ 0 but the goal's) never changes.
 
 import functools
 import importlib.resources
+import operator
 
 from dm_control import mujoco
 import mujoco as mj
@@ -132,6 +133,7 @@ class Physics(mujoco.Physics):
     """
 
     _diverged = False
+    _raw = None             # (the data it was taken from, MjModel, MjData, MjOption)
 
     def pole_angle(self):
         """θ in radians, 0 upright, positive toward +x."""
@@ -158,24 +160,27 @@ class Physics(mujoco.Physics):
 
         For an RK4 model stepped as dm_control's environments do (`legacy_step`:
         mj_step, then mj_step1) with warnings raising, the same MuJoCo calls are
-        made here with dm_control's warning check inlined: the same states, at a
-        third of an environment step's Python time less (`scripts/benchmarks/cartpole.py`).
+        made here, with dm_control's check (a warning counter that grew) inlined:
+        the same states, for about a third of the environment step's time
+        (`scripts/benchmarks/cartpole.py`).
         """
-        data = self._data.ptr
+        raw = self._raw
+        if raw is None or raw[0] is not self._data:     # new, or reloaded
+            model = self._data.model.ptr
+            raw = self._raw = (self._data, model, self._data.ptr, model.opt)
+        _, model, data, options = raw
         qpos, qvel, time = data.qpos.copy(), data.qvel.copy(), data.time
-        model = data.model
         if not (self.legacy_step and self._warnings_cause_exception
-                and model.opt.integrator == _RK4):
+                and options.integrator == _RK4):
             try:
                 super().step(nstep)
             except control.PhysicsError:
                 self._undo(qpos, qvel, time)
             return
-        warnings = self._warnings
-        before = warnings.copy()
+        before = self._warnings.tolist()
         _mj_step(model, data, nstep)
         _mj_step1(model, data)
-        if (warnings > before).any():       # dm_control's PhysicsError
+        if any(map(operator.gt, self._warnings.tolist(), before)):   # a PhysicsError
             self._undo(qpos, qvel, time)
 
     def _undo(self, qpos, qvel, time):

@@ -10,7 +10,15 @@ default greedy trials, the greedy trial after a learning trial that does; the mo
 shows every learning trial up to it, then that greedy trial. Each trial follows a title
 card; a long trial (the balanced one lasts 600 s) is cut to its first and last seconds,
 with a card saying so. The last seconds of the balanced trial are also written as a
-short GIF.
+short GIF at 50 fps, every step (a GIF's frame delays are whole hundredths of a
+second: 2 here, which browsers play as written; they raise only 0 and 1 to 10).
+
+A run that has trained the seed already at the same learner settings (Figure 1-4's
+batch, whose trials for a seed are these) can hand its records over: the learner
+then stops where its balanced trial's greedy trial starts, and that trial (600 s,
+30,000 steps, most of the training's time) is run on the same recorded environment
+by the learner's greedy policy, as the learner would run it (a greedy trial learns
+nothing), and checked against the record.
 
     results = run(MontageConfig(seed=0))
     write(results, "out/montage")    # montage.mp4, balancing.gif, trials.csv, report.md
@@ -28,7 +36,7 @@ from tasks import checks, rendering, video
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 BALANCING_GIF = "balancing.gif"
-GIF_FPS = 25            # every second step: a GIF's delays are whole hundredths of a second
+GIF_FPS = rendering.FPS         # every step: a frame delay of 2 hundredths of a second
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,11 +90,17 @@ class MontageConfig:
                              **overrides})
 
 
-def run(config, progress=None):
+def run(config, progress=None, trained=None):
     """Trains `config.seed` until its first balanced trial, learning or greedy (or its
     budget), recording every trial; `progress` on each `TrialRecord`. Returns a dict:
-    config, svic, records, learning and greedy (each trial's States), wall_s."""
+    config, svic, records, learning and greedy (each trial's States), wall_s.
+
+    `trained`: None, or (SVICConfig, records) of a run that trained the seed already
+    (its `TrialRecord`s; any max_trials): where they reach a balanced trial, the
+    greedy trial after it is run outside the learner (see the module docstring).
+    """
     svic = config.svic_config()
+    known = _known_records(config, svic, trained)
     members = dict(zip(seed_streams(config.seed)[:2], ("learning", "greedy")))
     recordings = {}
 
@@ -99,12 +113,15 @@ def run(config, progress=None):
     start = time.perf_counter()
     learner = SVIC(svic, [config.seed], backend="environments", load=load)
     records = []
-    for record in learner.train():
-        records.append(record)
-        if progress is not None:
-            progress(record)
-        if record.balanced or record.greedy_balanced:
-            break
+    if known is None:
+        for record in learner.train():
+            records.append(record)
+            if progress is not None:
+                progress(record)
+            if record.balanced or record.greedy_balanced:
+                break
+    else:
+        records = _train_then_replay(learner, known, recordings["greedy"], progress)
     results = {"config": config, "svic": svic, "records": records,
                "wall_s": time.perf_counter() - start}
     for role, steps in (("learning", "steps"), ("greedy", "greedy_steps")):
@@ -115,6 +132,62 @@ def run(config, progress=None):
                 raise RuntimeError(f"{role} trial {record.trial} recorded {len(states) - 1} "
                                    f"steps, but the learner took {getattr(record, steps)}")
     return results
+
+
+def _known_records(config, svic, trained):
+    """`trained`'s records of the seed up to its first balanced trial, or None where
+    they do not reach one within the budget; ValueError if they are another learner's."""
+    if trained is None:
+        return None
+    other, records = trained
+    if not isinstance(other, SVICConfig):
+        raise TypeError(f"trained must be (SVICConfig, records), got {trained!r}")
+    if dataclasses.replace(other, max_trials=svic.max_trials) != svic:
+        raise ValueError("trained: its SVICConfig differs from the montage's learner "
+                         "(beyond max_trials)")
+    own = [r for r in records if r.seed == config.seed]
+    if [r.trial for r in own] != list(range(1, len(own) + 1)):
+        raise ValueError(f"trained: seed {config.seed}'s records are not its trials 1, 2, ...")
+    end = next((i for i, r in enumerate(own) if r.balanced or r.greedy_balanced), None)
+    if end is None or own[end].trial > svic.max_trials:
+        return None
+    return own[:end + 1]
+
+
+def _train_then_replay(learner, known, greedy_env, progress):
+    """The learner's trials before the last of `known`, then its greedy trial run on
+    `greedy_env` by the learner's greedy policy; the records, checked against `known`."""
+    last, records = known[-1], []
+    while True:
+        if learner.done:
+            raise ValueError(f"trained: this learner ended before trial {last.trial}")
+        for record in learner.step():
+            if record.as_dict() != known[len(records)].as_dict():
+                raise ValueError(f"trained: {known[len(records)]} is not this learner's "
+                                 f"{record}")
+            records.append(record)
+            if progress is not None:
+                progress(record)
+        if len(records) == len(known):
+            return records
+        live = learner.live_state(0)
+        if live.greedy and live.trial == last.trial:
+            break
+    policy, steps = learner.policy(0), 0
+    observation = greedy_env.task.get_observation(greedy_env.physics)   # after its reset
+    while True:
+        timestep = greedy_env.step(policy(observation))
+        steps += 1
+        if timestep.last():
+            break
+        observation = timestep.observation
+    if steps != last.greedy_steps or (timestep.discount == 1.0) != last.greedy_balanced:
+        raise ValueError(f"trained: the greedy trial after trial {last.trial} lasted "
+                         f"{steps} steps here, {last.greedy_steps} in the record")
+    records.append(last)
+    if progress is not None:
+        progress(last)
+    return records
 
 
 def segments(results):
