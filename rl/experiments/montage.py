@@ -10,8 +10,9 @@ default greedy trials, the greedy trial after a learning trial that does; the mo
 shows every learning trial up to it, then that greedy trial. Each trial follows a title
 card; a long trial (the balanced one lasts 600 s) is cut to its first and last seconds,
 with a card saying so. The last seconds of the balanced trial are also written as a
-short GIF at 50 fps, every step (a GIF's frame delays are whole hundredths of a
-second: 2 here, which browsers play as written; they raise only 0 and 1 to 10).
+short GIF at 50 fps, every step: a GIF's frame delays are whole hundredths of a
+second, 2 here, which Chromium and Firefox play as written (they raise delays of 0
+and 1 hundredth to 10, as the oldest viewers did).
 
 A run that has trained the seed already at the same learner settings (Figure 1-4's
 batch, whose trials for a seed are these) can hand its records over: the learner
