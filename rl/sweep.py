@@ -36,7 +36,6 @@ import itertools
 import json
 import logging
 import math
-import multiprocessing
 import os
 import pathlib
 import platform
@@ -49,6 +48,7 @@ import typing
 import numpy as np
 
 from rl import io
+from rl.pool import spawn_pool
 from tasks.checks import check_count, is_integer
 
 RESULTS = "results.jsonl"
@@ -374,9 +374,7 @@ def _in_process(experiment, jobs):
 def local_pool(experiment, jobs, workers):
     """`execute`'s local engine: `jobs` on a spawn pool of `workers` processes (1 too,
     where `execute` would run them in this process), records as they finish."""
-    pool = concurrent.futures.ProcessPoolExecutor(
-        min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
-    try:
+    with spawn_pool(min(workers, len(jobs))) as pool:
         futures = {pool.submit(run_job, experiment, job.config, job.seeds): job for job in jobs}
         lost = None
         for future in concurrent.futures.as_completed(futures):
@@ -390,14 +388,6 @@ def local_pool(experiment, jobs, workers):
         if lost is not None:
             raise WorkerLost(f"a local worker process died ({lost}); the finished jobs are "
                              "recorded, run the same sweep again to run the rest")
-    except BaseException:
-        # Ctrl-C, or the caller stopped early: the running jobs are abandoned, not awaited
-        # (ProcessPoolExecutor.terminate_workers arrives in Python 3.14).
-        for process in list((pool._processes or {}).values()):
-            process.terminate()
-        raise
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
 
 
 @contextlib.contextmanager

@@ -17,7 +17,6 @@ benchmark runs last, alone: its ratios need quiet cores.
 import concurrent.futures
 import dataclasses
 import json
-import multiprocessing
 import pathlib
 import platform
 import re
@@ -35,6 +34,7 @@ import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
+from rl.pool import spawn_pool  # noqa: E402
 from rl.experiments import barto, figure_1_4, montage, reinforcement, svic_study  # noqa: E402
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
@@ -150,14 +150,10 @@ def run_sections(names, out, workers):
     if workers == 1 or len(planned) == 1:
         return {name: value for job in planned for name, value in run_job(job, out).items()}
     done = {}
-    pool = concurrent.futures.ProcessPoolExecutor(
-        min(workers, len(planned)), mp_context=multiprocessing.get_context("spawn"))
-    try:
+    with spawn_pool(min(workers, len(planned))) as pool:
         futures = [pool.submit(run_job, job, out) for job in planned]
         for future in concurrent.futures.as_completed(futures):
             done.update(future.result())
-    finally:
-        pool.shutdown(cancel_futures=True)
     return done
 
 
@@ -236,7 +232,11 @@ def main(argv=None):
         parser.error(f"argument --jobs: must be at least 1, got {args.jobs}")
     names = [name for name in [*EXPERIMENTS, BENCHMARK] if not args.only or name in args.only]
     start = time.perf_counter()
-    done = run_sections([name for name in names if name != BENCHMARK], args.out, args.jobs)
+    try:
+        done = run_sections([name for name in names if name != BENCHMARK], args.out, args.jobs)
+    except KeyboardInterrupt:
+        raise cli.Interrupted(f"{args.out} keeps the sections that finished; REPORT.md was "
+                              "not written") from None
     timings = {name: value[1:] for name, value in done.items()}
     sections = [section_text(name, done[name][0]) for name in EXPERIMENTS if name in done]
     if BENCHMARK in names:
@@ -251,4 +251,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

@@ -192,7 +192,7 @@ def test_main_interruptible_turns_ctrl_c_into_one_line_and_130(capsys):
 
 # Scripts whose __main__ does not go through cli.main_interruptible yet (Ctrl-C shows a
 # traceback there); a script leaves the list when it does.
-WITHOUT_THE_CTRL_C_LINE = {"benchmark", "reproduce"}
+WITHOUT_THE_CTRL_C_LINE = set()
 
 
 def main_block_calls(path):

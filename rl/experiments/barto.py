@@ -27,7 +27,7 @@ reported 0-63 (`SVIC_SETTINGS`).
     write(results, "out/barto")      # trials.csv, seeds.csv, ecdf.png, curve.png, report.md
 """
 
-import concurrent.futures
+import contextlib
 import dataclasses
 import math
 import pathlib
@@ -40,6 +40,7 @@ import numpy as np
 from rl import io
 from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
 from rl.experiments import common
+from rl.pool import spawn_pool
 from rl.svic import SVIC, SVICConfig
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
@@ -189,14 +190,13 @@ def run(config, progress=None):
     """
     seeds = config.seed_list
     jobs = [(*job, seeds) for job in config.jobs()]
-    if config.workers == 1 or len(jobs) == 1:
-        outcomes = map(_train, jobs)
-        pool = None
-    else:
-        pool = concurrent.futures.ProcessPoolExecutor(min(config.workers, len(jobs)))
-        outcomes = pool.map(_train, jobs)
-    runs = []
-    try:
+    with contextlib.ExitStack() as stack:
+        if config.workers == 1 or len(jobs) == 1:
+            outcomes = map(_train, jobs)
+        else:
+            outcomes = stack.enter_context(spawn_pool(min(config.workers, len(jobs)))).map(
+                _train, jobs)
+        runs = []
         for (learner, integrator, trials, seconds), job in zip(outcomes, jobs):
             steps = sum(t[2] for t in trials)
             runs.append({
@@ -208,9 +208,6 @@ def run(config, progress=None):
                                              logic.BARTO_BALANCE_STEPS)})
             if progress is not None:
                 progress(runs[-1])
-    finally:
-        if pool is not None:
-            pool.shutdown()
     return {"config": config, "seeds": seeds, "runs": runs}
 
 
