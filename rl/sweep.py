@@ -48,6 +48,7 @@ import typing
 import numpy as np
 
 from rl import io
+from rl.experiment import Experiment
 from rl.pool import spawn_pool
 from tasks.checks import check_count, is_integer
 
@@ -55,37 +56,6 @@ RESULTS = "results.jsonl"
 MANIFEST = "sweep.json"
 _LOCK = ".sweep.lock"
 _ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-@dataclasses.dataclass(frozen=True)
-class Experiment:
-    """What a sweep can run.
-
-    Attributes:
-      name: the experiment's name in sweep files, manifests and job keys ("svi").
-      config_type: a frozen config dataclass; a job's settings go over its defaults.
-      run_seeds: `run_seeds(config, seeds)` -> a dict per seed. Local pool workers and
-        Dask's get it pickled, so it is a module-level function (pickled by name).
-      metrics: per-seed result -> what it measures, for the summary (None: not reached).
-    """
-
-    name: str
-    config_type: type
-    run_seeds: typing.Callable
-    metrics: dict
-
-    def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name must be a non-empty string, got {self.name!r}")
-        if not (isinstance(self.config_type, type) and dataclasses.is_dataclass(self.config_type)):
-            raise TypeError(f"config_type must be a dataclass type, got {self.config_type!r}")
-        if not callable(self.run_seeds):
-            raise TypeError(f"run_seeds must be callable, got {self.run_seeds!r}")
-        if not (isinstance(self.metrics, dict) and self.metrics
-                and all(isinstance(k, str) and isinstance(v, str)
-                        for k, v in self.metrics.items())):
-            raise ValueError(f"metrics must be a non-empty dict of name -> description, "
-                             f"got {self.metrics!r}")
 
 
 def _check_experiment(experiment):

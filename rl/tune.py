@@ -33,7 +33,6 @@ import socket
 import tempfile
 import time
 import tomllib
-import typing
 import warnings
 
 import numpy as np
@@ -41,24 +40,12 @@ import optuna
 import sqlalchemy
 
 from rl import io, tune_report
+from rl.experiment import Experiment
 from rl.tune_space import Param, plain, tuples
 from tasks.checks import check_count, check_seeds, is_real
 
 STUDY_DB = "study.db"
 _FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-
-
-class Experiment(typing.NamedTuple):
-    """What a study tunes: a frozen config dataclass, `run_seeds(config, seeds)` -> a dict
-    per seed, and, per judgement, the key of a seed's failures before balance in that dict
-    (None: it never balanced). `budget` names the config's field of trials per seed,
-    the count an unbalanced seed is censored at."""
-
-    name: str
-    config_type: type
-    run_seeds: typing.Callable
-    judgements: dict
-    budget: str = "max_trials"
 
 
 # -- the objective, as a pure function --------------------------------------------------
@@ -128,7 +115,9 @@ class Tuning:
     def __post_init__(self):
         experiment = self.experiment
         if not isinstance(experiment, Experiment):
-            raise TypeError(f"experiment must be an rl.tune.Experiment, got {experiment!r}")
+            raise TypeError(f"experiment must be an rl.experiment.Experiment, got {experiment!r}")
+        if not experiment.judgements:
+            raise ValueError(f"experiment {experiment.name} has no judgements to tune by")
         if self.judgement not in experiment.judgements:
             raise ValueError(f"judgement must be one of {sorted(experiment.judgements)} for "
                              f"{experiment.name}, got {self.judgement!r}")

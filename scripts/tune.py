@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 import cli
 from rl import tune
-from rl.experiments.tuning import EXPERIMENTS
+from rl.experiments.registry import TUNABLE as EXPERIMENTS
 
 
 def setting(text):

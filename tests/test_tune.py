@@ -17,7 +17,7 @@ import pytest
 
 from rl import tune
 from rl.experiments import common
-from rl.experiments.tuning import EXPERIMENTS
+from rl.experiments.registry import TUNABLE as EXPERIMENTS
 from rl.tune_space import Param
 
 SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"

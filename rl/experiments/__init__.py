@@ -15,8 +15,8 @@ call them and write the run directory.
     stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
     cmac_fit        a CMAC fitting a target from noisy samples, on many seeds
     sweep_summary   a sweep's (rl.sweep) table and plots per swept setting
-    registry        the experiments a sweep runs by name ("svi", "svic", "cmac")
-    tuning          the learners a study (rl.tune) tunes: config, run_seeds, judgements
+    registry        the experiments the runners take by name: a sweep runs any of them
+                    ("svi", "svic", "cmac", "ase_ace"), a study tunes "svic" and "ase_ace"
     common, taxicab, markdown
                     what the SVIC experiments, the taxicab experiments and every
                     report share

@@ -211,6 +211,26 @@ def run(config, progress=None):
     return {"config": config, "seeds": seeds, "runs": runs}
 
 
+def run_seeds(config, seeds):
+    """ASE/ACE with `config` on `seeds` as one sweep job or tuning trial, as
+    `common.run_seeds` does SVIC's: a dict per seed, in order,
+    of `ASEACE.summary`'s row, its failures before balance under each judgement (None
+    if it never balanced) and its trial records."""
+    if not isinstance(config, ASEACEConfig):
+        raise TypeError(f"config must be an ASEACEConfig, got {type(config).__name__}")
+    learner = ASEACE(config, seeds)
+    records = learner.run()
+    out = []
+    for row in learner.summary():
+        row["learning_failures_to_balance"] = (
+            row["failures"] if row["balanced_trial"] is not None else None)
+        row["chapter_failures_to_balance"] = (
+            row["chapter_failures"] if row["chapter_balanced_trial"] is not None else None)
+        row["records"] = [r.as_dict() for r in records if r.seed == row["seed"]]
+        out.append(row)
+    return out
+
+
 # -- the report -----------------------------------------------------------------------
 
 

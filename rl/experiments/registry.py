@@ -1,13 +1,21 @@
-"""The experiments a sweep (`rl.sweep`) runs by name: "svi" (SVI's policy stabilization,
-Figure 1-2), "svic" (SVIC's failures before balance) and "cmac" (a CMAC fit).
+"""The lab's experiments by name, for the runners: a sweep (`rl.sweep`) runs any of
+them; a study (`rl.tune`) tunes those with judgements (`TUNABLE`).
+
+    svi       SVI's policy stabilization (Figure 1-2)
+    svic      SVIC's failures before balance: (a) "learning", the learning trial lasts the
+              time limit; (b) "greedy", a greedy trial after it does (`common.run_seeds`)
+    cmac      a CMAC fit's test RMSE
+    ase_ace   ASE/ACE on Barto's task: "learning", a trial of balance_steps (pole.c's
+              100,000); "chapter", a trial of the chapter's 600 s (`barto.run_seeds`)
 
     from rl.experiments.registry import EXPERIMENTS
     spec = rl.sweep.Sweep.from_toml("study.toml", EXPERIMENTS)
 """
 
-from rl.experiments import cmac_fit, common, stabilization
+from rl.ase_ace import ASEACEConfig
+from rl.experiment import Experiment
+from rl.experiments import barto, cmac_fit, common, stabilization
 from rl.svic import SVICConfig
-from rl.sweep import Experiment
 
 EXPERIMENTS = {experiment.name: experiment for experiment in (
     Experiment("svi", stabilization.StabilizationConfig, stabilization.run_seeds,
@@ -16,6 +24,17 @@ EXPERIMENTS = {experiment.name: experiment for experiment in (
                {"learning_failures_to_balance":
                 "failures before (a) the learning trial lasts the time limit",
                 "greedy_failures_to_balance":
-                "failures before (b) a greedy trial lasts the time limit"}),
+                "failures before (b) a greedy trial lasts the time limit"},
+               judgements={"learning": "learning_failures_to_balance",
+                           "greedy": "greedy_failures_to_balance"}),
     Experiment("cmac", cmac_fit.CMACFitConfig, cmac_fit.run_seeds, {"rmse": "test RMSE"}),
+    Experiment("ase_ace", ASEACEConfig, barto.run_seeds,
+               {"learning_failures_to_balance":
+                "failures before a trial lasts balance_steps (pole.c's 100,000)",
+                "chapter_failures_to_balance":
+                "failures before a trial lasts the chapter's 600 s"},
+               judgements={"learning": "learning_failures_to_balance",
+                           "chapter": "chapter_failures_to_balance"}),
 )}
+TUNABLE = {name: experiment for name, experiment in EXPERIMENTS.items()
+           if experiment.judgements}

@@ -9,7 +9,7 @@ about a second of CPU a trial: real tuning trials are longer still.
 
 from benchmarks.common import Comparison
 from rl import tune
-from rl.experiments.tuning import EXPERIMENTS
+from rl.experiments.registry import TUNABLE as EXPERIMENTS
 from rl.tune_space import Param
 
 
