@@ -13,7 +13,9 @@ reach to infinity; `SVIC.clipped` counts them.
 
 The modules, in reading order:
   rules       the update rule as pure functions of arrays (`svic_td_error`, as
-              rlax's `q_learning`; `select_actions`, `n_step_return`, ξ_t);
+              rlax's `q_learning`; `select_actions`, `n_step_return`, ξ_t), and the
+              on-policy targets (`sarsa_td_error`, `expected_sarsa_td_error` under
+              `policy_probabilities`, π of the ξ-greedy choice);
   config      `SVICConfig`, the chapter's settings as defaults;
   learner     `SVIC`, which holds the arrays and advances B learners in lockstep
               on a `tasks.cartpole_batch.CartPoleBatch` (or, with
@@ -35,14 +37,16 @@ learning trial a trial with exploration and learning off, on separate
 simulator members, lasts it (`SVICConfig.greedy_trials`).
 """
 
-from rl.svic.config import DECAY_UNITS, MULTIRESOLUTION, NUM_ACTIONS, SVICConfig
+from rl.svic.config import DECAY_UNITS, MULTIRESOLUTION, NUM_ACTIONS, TARGETS, SVICConfig
 from rl.svic.learner import BACKENDS, SVIC
 from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import greedy_probability, n_step_return, select_actions, svic_td_error
+from rl.svic.rules import (expected_sarsa_td_error, greedy_probability, n_step_return,
+                           policy_probabilities, sarsa_td_error, select_actions, svic_td_error)
 from rl.svic.streams import seed_streams
 
-__all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "GreedyPolicy",
-           "LiveState", "SVICConfig", "TrialRecord", "cmac_weights", "greedy_probability",
-           "n_step_return", "seed_streams", "select_actions", "set_cmac_weights", "summarize",
-           "svic_td_error"]
+__all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
+           "GreedyPolicy", "LiveState", "SVICConfig", "TrialRecord", "cmac_weights",
+           "expected_sarsa_td_error", "greedy_probability", "n_step_return",
+           "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
+           "set_cmac_weights", "summarize", "svic_td_error"]

@@ -1,12 +1,12 @@
 """An `SVIC` learner saved and resumed exactly, as one `rl.io` bundle (JSON and .npz, no pickle).
 
 The arrays: "weights" (`cmac_weights`), "hashes" (the CMACs' address tables, checked on
-load), "traces" (with Q(λ)), "clipped", each seed's phase, counters, current state and
-running measures, its exploration draws ("draws", "cursor"), its replay memory
-("replay_*"), Dyna's sums ("model_*"), its n-step queue ("queue_*"), and both simulators'
-states ("sim_*", "greedy_sim_*"). The metadata: "kind" ("SVIC"), "config", "seeds",
-"ticks", the Generators' states ("generators", "replay_generators") and "records".
-"""
+load), "traces" (with Q(λ) or SARSA(λ)), "clipped", each seed's phase, counters, current
+state and running measures, its exploration draws ("draws", "cursor"), its next action
+with target "sarsa" ("next_action", "next_greedy"), its replay memory ("replay_*"), Dyna's
+sums ("model_*"), its n-step queue ("queue_*"), and both simulators' states ("sim_*",
+"greedy_sim_*"). The metadata: "kind" ("SVIC"), "config", "seeds", "ticks", the
+Generators' states ("generators", "replay_generators") and "records"."""
 
 import dataclasses
 
@@ -22,6 +22,7 @@ from tasks.checks import is_integer
 # the learner's own arrays, each its attribute "_" + name
 _LEARNER = ("phase", "trial", "learn_steps", "trial_start", "peak", "greedy_peak", "pending",
             "balanced", "greedy_balanced", "x", "q", "greedy_x")
+_SARSA = ("next_action", "next_greedy")     # kept with target "sarsa" only
 _METADATA = ("config", "seeds", "ticks", "generators", "replay_generators", "records")
 
 
@@ -29,7 +30,8 @@ def _holders(learner):
     """Where each array a checkpoint keeps (but weights, hashes, traces) lives:
     {name: (object, attribute)}."""
     holders = {name: (learner._exploration, name) for name in learner._exploration.STATE}
-    holders.update({name: (learner, "_" + name) for name in _LEARNER})
+    own = _LEARNER + (_SARSA if learner.config.target == "sarsa" else ())
+    holders.update({name: (learner, "_" + name) for name in own})
     for prefix, part in (("replay_", learner._replay), ("replay_", learner._replay.stream),
                          ("model_", learner._dyna), ("queue_", learner._queue)):
         holders.update({prefix + name: (part, name) for name in part.STATE})
@@ -139,8 +141,9 @@ def _check(learner, path, metadata, arrays):
         if ((arrays[name] < 0) | (arrays[name] > BLOCK)).any():
             raise ValueError(f"{path}: field {name!r} must lie in [0, {BLOCK}]")
     actions = learner.config.num_actions
-    if ((arrays["replay_action"] < 0) | (arrays["replay_action"] >= actions)).any():
-        raise ValueError(f"{path}: field 'replay_action' must lie in [0, {actions})")
+    for name in ("replay_action", "next_action"):
+        if name in arrays and ((arrays[name] < 0) | (arrays[name] >= actions)).any():
+            raise ValueError(f"{path}: field {name!r} must lie in [0, {actions})")
     for name, _ in _generators(learner):
         if not isinstance(metadata[name], list) or len(metadata[name]) != learner.num_runs:
             raise ValueError(f"{path}: field {name!r} must hold {learner.num_runs} states")

@@ -15,6 +15,7 @@ from tasks.checks import check_count, is_real
 NUM_ACTIONS = logic.NUM_ACTIONS
 DECAY_UNITS = ("steps", "trials")
 MULTIRESOLUTION = (None, "staged", "parallel")
+TARGETS = ("max", "sarsa", "expected_sarsa")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,9 +31,10 @@ class SVICConfig:
     3 m/s) stay: their variants came within a few failures (β 0.2: 10, γ 0.9: 9,
     γ 0.999: 10, bounds ×2: 15) or balanced fewer seeds (2 or 8 partitions: 84%,
     4×4×4: 38%, initial weights -1: 41%); the CMACs start at 0, optimistic as the
-    rewards are -1 or 0. The options (decay, traces, replay, Dyna, multiresolution)
-    are off, as Figure 1-3 has none; with a constant ξ = 0.85 no learning trial lasts
-    600 s, which only ξ = 1 (88% of seeds) or decay with τ = 100 steps (75%) achieved.
+    rewards are -1 or 0. The options (decay, traces, replay, Dyna, multiresolution,
+    on-policy targets) are off, as Figure 1-3 has none; with a constant ξ = 0.85 no
+    learning trial lasts 600 s, which only ξ = 1 (88% of seeds) or decay with τ = 100
+    steps (75%) achieved.
 
     Attributes:
       greedy_probability: ξ (the chapter's 0.85: 15% exploration).
@@ -65,7 +67,7 @@ class SVICConfig:
       exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
       decay_unit: what t counts: "steps" (learning steps) or "trials".
       trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
-        action); 0 is Figure 1-3's one-step rule.
+        action; SARSA(λ) with target "sarsa"); 0 is Figure 1-3's one-step rule.
       return_steps: n of Section 4's n-step return with Watkins' cut (1 is
         Figure 1-3's rule): the update of (x_t, k_t) waits n steps and moves
         CMAC_k(x_t) toward G = r_t + γ B_{t+1}, B_j = r_j + γ B_{j+1} after a
@@ -73,6 +75,25 @@ class SVICConfig:
         one (the cut), B_{t+n} = max_i CMAC_i(x_{t+n}); a trial's end updates
         what it holds at once, a failure bootstrapping nothing. It is the
         forward view of the traces' backward one, so it needs trace = 0.
+      target: what CMAC_k(x) moves toward, δ = target − CMAC_k(x), with
+        d = γ·discount (0 after a failure) and π the ξ_t-greedy policy:
+          "max" (Figure 1-3, off-policy): r + d · max_i CMAC_i(x');
+          "sarsa": r + d · CMAC_k'(x'), k' the action the policy then takes at
+            x' (chosen, from the seed's exploration stream, before the update;
+            where no k' follows, at a trial cut by the time limit, the
+            expectation below stands in);
+          "expected_sarsa": r + d · Σ_i π(i|x') CMAC_i(x'), with
+            π(i|x') = ξ_t [i greedy]/|argmax ties| + (1 − ξ_t)/K, the
+            distribution of Figure 1-3's choice (ξ_t of the next step).
+        With traces, "sarsa" is SARSA(λ): the traces decay by γλ after every
+        action, never cut, as the target follows the behaviour policy;
+        "expected_sarsa" refuses traces (its target follows no one action).
+        With return_steps, the on-policy targets take the n-step return without
+        cuts, B_{t+n} = CMAC_k(x_{t+n}) of the action taken there (SARSA) or its
+        expectation under π. Replay and Dyna need a target of (x, k, r, x')
+        alone: "max" or "expected_sarsa" (under the current ξ_t); "sarsa", whose
+        k' is unknown for a remembered or simulated transition, refuses them.
+        Multiresolution CMACs take every target (without traces, as always).
       multiresolution: None (vanilla CMACs), or "staged" or "parallel": each
         action's CMAC is a multiresolution stack of num_levels levels, the
         coarsest at `resolution`, each next one twice as fine, each of
@@ -118,6 +139,7 @@ class SVICConfig:
     decay_unit: str = "steps"
     trace: float = 0.0
     return_steps: int = 1
+    target: str = "max"
     multiresolution: str | None = None
     num_levels: int = 3
     level_steps: int = 20_000
@@ -180,6 +202,15 @@ class SVICConfig:
                              "states) and the balance task (its failure rule)")
         if self.replay_size and self.trace > 0:
             raise ValueError("replay (replay_size > 0) needs the one-step rule (trace = 0)")
+        if self.target not in TARGETS:
+            raise ValueError(f"target must be one of {TARGETS}, got {self.target!r}")
+        if self.target == "expected_sarsa" and self.trace > 0:
+            raise ValueError("expected SARSA's target averages over the next action, so no "
+                             "trace follows it: use target='sarsa' for SARSA(λ), or trace = 0")
+        if self.target == "sarsa" and self.replay_size:
+            raise ValueError("SARSA's target needs the next action taken, unknown for "
+                             "remembered or simulated transitions: replay and Dyna need "
+                             "target='max' or 'expected_sarsa'")
         if self.decay_unit not in DECAY_UNITS:
             raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {self.decay_unit!r}")
         for name in ("resolution", "lower", "upper", "cart_bounds"):
@@ -259,9 +290,14 @@ class SVICConfig:
                                    num_outputs=self.num_actions)
 
     def to_dict(self) -> dict:
+        """The fields as JSON values, but `target` at its default, Figure 1-3's "max": the
+        JSON of a config of Figure 1-3's rule (and its checkpoints' metadata) names only
+        the fields that rule uses."""
         data = dataclasses.asdict(self)
         for name in ("resolution", "lower", "upper", "cart_bounds"):
             data[name] = list(data[name])
+        if data["target"] == "max":
+            del data["target"]
         return data
 
     @classmethod

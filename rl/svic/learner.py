@@ -1,5 +1,6 @@
 """The SVIC learner: B seeds, one per run, advancing in lockstep one step a tick (Figure 1-3)."""
 
+import functools
 import math
 
 import numpy as np
@@ -10,7 +11,8 @@ from rl.svic.config import SVICConfig
 from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
 from rl.svic.policy import GreedyPolicy, cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import greedy_probability, select_actions, svic_td_error
+from rl.svic.rules import (expected_sarsa_td_error, greedy_probability, sarsa_td_error,
+                           select_actions, svic_td_error)
 from rl.svic.streams import Draws, seed_streams
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
@@ -67,7 +69,10 @@ class SVIC:
         self._exploration = Draws([s[2] for s in streams], 2)
         self._replay = ReplayMemory(config.replay_size, size, d, [s[3] for s in streams])
         self._dyna = Dyna(config, size)
-        self._queue = ReturnQueue(config.return_steps, size, d)
+        self._queue = ReturnQueue(config.return_steps, size, d, cut=config.target == "max")
+        # SARSA's next action k' (and whether it is greedy), chosen when x' is reached
+        self._next_action = np.zeros(size, np.int64)
+        self._next_greedy = np.zeros(size, bool)
         # per seed: phase, counters, the current trial's running measures
         self._phase = np.full(size, _LEARN, np.int64)
         self._trial = np.zeros(size, np.int64)          # learning trials finished
@@ -122,8 +127,7 @@ class SVIC:
         greedy_actions = np.zeros(self.num_runs, np.int64)
         was_greedy = np.zeros(self.num_runs, bool)
         if learning.any():
-            draws = self._exploration.take(learning)
-            actions, was_greedy = select_actions(self._q, self.greedy_probabilities(), draws)
+            actions, was_greedy = self._actions(learning)
         if greedy.any():
             greedy_actions = np.argmax(self.cmac.predict(self._greedy_x), axis=1)
         records = []
@@ -148,26 +152,60 @@ class SVIC:
         self.ticks += 1
         return records
 
+    def _actions(self, learning):
+        """Figure 1-3's choice of k at x for the seeds `learning`: (actions, greedy).
+
+        Each seed draws one row of its exploration stream per action. For SARSA the
+        choice at x' was made before the update that bootstraps from it (`_learn`),
+        so only a trial's first action is chosen here."""
+        if self.config.target != "sarsa":
+            draws = self._exploration.take(learning)
+            return select_actions(self._q, self.greedy_probabilities(), draws)
+        self._choose(learning & self._trial_start, self._q, self.greedy_probabilities())
+        return self._next_action.copy(), self._next_greedy.copy()
+
+    def _choose(self, chosen, q, xi):
+        """SARSA's k' of the seeds `chosen` at CMAC_i(x') = q, under ξ = xi."""
+        if chosen.any():
+            actions, greedy = select_actions(q, xi, self._exploration.take(chosen))
+            self._next_action = np.where(chosen, actions, self._next_action)
+            self._next_greedy = np.where(chosen, greedy, self._next_greedy)
+
+    def _next_greedy_probabilities(self):
+        """ξ of each seed's next choice, at x' (the on-policy targets' π)."""
+        config = self.config
+        t = self._learn_steps + 1 if config.decay_unit == "steps" else self._trial
+        return greedy_probability(config.greedy_probability, config.exploration_decay, t)
+
     def _learn(self, step, actions, was_greedy, learning):
         """The updates of the seeds `learning` after their step: Figure 1-3's (with
-        traces), or the n-step return's, then replay's and Dyna's."""
+        traces), or the n-step return's, then replay's and Dyna's, each toward the
+        config's target."""
         config = self.config
         x_next = self._state(step.observation)
         discount = config.discount * step.discount
+        next_actions = None
+        if config.target == "sarsa":
+            # k' from the CMACs before the update, for the seeds whose trial goes on
+            going = learning & ~step.last()
+            self._choose(going, self.cmac.predict(x_next), self._next_greedy_probabilities())
+            next_actions = np.where(going, self._next_action, -1)
         if config.return_steps > 1:
             self._queue.push(np.flatnonzero(learning), self._x, actions, step.reward, discount,
                              was_greedy)
             self._queue.update(learning, learning & step.last(), x_next, self.cmac.predict,
-                               self._move_toward)
+                               self._move_toward,
+                               functools.partial(self._value, next_actions=next_actions))
             q_next, clipped = self.cmac.predict(x_next), self._clipped(x_next)
         else:
             traces = {}
             if self._traces is not None:
-                decay = np.where(was_greedy & ~self._trial_start,
-                                 config.discount * config.trace, 0.0)
+                # Watkins' cut after an exploratory action; SARSA(λ) follows every action
+                kept = was_greedy if config.target == "max" else True
+                decay = np.where(kept & ~self._trial_start, config.discount * config.trace, 0.0)
                 traces = {"traces": self._traces, "trace_decay": decay}
             q_next, clipped = self._td(self._x, actions, step.reward, discount, x_next,
-                                       learning, **traces)
+                                       learning, next_actions=next_actions, **traces)
         if config.replay_size:
             ids = np.flatnonzero(learning)
             self._replay.remember(ids, self._x, actions, step.reward, discount, x_next)
@@ -185,17 +223,53 @@ class SVIC:
         speed = np.abs(step.observation["state"][:, 2])
         self._peak = np.where(learning, np.maximum(self._peak, speed), self._peak)
 
-    def _td(self, x, actions, reward, discount, x_next, active, **traces):
-        """Figure 1-3's update of the seeds `active`: returns (q', x' clipped)."""
-        if self.config.multiresolution is None:
+    def _td(self, x, actions, reward, discount, x_next, active, next_actions=None, **traces):
+        """Figure 1-3's update of the seeds `active`, toward the config's target:
+        returns (q', x' clipped). `next_actions`: SARSA's k' (-1 where none)."""
+        config = self.config
+        if config.target == "max" and config.multiresolution is None:
             _, q_next, clipped = self.cmac.td_update(
-                x, actions, reward, discount, x_next, self.config.learning_rate,
+                x, actions, reward, discount, x_next, config.learning_rate,
                 active=active, **traces)
             return q_next, clipped
-        # multiresolution: the same step, level by level (rl.multiresolution)
-        target = svic_td_error(0.0, reward, discount, self.cmac.predict(x_next))
-        self._move_toward(x, actions, target, active)
+        # the same step with the target from q(x') before it (level by level for
+        # multiresolution CMACs, rl.multiresolution)
+        target = self._target(reward, discount, self.cmac.predict(x_next), next_actions)
+        if traces:
+            self._trace_step(x, actions, target, active, **traces)
+        else:
+            self._move_toward(x, actions, target, active)
         return self.cmac.predict(x_next), self._clipped(x_next)
+
+    def _target(self, reward, discount, q_next, next_actions=None):
+        """What CMAC_k(x) moves toward (`SVICConfig.target`), from q' = CMAC_i(x'):
+        r + d·max_i q'_i, r + d·q'_k' (SARSA, where k' ≥ 0; the expectation where not)
+        or r + d·Σ_i π(i|x') q'_i (expected SARSA)."""
+        if self.config.target == "max":
+            return svic_td_error(0.0, reward, discount, q_next)
+        expected = expected_sarsa_td_error(0.0, reward, discount, q_next,
+                                           self._next_greedy_probabilities())
+        if next_actions is None:
+            return expected
+        chosen = sarsa_td_error(0.0, reward, discount, q_next, np.maximum(next_actions, 0))
+        return np.where(next_actions >= 0, chosen, expected)
+
+    def _value(self, q, next_actions=None):
+        """A state's value under the target, from its CMAC_i (B, K): the n-step
+        return's bootstrap (max_i q_i, or `_target` with r = 0 and discount 1)."""
+        if self.config.target == "max":
+            return q.max(axis=1)
+        return self._target(0.0, 1.0, q, next_actions)
+
+    def _trace_step(self, x, actions, target, active, traces, trace_decay):
+        """SARSA(λ)'s step of the seeds `active` (`CMAC.td_update`'s traces, toward
+        `target`): e ← trace_decay·e, e_k[φ_k(x)] += 1, w += β [target − CMAC_k(x)] e."""
+        runs = np.flatnonzero(active)
+        k = actions[runs]
+        error = target[runs] - self.cmac.predict(x)[runs, k]
+        traces[runs] *= trace_decay[runs, None, None]
+        np.add.at(traces, (runs[:, None], k[:, None], self.cmac.addresses(x)[runs, k]), 1.0)
+        self.cmac.weights[runs] += (self.config.learning_rate * error)[:, None, None] * traces[runs]
 
     def _move_toward(self, x, actions, target, active):
         """w_k += β [target − CMAC_k(x)] φ_k(x) for the seeds `active` (by level,

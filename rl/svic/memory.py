@@ -119,14 +119,17 @@ class ReturnQueue:
     n-step update, oldest first (`SVICConfig.return_steps` = n).
 
     Attributes:
+      cut: Watkins' cut after exploratory actions (Figure 1-3's off-policy max);
+        without it every greedy_j counts as greedy (the on-policy targets).
       x: float64 (B, n, d); action: int64 (B, n); reward, discount: float64 (B, n);
       greedy: bool (B, n), whether k_j was greedy; count: int64 (B,), queued.
     """
 
     STATE = ("x", "action", "reward", "discount", "greedy", "count")
 
-    def __init__(self, steps, num_runs, num_dims):
+    def __init__(self, steps, num_runs, num_dims, cut=True):
         self.steps = steps
+        self.cut = cut
         self.x = np.zeros((num_runs, steps, num_dims))
         self.action = np.zeros((num_runs, steps), np.int64)
         self.reward = np.zeros((num_runs, steps))
@@ -144,7 +147,7 @@ class ReturnQueue:
         self.greedy[ids, slot] = greedy[ids]
         self.count[ids] += 1
 
-    def update(self, active, ended, x_next, predict, move_toward):
+    def update(self, active, ended, x_next, predict, move_toward, value):
         """A seed `active` holding n moves CMAC_k(x_0) toward its oldest transition's
         return; a seed whose trial `ended` does so for all it holds, oldest first.
 
@@ -152,18 +155,24 @@ class ReturnQueue:
           active, ended: bool (B,); x_next: x' after the newest transitions, (B, d).
           predict: the CMACs, x (B, d) -> CMAC_i(x) (B, K), as they are at each update.
           move_toward: moves CMAC_k(x) toward a target for the seeds it is given.
+          value: a state's value under the target, from its CMAC_i, (B, K) -> (B,):
+            max_i for Figure 1-3's, SARSA's or expected SARSA's for theirs.
         """
         due = active & ((self.count == self.steps) | ended)
         while due.any():
-            move_toward(self.x[:, 0], self.action[:, 0], self._returns(predict, x_next), due)
+            move_toward(self.x[:, 0], self.action[:, 0], self._returns(predict, x_next, value),
+                        due)
             for queue in (self.x, self.action, self.reward, self.discount, self.greedy):
                 queue[due] = np.roll(queue[due], -1, axis=1)
             self.count -= due
             due = ended & (self.count > 0)
 
-    def _returns(self, predict, x_next):
+    def _returns(self, predict, x_next, value):
         """`n_step_return` of each seed's queue, with the CMACs as they are now."""
-        values = np.stack([predict(self.x[:, j]).max(axis=1) for j in range(self.steps)],
-                          axis=1)
+        if not self.cut:
+            return n_step_return(self.reward, self.discount, np.ones_like(self.greedy),
+                                 np.zeros_like(self.reward), value(predict(x_next)),
+                                 self.count)
+        values = np.stack([value(predict(self.x[:, j])) for j in range(self.steps)], axis=1)
         return n_step_return(self.reward, self.discount, self.greedy, values,
-                             predict(x_next).max(axis=1), self.count)
+                             value(predict(x_next)), self.count)

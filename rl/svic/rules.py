@@ -8,9 +8,13 @@
 
 `select_actions` is the first line, `svic_td_error` the bracket of the third,
 `greedy_probability` the ξ_t of a decaying exploration and `n_step_return`
-Section 4's n-step target. A failure (discount 0) bootstraps nothing; a trial
-cut at the time limit (discount 1) bootstraps as usual. Every argument has a
-leading run axis B (one seed per run); `rl.svic.SVIC` holds the arrays.
+Section 4's n-step target. Beside Figure 1-3's max, two on-policy brackets
+bootstrap from the ξ-greedy policy π the learner follows: `sarsa_td_error`
+(the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
+`policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
+A failure (discount 0) bootstraps nothing; a trial cut at the time limit
+(discount 1) bootstraps as usual. Every argument has a leading run axis B (one
+seed per run); `rl.svic.SVIC` holds the arrays.
 """
 
 import numpy as np
@@ -27,6 +31,49 @@ def svic_td_error(q_tm1_k, r_t, discount_t, q_t):
     """
     return (np.asarray(r_t, dtype=float) + np.asarray(discount_t, dtype=float)
             * np.max(q_t, axis=-1) - np.asarray(q_tm1_k, dtype=float))
+
+
+def sarsa_td_error(q_tm1_k, r_t, discount_t, q_t, a_t):
+    """δ = r_t + discount_t · q_t[..., a_t] − q_tm1_k: SARSA's bracket, bootstrapping
+    from the action a_t = k' the policy takes at x'.
+
+    Args:
+      q_tm1_k, r_t, discount_t: as `svic_td_error`'s, (...).
+      q_t: CMAC_i(x') for every action i, (..., K).
+      a_t: k', int (...), each in [0, K).
+    """
+    chosen = np.take_along_axis(np.asarray(q_t, dtype=float),
+                                np.asarray(a_t, dtype=np.int64)[..., None], axis=-1)[..., 0]
+    return (np.asarray(r_t, dtype=float) + np.asarray(discount_t, dtype=float) * chosen
+            - np.asarray(q_tm1_k, dtype=float))
+
+
+def policy_probabilities(q, xi):
+    """π(i|x) of Figure 1-3's ξ-greedy choice (`select_actions`), (..., K):
+    ξ/|G| for each of the |G| tied greedy actions G = argmax_i q_i, plus (1 − ξ)/K
+    for every action.
+
+    Args:
+      q: CMAC_i(x), (..., K); xi: ξ, scalar or (...).
+    """
+    q = np.asarray(q, dtype=float)
+    tied = q == q.max(axis=-1, keepdims=True)
+    xi = np.asarray(xi, dtype=float)[..., None]
+    return xi * tied / tied.sum(axis=-1, keepdims=True) + (1.0 - xi) / q.shape[-1]
+
+
+def expected_sarsa_td_error(q_tm1_k, r_t, discount_t, q_t, greedy_probability):
+    """δ = r_t + discount_t · Σ_i π(i|x') q_t[..., i] − q_tm1_k: expected SARSA's
+    bracket under the ξ-greedy policy (`policy_probabilities`).
+
+    Args:
+      q_tm1_k, r_t, discount_t, q_t: as `svic_td_error`'s.
+      greedy_probability: ξ of the choice at x', scalar or (...).
+    """
+    q_t = np.asarray(q_t, dtype=float)
+    expected = np.sum(policy_probabilities(q_t, greedy_probability) * q_t, axis=-1)
+    return (np.asarray(r_t, dtype=float) + np.asarray(discount_t, dtype=float) * expected
+            - np.asarray(q_tm1_k, dtype=float))
 
 
 def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
