@@ -12,7 +12,7 @@ import tasks
 from rl.io import save_bundle
 from rl.svic import (SVIC, SVICConfig, expected_sarsa_td_error, greedy_probability,
                      policy_probabilities, sarsa_td_error, seed_streams, select_actions,
-                     svic_td_error)
+                     svic_td_error, td_target)
 from rl.svic.memory import ReturnQueue
 from rl.svic.streams import BLOCK
 
@@ -61,6 +61,18 @@ def test_expected_sarsa_by_hand_and_at_the_ends_of_xi():
                                svic_td_error(args[0], args[1], args[2], q_t))
     np.testing.assert_allclose(expected_sarsa_td_error(args[0], args[1], args[2], q_t, 0.0),
                                args[1] + args[2] * q_t.mean(axis=1) - args[0])
+
+
+def test_td_target_names_the_rule_and_sarsa_falls_back_where_no_action_follows():
+    q_t = np.array([[0.0, 1.0, 0.5], [0.0, 1.0, 0.5]])
+    r_t, discount_t = np.array([1.0, 1.0]), np.array([0.5, 0.5])
+    np.testing.assert_allclose(td_target("max", r_t, discount_t, q_t, 0.85), [1.5, 1.5])
+    np.testing.assert_allclose(td_target("expected_sarsa", r_t, discount_t, q_t, 0.85),
+                               1.0 + 0.5 * 0.925)
+    np.testing.assert_allclose(td_target("sarsa", r_t, discount_t, q_t, 0.85, np.array([2, -1])),
+                               [1.0 + 0.5 * 0.5, 1.0 + 0.5 * 0.925])
+    with pytest.raises(ValueError, match="a_t"):
+        td_target("sarsa", r_t, discount_t, q_t, 0.85)
 
 
 @pytest.mark.parametrize("num_actions", [2, 3])

@@ -15,7 +15,8 @@ The modules, in reading order:
   rules       the update rule as pure functions of arrays (`svic_td_error`, as
               rlax's `q_learning`; `select_actions`, `n_step_return`, ξ_t), and the
               on-policy targets (`sarsa_td_error`, `expected_sarsa_td_error` under
-              `policy_probabilities`, π of the ξ-greedy choice);
+              `policy_probabilities`, π of the ξ-greedy choice; `td_target` of
+              `SVICConfig.target`);
   config      `SVICConfig`, the chapter's settings as defaults;
   learner     `SVIC`, which holds the arrays and advances B learners in lockstep
               on a `tasks.cartpole_batch.CartPoleBatch` (or, with
@@ -42,11 +43,12 @@ from rl.svic.learner import BACKENDS, SVIC
 from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import (expected_sarsa_td_error, greedy_probability, n_step_return,
-                           policy_probabilities, sarsa_td_error, select_actions, svic_td_error)
+                           policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
+                           td_target)
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
            "GreedyPolicy", "LiveState", "SVICConfig", "TrialRecord", "cmac_weights",
            "expected_sarsa_td_error", "greedy_probability", "n_step_return",
            "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
-           "set_cmac_weights", "summarize", "svic_td_error"]
+           "set_cmac_weights", "summarize", "svic_td_error", "td_target"]

@@ -11,8 +11,7 @@ from rl.svic.config import SVICConfig
 from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
 from rl.svic.policy import GreedyPolicy, cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import (expected_sarsa_td_error, greedy_probability, sarsa_td_error,
-                           select_actions, svic_td_error)
+from rl.svic.rules import greedy_probability, select_actions, td_target
 from rl.svic.streams import Draws, seed_streams
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
@@ -44,6 +43,10 @@ class SVIC:
         and 3 outputs, one per action.
       clipped: int64 (B,), learning states so far outside the CMAC's box.
       ticks: lockstep ticks so far; done: whether every seed has finished.
+
+    The class is past 300 lines as it holds the lockstep of both simulators with the
+    one-step update every option and target shares (`_td`); the options' own arrays
+    live in `rl.svic.memory`, the rules in `rl.svic.rules`.
     """
 
     _PHASES = (_LEARN, _GREEDY, _DONE)     # those a checkpoint may hold
@@ -70,7 +73,7 @@ class SVIC:
         self._replay = ReplayMemory(config.replay_size, size, d, [s[3] for s in streams])
         self._dyna = Dyna(config, size)
         self._queue = ReturnQueue(config.return_steps, size, d, cut=config.target == "max")
-        # SARSA's next action k' (and whether it is greedy), chosen when x' is reached
+        # each seed's next action (and whether it is greedy); SARSA's k', chosen at x'
         self._next_action = np.zeros(size, np.int64)
         self._next_greedy = np.zeros(size, bool)
         # per seed: phase, counters, the current trial's running measures
@@ -153,19 +156,18 @@ class SVIC:
         return records
 
     def _actions(self, learning):
-        """Figure 1-3's choice of k at x for the seeds `learning`: (actions, greedy).
+        """Figure 1-3's k at x for the seeds `learning`, and whether it is greedy.
 
-        Each seed draws one row of its exploration stream per action. For SARSA the
-        choice at x' was made before the update that bootstraps from it (`_learn`),
-        so only a trial's first action is chosen here."""
-        if self.config.target != "sarsa":
-            draws = self._exploration.take(learning)
-            return select_actions(self._q, self.greedy_probabilities(), draws)
-        self._choose(learning & self._trial_start, self._q, self.greedy_probabilities())
-        return self._next_action.copy(), self._next_greedy.copy()
+        Each seed draws one row of its exploration stream per action, at x; SARSA's
+        k' was drawn as x' was reached, before the update that bootstraps from it
+        (`_learn`), so for SARSA only a trial's first action is drawn here."""
+        sarsa = self.config.target == "sarsa"
+        self._choose(learning & self._trial_start if sarsa else learning, self._q,
+                     self.greedy_probabilities())
+        return self._next_action, self._next_greedy
 
     def _choose(self, chosen, q, xi):
-        """SARSA's k' of the seeds `chosen` at CMAC_i(x') = q, under ξ = xi."""
+        """The next action of the seeds `chosen` from CMAC_i = q, under ξ = xi."""
         if chosen.any():
             actions, greedy = select_actions(q, xi, self._exploration.take(chosen))
             self._next_action = np.where(chosen, actions, self._next_action)
@@ -193,9 +195,11 @@ class SVIC:
         if config.return_steps > 1:
             self._queue.push(np.flatnonzero(learning), self._x, actions, step.reward, discount,
                              was_greedy)
+            value = functools.partial(td_target, config.target, 0.0, 1.0,
+                                      greedy_probability=self._next_greedy_probabilities(),
+                                      a_t=next_actions)
             self._queue.update(learning, learning & step.last(), x_next, self.cmac.predict,
-                               self._move_toward,
-                               functools.partial(self._value, next_actions=next_actions))
+                               self._move_toward, value)
             q_next, clipped = self.cmac.predict(x_next), self._clipped(x_next)
         else:
             traces = {}
@@ -234,32 +238,13 @@ class SVIC:
             return q_next, clipped
         # the same step with the target from q(x') before it (level by level for
         # multiresolution CMACs, rl.multiresolution)
-        target = self._target(reward, discount, self.cmac.predict(x_next), next_actions)
+        target = td_target(config.target, reward, discount, self.cmac.predict(x_next),
+                           self._next_greedy_probabilities(), next_actions)
         if traces:
             self._trace_step(x, actions, target, active, **traces)
         else:
             self._move_toward(x, actions, target, active)
         return self.cmac.predict(x_next), self._clipped(x_next)
-
-    def _target(self, reward, discount, q_next, next_actions=None):
-        """What CMAC_k(x) moves toward (`SVICConfig.target`), from q' = CMAC_i(x'):
-        r + d·max_i q'_i, r + d·q'_k' (SARSA, where k' ≥ 0; the expectation where not)
-        or r + d·Σ_i π(i|x') q'_i (expected SARSA)."""
-        if self.config.target == "max":
-            return svic_td_error(0.0, reward, discount, q_next)
-        expected = expected_sarsa_td_error(0.0, reward, discount, q_next,
-                                           self._next_greedy_probabilities())
-        if next_actions is None:
-            return expected
-        chosen = sarsa_td_error(0.0, reward, discount, q_next, np.maximum(next_actions, 0))
-        return np.where(next_actions >= 0, chosen, expected)
-
-    def _value(self, q, next_actions=None):
-        """A state's value under the target, from its CMAC_i (B, K): the n-step
-        return's bootstrap (max_i q_i, or `_target` with r = 0 and discount 1)."""
-        if self.config.target == "max":
-            return q.max(axis=1)
-        return self._target(0.0, 1.0, q, next_actions)
 
     def _trace_step(self, x, actions, target, active, traces, trace_decay):
         """SARSA(λ)'s step of the seeds `active` (`CMAC.td_update`'s traces, toward

@@ -76,6 +76,25 @@ def expected_sarsa_td_error(q_tm1_k, r_t, discount_t, q_t, greedy_probability):
             - np.asarray(q_tm1_k, dtype=float))
 
 
+def td_target(target, r_t, discount_t, q_t, greedy_probability, a_t=None):
+    """What CMAC_k(x) moves toward under `SVICConfig.target` (the bracket plus
+    CMAC_k(x)): r_t + discount_t · v, v = max_i q_t[..., i] ("max"), q_t[..., a_t]
+    ("sarsa"; the expectation where a_t < 0, no k' following) or
+    Σ_i π(i|x') q_t[..., i] ("expected_sarsa", π under ξ = greedy_probability).
+    With r_t = 0 and discount_t = 1 it is x''s value, an n-step return's bootstrap."""
+    if target == "max":
+        return svic_td_error(0.0, r_t, discount_t, q_t)
+    expected = expected_sarsa_td_error(0.0, r_t, discount_t, q_t, greedy_probability)
+    if target == "expected_sarsa":
+        return expected
+    if target != "sarsa" or a_t is None:
+        raise ValueError(f"target must be 'max', 'expected_sarsa' or 'sarsa' with a_t, "
+                         f"got {target!r} and a_t {a_t!r}")
+    a_t = np.asarray(a_t)
+    return np.where(a_t >= 0, sarsa_td_error(0.0, r_t, discount_t, q_t, np.maximum(a_t, 0)),
+                    expected)
+
+
 def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
     """Section 4's n-step return with Watkins' cut, of each run's oldest transition.
 
