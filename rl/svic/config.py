@@ -83,15 +83,15 @@ class SVICConfig:
             where no k' follows, at a trial cut by the time limit, the
             expectation below stands in);
           "expected_sarsa": r + d · Σ_i π(i|x') CMAC_i(x'), with
-            π(i|x') = ξ_t [i greedy]/|argmax ties| + (1 − ξ_t)/K, the
-            distribution of Figure 1-3's choice (ξ_t of the next step).
+            π(i|x') = ξ_{t+1} [i greedy]/|argmax ties| + (1 − ξ_{t+1})/K, the
+            distribution of Figure 1-3's choice at x'.
         With traces, "sarsa" is SARSA(λ): the traces decay by γλ after every
         action, never cut, as the target follows the behaviour policy;
         "expected_sarsa" refuses traces (its target follows no one action).
         With return_steps, the on-policy targets take the n-step return without
         cuts, B_{t+n} = CMAC_k(x_{t+n}) of the action taken there (SARSA) or its
         expectation under π. Replay and Dyna need a target of (x, k, r, x')
-        alone: "max" or "expected_sarsa" (under the current ξ_t); "sarsa", whose
+        alone: "max" or "expected_sarsa" (π under the same ξ_{t+1}); "sarsa", whose
         k' is unknown for a remembered or simulated transition, refuses them.
         Multiresolution CMACs take every target (without traces, as always).
       multiresolution: None (vanilla CMACs), or "staged" or "parallel": each

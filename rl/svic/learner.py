@@ -186,11 +186,12 @@ class SVIC:
         config = self.config
         x_next = self._state(step.observation)
         discount = config.discount * step.discount
-        next_actions = None
+        next_actions = q_next = None
         if config.target == "sarsa":
             # k' from the CMACs before the update, for the seeds whose trial goes on
             going = learning & ~step.last()
-            self._choose(going, self.cmac.predict(x_next), self._next_greedy_probabilities())
+            q_next = self.cmac.predict(x_next)
+            self._choose(going, q_next, self._next_greedy_probabilities())
             next_actions = np.where(going, self._next_action, -1)
         if config.return_steps > 1:
             self._queue.push(np.flatnonzero(learning), self._x, actions, step.reward, discount,
@@ -209,7 +210,7 @@ class SVIC:
                 decay = np.where(kept & ~self._trial_start, config.discount * config.trace, 0.0)
                 traces = {"traces": self._traces, "trace_decay": decay}
             q_next, clipped = self._td(self._x, actions, step.reward, discount, x_next,
-                                       learning, next_actions=next_actions, **traces)
+                                       learning, next_actions, q_next, **traces)
         if config.replay_size:
             ids = np.flatnonzero(learning)
             self._replay.remember(ids, self._x, actions, step.reward, discount, x_next)
@@ -227,9 +228,11 @@ class SVIC:
         speed = np.abs(step.observation["state"][:, 2])
         self._peak = np.where(learning, np.maximum(self._peak, speed), self._peak)
 
-    def _td(self, x, actions, reward, discount, x_next, active, next_actions=None, **traces):
+    def _td(self, x, actions, reward, discount, x_next, active, next_actions=None, q_next=None,
+            **traces):
         """Figure 1-3's update of the seeds `active`, toward the config's target:
-        returns (q', x' clipped). `next_actions`: SARSA's k' (-1 where none)."""
+        returns (q', x' clipped). `next_actions`: SARSA's k' (-1 where none);
+        `q_next`: CMAC_i(x') before the update where it is known."""
         config = self.config
         if config.target == "max" and config.multiresolution is None:
             _, q_next, clipped = self.cmac.td_update(
@@ -238,7 +241,9 @@ class SVIC:
             return q_next, clipped
         # the same step with the target from q(x') before it (level by level for
         # multiresolution CMACs, rl.multiresolution)
-        target = td_target(config.target, reward, discount, self.cmac.predict(x_next),
+        if q_next is None:
+            q_next = self.cmac.predict(x_next)
+        target = td_target(config.target, reward, discount, q_next,
                            self._next_greedy_probabilities(), next_actions)
         if traces:
             self._trace_step(x, actions, target, active, **traces)
@@ -251,10 +256,12 @@ class SVIC:
         `target`): e ← trace_decay·e, e_k[φ_k(x)] += 1, w += β [target − CMAC_k(x)] e."""
         runs = np.flatnonzero(active)
         k = actions[runs]
-        error = target[runs] - self.cmac.predict(x)[runs, k]
+        elements = (runs[:, None], k[:, None], self.cmac.addresses(x)[runs, k])   # φ_k(x)
+        weights = self.cmac.weights
+        error = target[runs] - weights[elements].sum(axis=1) * (1.0 / elements[2].shape[1])
         traces[runs] *= trace_decay[runs, None, None]
-        np.add.at(traces, (runs[:, None], k[:, None], self.cmac.addresses(x)[runs, k]), 1.0)
-        self.cmac.weights[runs] += (self.config.learning_rate * error)[:, None, None] * traces[runs]
+        np.add.at(traces, elements, 1.0)
+        weights[runs] += (self.config.learning_rate * error)[:, None, None] * traces[runs]
 
     def _move_toward(self, x, actions, target, active):
         """w_k += β [target − CMAC_k(x)] φ_k(x) for the seeds `active` (by level,
