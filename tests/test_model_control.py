@@ -2,6 +2,7 @@
 learner's trials (alone and in a batch, resumed from a checkpoint, on Barto's task)."""
 
 import itertools
+import pathlib
 import math
 
 import numpy as np
@@ -250,3 +251,56 @@ def test_barto_task_balances_within_a_few_trials():
     rows = learner.run()
     assert all(row["balanced_trial"] is not None and row["failures"] <= 3 for row in rows)
     assert (learner.unsolved == 0).all()
+
+
+# -- the experiment and its script ------------------------------------------------------
+
+
+def test_run_seeds_returns_the_sweep_rows_of_common_run_seeds():
+    from rl.experiments import model_control
+
+    rows = model_control.run_seeds(SHORT, [8, 4])
+    assert [row["seed"] for row in rows] == [8, 4]
+    assert rows[0]["learning_failures_to_balance"] == rows[0]["failures"] == 1
+    assert rows[0]["greedy_failures_to_balance"] is None
+    assert [r["trial"] for r in rows[0]["records"]] == [1, 2]
+    with pytest.raises(TypeError, match="ModelControlConfig"):
+        model_control.run_seeds({"ridge": 1.0}, [0])
+
+
+@pytest.mark.parametrize("field, value", [("tasks", "barto,moon"), ("controllers", ""),
+                                          ("learner", '{"controller": "lqr"}'),
+                                          ("learner", '{"nonsense": 1}'),
+                                          ("integrator", "verlet")])
+def test_bad_experiment_fields_raise_naming_the_field(field, value):
+    from rl.experiments import model_control
+
+    with pytest.raises(ValueError, match=field):
+        model_control.ModelControlExperimentConfig(**{field: value})
+
+
+def test_the_lookahead_horizon_is_cut_to_what_three_actions_allow():
+    from rl.experiments import model_control
+
+    config = model_control.ModelControlExperimentConfig(tasks="barto,chapter",
+                                                        controllers="lookahead", horizon=8)
+    assert [job[2].horizon for job in config.jobs()] == [8, 7]
+
+
+def test_the_script_writes_its_run_directory(tmp_path):
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "scripts"))
+    import model_control as script
+
+    out = script.main(["--seeds", "2", "--first-seed", "7", "--max-trials", "2", "--tasks",
+                       "barto", "--horizon", "2", "--workers", "1", "--learner",
+                       '{"time_limit": 2.0}', "--out", str(tmp_path / "run")])
+    names = {p.name for p in out.iterdir()}
+    assert {"config.json", "trials.csv", "seeds.csv", "learners.json", "ecdf.png",
+            "report.md"} <= names
+    report = (out / "report.md").read_text()
+    assert "| barto | lqr |" in report and "| barto | lookahead, n = 2 |" in report
+    with pytest.raises(SystemExit):
+        script.main(["--tasks", "moon", "--out", str(tmp_path / "bad")])
+    assert not (tmp_path / "bad").exists()
