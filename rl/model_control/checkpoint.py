@@ -104,7 +104,7 @@ def _check(learner, path, metadata, arrays):
         raise ValueError(f"{path}: field 'phase' holds unknown phases")
     if ((arrays["cursor"] < 0) | (arrays["cursor"] > BLOCK)).any():
         raise ValueError(f"{path}: field 'cursor' must lie in [0, {BLOCK}]")
-    for name in ("counts", "fits", "unsolved", "trial", "since_fit"):
+    for name in ("counts", "fits", "unsolved", "trial", "steps"):
         if (arrays[name] < 0).any():
             raise ValueError(f"{path}: field {name!r} must be >= 0")
     generators = metadata["generators"]

@@ -34,8 +34,10 @@ class ModelControlConfig:
       failure_cost: the lookahead's cost of a predicted failure.
       warmup_transitions: N, random pushes (the seed's exploration stream) until
         every action has N real transitions; greedy from then on.
-      refit_interval: 0 to refit the model and P after each trial only (and when
-        the warm-up ends); n > 0 to refit every n steps as well.
+      refit_interval: 0 to refit the model, P and K after each trial only (and
+        when the warm-up ends); n > 0 to refit after every n-th step of the seed
+        as well (its steps counted over all its trials, so that the seeds of a
+        batch refit on the same ticks).
       include_cart_position: the model's state is (θ, θ̇, ẋ, x), else (θ, θ̇, ẋ).
       time_limit, track_limit, force, num_actions, integrator: the task, as
         `tasks.cartpole_batch.CartPoleBatch` takes them (balance task).

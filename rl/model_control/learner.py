@@ -44,7 +44,7 @@ class ModelControl:
     _PHASES = (_LEARN, _DONE)
     # the arrays a checkpoint keeps, each this attribute
     STATE = ("gram", "cross", "counts", "models", "value", "gain", "fits", "unsolved",
-             "_phase", "_trial", "_since_fit", "_peak", "_x")
+             "_phase", "_trial", "_steps", "_peak", "_x")
 
     def __init__(self, config=ModelControlConfig(), seeds=(0,), *, nthread=1):
         if not isinstance(config, ModelControlConfig):
@@ -69,7 +69,7 @@ class ModelControl:
         self.unsolved = np.zeros(size, np.int64)
         self._phase = np.full(size, _LEARN, np.int64)
         self._trial = np.zeros(size, np.int64)          # trials finished
-        self._since_fit = np.zeros(size, np.int64)      # steps since the last refit
+        self._steps = np.zeros(size, np.int64)          # steps so far, every trial's
         self._peak = np.zeros(size)
         self.records = []
         self.ticks = 0
@@ -93,7 +93,8 @@ class ModelControl:
 
     def _failed(self, states):
         """The task's failure rule at model states (..., d)."""
-        position = states[..., 3] if self.config.include_cart_position else 0.0 * states[..., 0]
+        position = (states[..., 3] if self.config.include_cart_position
+                    else np.zeros(states.shape[:-1]))
         return logic.failed(self._task, np.stack([position, states[..., 0]], axis=-1))
 
     def greedy_actions(self, x):
@@ -128,13 +129,13 @@ class ModelControl:
         self.cross[ids, actions[ids]] += cross
         self.counts[ids, actions[ids]] += 1
         self._x[ids] = x_next[ids]
-        self._since_fit += active
+        self._steps += active
         speed = np.abs(step.observation["state"][:, 2])
         self._peak = np.where(active, np.maximum(self._peak, speed), self._peak)
         ended = active & step.last()
         due = ended | ~warm
         if config.refit_interval:
-            due |= self._since_fit >= config.refit_interval
+            due |= self._steps % config.refit_interval == 0
         due &= active & self.warm()
         if due.any():
             self.refit(due)
@@ -156,7 +157,6 @@ class ModelControl:
         self.gain[keep] = gain[keep]
         self.fits += due
         self.unsolved += due & ~keep
-        self._since_fit[due] = 0
 
     def _end_trials(self, ids, step):
         """Records trials `ids`; starts the next of each seed or stops it."""
