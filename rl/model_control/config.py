@@ -29,8 +29,9 @@ class ModelControlConfig:
         argmin_k R u_k² + x'_kᵀ P x'_k. Unused by "lqr".
       ridge: λ > 0 of the fits, (Σ [x,1]ᵀ[x,1] + λI)⁻¹ Σ [x,1]ᵀ(x' − x).
       state_weights: Q's diagonal over (θ, θ̇, ẋ, x) (x's entry only with
-        include_cart_position), positive.
-      action_weight: R, the weight of u² with u the force over F (±1, 0).
+        include_cart_position), positive; the default is Bryson's rule, 1/(the
+        largest acceptable value)², for 12°, 2 rad/s, 2 m/s and 2.4 m (not tuned).
+      action_weight: R, the weight of u² with u the force over F (±1, 0): Bryson's 1.
       failure_cost: the lookahead's cost of a predicted failure.
       warmup_transitions: N, random pushes (the seed's exploration stream) until
         every action has N real transitions; greedy from then on.
