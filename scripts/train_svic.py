@@ -3,12 +3,17 @@
     train_svic.py --runs 4 --trials 50 --out runs/svic          # seeds 0-3
     train_svic.py --seeds 10-13 --task balance_continuous --trace 0.8
     train_svic.py --resume runs/svic                             # after a kill
-    train_svic.py --evaluate runs/svic --episodes 2
+    train_svic.py --evaluate runs/svic --starts 100              # kept and final policies
     train_svic.py --runs 8 --watch 3                             # seed 3 live in a browser
 
 The run directory holds config.json, trials.csv (one row per trial and seed, written
-as each ends), checkpoint.json (+ .npz), policies.json (+ .npz: every seed's greedy
-policy) and training.png. Every SVICConfig field is a flag (bools true/false,
+as each ends), checkpoint.json (+ .npz), kept.json (+ .npz: each seed's greedy policy
+at its first balanced judgement, (b) greedy and (a) learning, as it happens),
+policies.json (+ .npz: every seed's final greedy policy) and training.png. Learning
+goes on after balance and can undo a controller: --evaluate runs each seed's kept
+and final policies from --starts unseen starts (`rl.evaluation`; --episodes is the
+flag's former name) and prints, and writes to evaluation.csv, the share of starts
+each lasts the time limit from. Every SVICConfig field is a flag (bools true/false,
 tuples as comma lists, none for None). --watch [SEED] streams one seed (default:
 the first) to MuJoCo Studio's web viewer while the batch trains: its latest state
 at a steady frame rate, as learning runs faster than real time (`rl.watching`).
@@ -22,12 +27,13 @@ from tqdm import tqdm
 
 import cli
 import live
-from rl import io
-from rl.experiments import training
+from rl.experiments import markdown, training
 from rl.svic import SVICConfig
 from rl.watching import SeedStream
+from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 FIRST = object()     # --watch without a seed: the run's first
+TARGET_SHARE = 0.95  # --evaluate counts the seeds whose policies last from this share of starts
 
 
 def parser():
@@ -45,11 +51,12 @@ def parser():
     mode.add_argument("--resume", type=pathlib.Path, metavar="RUN_DIR",
                       help="continue the killed run in RUN_DIR")
     mode.add_argument("--evaluate", type=pathlib.Path, metavar="RUN_DIR",
-                      help="run RUN_DIR's greedy policies on tasks.load environments")
-    p.add_argument("--episodes", type=int, default=1,
-                   help="--evaluate: trials per policy (default: 1)")
+                      help="run RUN_DIR's kept and final greedy policies from unseen starts")
+    p.add_argument("--starts", "--episodes", dest="starts", type=int, default=100,
+                   help="--evaluate: unseen starts per policy (default: 100)")
     p.add_argument("--eval-time-limit", type=float,
-                   help="--evaluate: s per trial (default: the run's time_limit)")
+                   help="--evaluate: s a policy must last from a start (default: the run's "
+                        "time_limit)")
     p.add_argument("--watch", type=int, nargs="?", const=FIRST, metavar="SEED",
                    help="stream seed SEED (default: the first) live to a browser")
     live.add_flags(p)
@@ -68,7 +75,7 @@ def main(argv=None):
     with view or contextlib.nullcontext():
         try:
             if args.evaluate:
-                return evaluate(args)
+                return evaluate(p, args)
             out, learner, log = start(p, args)
             stream = None if view is None else SeedStream(
                 view, learner, learner.seeds[0] if args.watch == FIRST else args.watch)
@@ -164,16 +171,43 @@ def train(out, learner, log, args, stream):
     return out
 
 
-def evaluate(args):
-    policies = training.load_policies(args.evaluate / training.POLICIES)
-    config = next(iter(policies.values())).config
-    rows = training.evaluate(policies, config, episodes=args.episodes,
-                             time_limit=args.eval_time_limit)
-    io.write_csv_atomic(args.evaluate / "evaluation.csv", list(rows[0]),
-                        [list(r.values()) for r in rows])
-    for r in rows:
-        print(f"seed {r['seed']} episode {r['episode']}: {r['seconds']:g} s "
-              f"({'balanced' if r['balanced'] else 'ended early'})")
+POLICY_NAMES = {"kept_greedy": "kept (b)", "kept_learning": "kept (a)", "final": "final"}
+
+
+def evaluate(p, args):
+    """--evaluate: the shares of unseen starts the run's kept and final policies last
+    the time limit from, as a table and evaluation.csv."""
+    if args.starts < 1:
+        p.error(f"argument --starts: must be at least 1, got {args.starts}")
+    if args.eval_time_limit is not None and not 0 < args.eval_time_limit < float("inf"):
+        p.error(f"argument --eval-time-limit: must be positive and finite, "
+                f"got {args.eval_time_limit:g}")
+    try:
+        config = training.load_policy_set(args.evaluate / training.POLICIES).config
+    except ValueError as error:
+        p.error(str(error))
+    limit = config.time_limit if args.eval_time_limit is None else args.eval_time_limit
+    with tqdm(total=round(limit / CONTROL_TIMESTEP), desc="steps (at most)", unit="step",
+              leave=False) as bar:
+        rows = training.evaluate_run(args.evaluate, starts=args.starts,
+                                     time_limit=args.eval_time_limit, progress=bar.update)
+    path = training.write_evaluation(rows, args.evaluate / training.EVALUATION)
+    names = [name for name in POLICY_NAMES if f"{name}_share" in rows[0]]
+    print(f"share of {args.starts} unseen starts per seed that last {limit:g} s "
+          "(kept: the policy at the seed's first balanced judgement; final: after its last "
+          "trial)")
+    header = ["seed"] + [f"{POLICY_NAMES[n]} {what}" for n in names for what in ("trial",
+                                                                                  "lasts")]
+    table = [[r["seed"]] + [cell for n in names for cell in (
+        r[f"{n}_trial"] if r[f"{n}_trial"] != "" else "—",
+        "—" if r[f"{n}_share"] == "" else f"{r[f'{n}_share']:.0%}")] for r in rows]
+    print(markdown.table(header, table))
+    for name in names:
+        held = [r for r in rows if r[f"{name}_share"] != ""]
+        good = sum(r[f"{name}_share"] >= TARGET_SHARE for r in held)
+        print(f"{POLICY_NAMES[name]}: {good}/{len(rows)} seeds last {limit:g} s from at least "
+              f"{TARGET_SHARE:.0%} of starts ({len(held)} have one)")
+    print(f"wrote {path}")
     return args.evaluate
 
 

@@ -1,15 +1,29 @@
 """A training run of SVIC in a run directory: rows as they happen, checkpoints, resume,
-the trained greedy policies and their evaluation.
+the trained greedy policies, the policies kept at balance, and their evaluation.
 
     run_dir/config.json        the SVICConfig and the seeds
     run_dir/trials.csv         one row per trial and seed, appended and flushed as it ends
     run_dir/checkpoint.json    the learner's checkpoint (with its .npz), every N ticks
-    run_dir/policies.json      the greedy policies: CMAC weights per seed (with its .npz)
+    run_dir/kept.json          each seed's greedy policy at its first balanced judgement
+                               (with its .npz), rewritten as each is kept
+    run_dir/policies.json      the final greedy policies: CMAC weights per seed (with its .npz)
     run_dir/training.png       time-til-failure against trial, Figure 1-4 style
+    run_dir/evaluation.csv     `evaluate_run`: kept and final policies from unseen starts
+
+Learning goes on after a seed balances (to max_trials, or to balance by every
+judgement), and it can undo the controller; so as the records stream out of
+`SVIC.train`, a seed's weights are kept the first time its record shows it balanced:
+by (b), its greedy trial lasting the time limit, and by (a), its learning trial doing
+so (`rl.policies.KeptPolicies`). A record is yielded after the tick that ended its
+trial, before any later tick: a seed in its greedy trial does not learn, so its
+weights then are those its greedy trial ran with (and, for (a), those after its
+learning trial's last update).
 
 A killed run resumes from its checkpoint: trials.csv is cut back to the rows the
-checkpoint holds (the learner writes rows before it saves, so none are lost) and the
-run goes on from there, so the final file equals an uninterrupted run's.
+checkpoint holds (the learner writes rows before it saves, so none are lost), and
+kept.json to the policies those rows show kept (each is saved before the checkpoint
+that holds its record); the run goes on from there, so the final files equal an
+uninterrupted run's.
 """
 
 import csv
@@ -20,13 +34,15 @@ import pathlib
 import numpy as np
 
 import tasks
-from rl import io
+from rl import evaluation, io
 from rl.experiments import common
-from rl.policies import CHECKPOINT, POLICIES, load_policies, save_policies  # noqa: F401
-from rl.svic import SVIC, SVICConfig, TrialRecord
+from rl.policies import (CHECKPOINT, JUDGEMENT_FIELDS, KEPT, POLICIES,  # noqa: F401
+                         KeptPolicies, load_policies, load_policy_set, save_policies)
+from rl.svic import SVIC, SVICConfig, TrialRecord, cmac_weights
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 TRIALS = "trials.csv"
+EVALUATION = "evaluation.csv"
 
 
 class TrialLog:
@@ -93,12 +109,14 @@ def start(run_dir, config, seeds, nthread=1):
     run_dir.mkdir(parents=True, exist_ok=True)
     io.write_json_atomic(run_dir / "config.json", {"svic": config.to_dict(),
                                                    "seeds": list(learner.seeds)})
+    KeptPolicies(config, learner.seeds).save(run_dir / KEPT)
     return learner, TrialLog(run_dir / TRIALS)
 
 
 def resume(run_dir, nthread=1):
-    """The run in `run_dir` from its checkpoint; trials.csv cut back to match.
-    Returns (learner, log)."""
+    """The run in `run_dir` from its checkpoint; trials.csv and kept.json cut back to
+    match (a run saved before kept.json existed gets one that keeps the seeds
+    balancing from now on). Returns (learner, log)."""
     run_dir = pathlib.Path(run_dir)
     saved = _read_config(run_dir)
     checkpoint = run_dir / f"{CHECKPOINT}.json"
@@ -106,7 +124,56 @@ def resume(run_dir, nthread=1):
         raise ValueError(f"{run_dir} holds no checkpoint to resume ({checkpoint} is missing)")
     learner = SVIC.load(checkpoint, config=saved["svic"], seeds=saved["seeds"],
                         nthread=nthread)
+    kept = read_kept(run_dir, learner)
+    kept.cut_back(learner.records)
+    kept.save(run_dir / KEPT)
     return learner, TrialLog(run_dir / TRIALS, resume_count=len(learner.records))
+
+
+def read_kept(run_dir, learner):
+    """run_dir/kept.json, checked to be of `learner`'s config and seeds (a new, empty
+    `KeptPolicies` where there is none)."""
+    path = pathlib.Path(run_dir) / f"{KEPT}.json"
+    if not path.exists():
+        return KeptPolicies(learner.config, learner.seeds)
+    kept = KeptPolicies.load(path)
+    if kept.config != learner.config or kept.seeds != tuple(learner.seeds):
+        raise ValueError(f"{path} holds the kept policies of another run (config or seeds "
+                         "differ from the learner's)")
+    return kept
+
+
+def seed_weights(learner, seed):
+    """A copy of seed `seed`'s CMAC weights in `learner` now, `cmac_weights`' layout less
+    the seed axis: as `learner.train()` yields a record of that seed, the weights its
+    greedy trial ran with."""
+    return cmac_weights(learner.cmac)[..., learner.seeds.index(seed), :, :].copy()
+
+
+class Keeper:
+    """Keeps each seed's weights the first time a record shows it balanced, judgement by
+    judgement, in `kept` (a `KeptPolicies`); the seeds `records` show balanced already
+    are not kept again."""
+
+    def __init__(self, kept, records=()):
+        self.kept = kept
+        self._runs = {seed: run for run, seed in enumerate(kept.seeds)}
+        self._balanced = {j: {r.seed for r in records if getattr(r, JUDGEMENT_FIELDS[j])}
+                          for j in kept.judgements}
+
+    def observe(self, record, learner):
+        """Keeps `learner`'s weights of `record`'s seed for each judgement that record is
+        the seed's first balanced one of; call it as `learner.train()` yields `record`.
+        Returns those judgements."""
+        kept = []
+        for judgement in self.kept.judgements:
+            if getattr(record, JUDGEMENT_FIELDS[judgement]) and \
+                    record.seed not in self._balanced[judgement]:
+                self.kept.keep(judgement, self._runs[record.seed], record.trial,
+                               seed_weights(learner, record.seed))
+                self._balanced[judgement].add(record.seed)
+                kept.append(judgement)
+        return kept
 
 
 def _read_config(run_dir):
@@ -120,13 +187,17 @@ def _read_config(run_dir):
 
 def train(run_dir, learner, log, checkpoint_every=1000, progress=None, on_tick=None):
     """Trains to the end, a row per record, checkpoints every `checkpoint_every`
-    ticks (`on_tick(learner)` after each, e.g. an `rl.watching.SeedStream`); then
-    saves the policies and the plot. Returns the learner."""
+    ticks (`on_tick(learner)` after each, e.g. an `rl.watching.SeedStream`), kept.json
+    rewritten whenever a seed's policy is kept; then saves the final policies and the
+    plot. Returns the learner."""
     run_dir = pathlib.Path(run_dir)
+    keeper = Keeper(read_kept(run_dir, learner), learner.records)
     try:
         for record in learner.train(checkpoint=run_dir / CHECKPOINT,
                                     checkpoint_every=checkpoint_every, on_tick=on_tick):
             log.write(record)
+            if keeper.observe(record, learner):
+                keeper.kept.save(run_dir / KEPT)
             if progress is not None:
                 progress(record)
     finally:
@@ -136,10 +207,54 @@ def train(run_dir, learner, log, checkpoint_every=1000, progress=None, on_tick=N
     return learner
 
 
+def evaluate_run(run_dir, starts=100, time_limit=None, nthread=1, progress=None):
+    """The final and kept policies of the run in `run_dir` from `starts` unseen starts
+    per seed each (`rl.evaluation.evaluate`: a seed's policies share its starts), for
+    `time_limit` s (default: the run's). Returns one row per seed: the trial each
+    policy is of ("" where none was kept), its share of starts that lasted the time
+    limit and its mean survival time [s]."""
+    run_dir = pathlib.Path(run_dir)
+    final = load_policy_set(run_dir / POLICIES)
+    path = run_dir / f"{KEPT}.json"
+    kept = KeptPolicies.load(path) if path.exists() else KeptPolicies(final.config, final.seeds)
+    if kept.config != final.config or kept.seeds != final.seeds:
+        raise ValueError(f"{path} holds the kept policies of another run than "
+                         f"{run_dir / POLICIES}.json")
+    trials = {}
+    if (run_dir / TRIALS).exists():
+        for r in read_trials(run_dir / TRIALS):
+            trials[r.seed] = max(trials.get(r.seed, 0), r.trial)
+    parts = {**{f"kept_{j}": kept.policy_set(j) for j in kept.judgements}, "final": final}
+    owners = [(name, seed) for name, part in parts.items() for seed in part.seeds]
+    result = evaluation.evaluate(final.config, [seed for _, seed in owners],
+                                 np.concatenate([p.weights for p in parts.values()], axis=-3),
+                                 starts=starts, time_limit=time_limit, nthread=nthread,
+                                 progress=progress)
+    measured = {owner: (float(share), round(float(mean), 3)) for owner, share, mean in
+                zip(owners, result.share, result.seconds.mean(axis=1))}
+    rows = []
+    for seed in final.seeds:
+        row = {"seed": seed, "starts": result.steps.shape[1], "time_limit_s": result.time_limit}
+        for name in parts:
+            trial = (trials.get(seed) if name == "final"
+                     else kept.trial(name.removeprefix("kept_"), seed))
+            share, mean = measured.get((name, seed), ("", ""))
+            row.update({f"{name}_trial": "" if trial is None else trial,
+                        f"{name}_share": share, f"{name}_mean_s": mean})
+        rows.append(row)
+    return rows
+
+
+def write_evaluation(rows, path):
+    """`evaluate_run`'s rows as a CSV at `path` (atomic)."""
+    return io.write_csv_atomic(path, list(rows[0]), [list(r.values()) for r in rows])
+
+
 def evaluate(policies, config, episodes=1, time_limit=None, first_seed=10_000):
-    """Runs each policy for `episodes` trials on `tasks.load("cartpole", config.task)`
-    (environment seeds first_seed + episode, apart from training's); returns rows of
-    (seed, episode, steps, seconds, balanced: it lasted the time limit)."""
+    """Runs each policy for `episodes` trials on `tasks.load("cartpole", config.task)`,
+    one environment at a time (environment seeds first_seed + episode, apart from
+    training's); returns rows of (seed, episode, steps, seconds, balanced: it lasted
+    the time limit). `evaluate_run` judges a whole run's policies, batched."""
     task_kwargs = config.task_kwargs()
     if time_limit is not None:
         task_kwargs["time_limit"] = time_limit
