@@ -32,6 +32,7 @@ from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, check_real_array, is_integer, positive_number
 
 START_KEY = 100     # start j of a seed is its SeedSequence's child of spawn key START_KEY + j
+TARGET_SHARE = 0.95     # the share of unseen starts a kept controller should last from
 
 
 class Evaluation(typing.NamedTuple):

@@ -27,13 +27,13 @@ from tqdm import tqdm
 
 import cli
 import live
+from rl.evaluation import TARGET_SHARE
 from rl.experiments import markdown, training
 from rl.svic import SVICConfig
 from rl.watching import SeedStream
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 FIRST = object()     # --watch without a seed: the run's first
-TARGET_SHARE = 0.95  # --evaluate counts the seeds whose policies last from this share of starts
 
 
 def parser():
@@ -167,7 +167,8 @@ def train(out, learner, log, args, stream):
         print(f"seed {row['seed']}: " + "; ".join(f"{name} ({letter}) {judged(row, prefix)}"
                                                   for letter, name, _, prefix in used))
     print(balanced_line(balanced_seeds(learner.records, learner.config), learner))
-    print(f"wrote {out}")
+    print(f"wrote {out} (kept.json: each seed's policy at its first balanced judgement; "
+          "policies.json: the final ones; compare them with --evaluate)")
     return out
 
 
@@ -196,11 +197,10 @@ def evaluate(p, args):
     print(f"share of {args.starts} unseen starts per seed that last {limit:g} s "
           "(kept: the policy at the seed's first balanced judgement; final: after its last "
           "trial)")
-    header = ["seed"] + [f"{POLICY_NAMES[n]} {what}" for n in names for what in ("trial",
-                                                                                  "lasts")]
-    table = [[r["seed"]] + [cell for n in names for cell in (
-        r[f"{n}_trial"] if r[f"{n}_trial"] != "" else "—",
-        "—" if r[f"{n}_share"] == "" else f"{r[f'{n}_share']:.0%}")] for r in rows]
+    header = ["seed", *(f"{POLICY_NAMES[n]} {what}" for n in names for what in ("trial",
+                                                                                 "lasts"))]
+    table = [[r["seed"], *(cell for n in names for cell in (
+        shown(r[f"{n}_trial"]), shown(r[f"{n}_share"], "{:.0%}")))] for r in rows]
     print(markdown.table(header, table))
     for name in names:
         held = [r for r in rows if r[f"{name}_share"] != ""]
@@ -209,6 +209,11 @@ def evaluate(p, args):
               f"{TARGET_SHARE:.0%} of starts ({len(held)} have one)")
     print(f"wrote {path}")
     return args.evaluate
+
+
+def shown(value, form="{}"):
+    """A cell of the --evaluate table: "—" where the run has no such policy."""
+    return "—" if value == "" else form.format(value)
 
 
 if __name__ == "__main__":

@@ -59,6 +59,12 @@ def test_killed_run_resumes_to_the_uninterrupted_rows(tmp_path):
     again = train("--resume", str(killed))
     assert again.returncode == 0, again.stderr
     assert rows(killed / "trials.csv") == expected
+    kept, resumed = (training_module().KeptPolicies.load(run / "kept")
+                     for run in (tmp_path / "whole", killed))
+    assert kept.judgements == resumed.judgements and kept.trials["greedy"].any()
+    for judgement in kept.judgements:
+        assert kept.trials[judgement].tolist() == resumed.trials[judgement].tolist()
+        assert (kept.weights[judgement] == resumed.weights[judgement]).all()
 
 
 def test_policies_load_and_evaluate(tmp_path):
@@ -73,10 +79,30 @@ def test_policies_load_and_evaluate(tmp_path):
     records = training.read_trials(out / "trials.csv")
     assert {r.seed for r in records} == {3, 5} and len(records) == len(rows(out / "trials.csv")) - 1
     assert all(isinstance(r.failed, bool) and r.trial >= 1 for r in records)
-    evaluation = train("--evaluate", str(out), "--eval-time-limit", "0.5")
+    evaluation = train("--evaluate", str(out), "--eval-time-limit", "0.5", "--starts", "4")
     assert evaluation.returncode == 0, evaluation.stderr
-    assert "seed 3 episode 0" in evaluation.stdout
-    assert len(rows(out / "evaluation.csv")) == 3
+    lines = evaluation.stdout.splitlines()
+    assert lines[0].startswith("share of 4 unseen starts per seed that last 0.5 s")
+    assert lines[1] == ("| seed | kept (b) trial | kept (b) lasts | kept (a) trial | "
+                        "kept (a) lasts | final trial | final lasts |")
+    table = [line.split(" | ") for line in lines[3:5]]
+    assert [cells[0] for cells in table] == ["| 3", "| 5"]
+    assert all(re.fullmatch(r"\d+%", cells[-1].rstrip(" |")) for cells in table)
+    assert re.fullmatch(r"final: \d/2 seeds last 0.5 s from at least 95% of starts "
+                        r"\(2 have one\)", lines[-2]), lines[-2]
+    written = list(csv.DictReader(open(out / "evaluation.csv")))
+    assert [row["seed"] for row in written] == ["3", "5"]
+    assert {row["final_trial"] for row in written} == {"3"}
+    assert all(row["starts"] == "4" and 0 <= float(row["final_share"]) <= 1 for row in written)
+    kept = training.KeptPolicies.load(out / "kept")
+    for row in written:
+        trial = kept.trial("greedy", int(row["seed"]))
+        assert row["kept_greedy_trial"] == ("" if trial is None else str(trial))
+        assert (row["kept_greedy_share"] == "") == (trial is None)
+    # --episodes, the former name of --starts, still counts the starts
+    again = train("--evaluate", str(out), "--eval-time-limit", "0.2", "--episodes", "2")
+    assert again.returncode == 0 and "share of 2 unseen starts" in again.stdout
+    assert train("--evaluate", str(out), "--starts", "0").returncode == 2
     assert (out / "training.png").read_bytes()[:4] == b"\x89PNG"
     # a finished run refuses a fresh start into it
     again = train("--out", str(out), "--runs", "1")

@@ -24,13 +24,13 @@ import time
 import numpy as np
 
 from rl import evaluation, io
+from rl.evaluation import TARGET_SHARE
 from rl.experiments import common, markdown
 from rl.experiments.training import seed_weights
 from rl.svic import SVIC, SVICConfig
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, positive_number
 
-TARGET_SHARE = 0.95     # a kept controller lasts the time limit from this share of starts
 FIXED = ("max_trials", "stop_when_balanced", "greedy_trials")   # the experiment sets these
 
 
@@ -173,9 +173,10 @@ def report(results):
 {learner}), ξ = {svic.greedy_probability}, seeds {seeds[0]}–{seeds[-1]} in one batch, every
 seed learning for {svic.max_trials} trials of up to {svic.time_limit:g} s with a greedy
 trial after each until one lasts {svic.time_limit:g} s (judgement b). {balanced} of
-{len(seeds)} seeds balanced by a greedy trial within the budget. Each of those seeds' greedy policy was
-snapshot at that trial (the kept controller), after every {config.every} trials after
-it and after trial {svic.max_trials} (the final one), and run from {config.starts}
+{len(seeds)} seeds balanced by a greedy trial within the budget. Each of those seeds'
+greedy policy was snapshot at that trial (the kept controller), after every
+{config.every} trials after it and after trial {svic.max_trials} (the final one), and
+run from {config.starts}
 unseen starts of its seed (`rl.evaluation`; the same starts for every snapshot of a
 seed) for {config.eval_time_limit:g} s. Shares are of those starts that lasted
 {config.eval_time_limit:g} s; quartiles are over the seeds evaluated at that point

@@ -100,8 +100,8 @@ def read_trials(path):
 
 
 def start(run_dir, config, seeds, nthread=1):
-    """A new run in `run_dir` (which must hold no checkpoint): writes config.json and
-    the header of trials.csv; returns (learner, log)."""
+    """A new run in `run_dir` (which must hold no checkpoint): writes config.json, a
+    kept.json that keeps none yet and the header of trials.csv; returns (learner, log)."""
     run_dir = pathlib.Path(run_dir)
     if (run_dir / f"{CHECKPOINT}.json").exists():
         raise ValueError(f"{run_dir} already holds a run; resume it with --resume {run_dir}")
