@@ -10,6 +10,8 @@ call them and write the run directory.
     figure_1_4      SVIC's failures before balance over many seeds (Figure 1-4),
                     the cart's drift, a track-limited rerun, a value picture
     svic_study      SVIC's settings varied one at a time, on a separate seed range
+    kept_controllers  how a seed's balanced greedy policy fares from unseen starts as
+                    learning goes on after its first balanced greedy trial
     reinforcement   continuous reinforcement (time to the first 600 s trial) and
                     goal reinforcement (share of seeds that learn to reach the goal)
     stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
