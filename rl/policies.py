@@ -109,6 +109,11 @@ class KeptPolicies:
             raise ValueError(f"run must lie in [0, {len(self.seeds)}), got {run!r}")
         if not is_integer(trial) or trial < 1:
             raise ValueError(f"trial must be an integer >= 1, got {trial!r}")
+        weights = np.asarray(weights)
+        shape = self.weights[judgement][..., run, :, :].shape
+        if weights.shape != shape or not np.isfinite(weights).all():
+            raise ValueError(f"weights must be one seed's finite weights, shape {shape}, "
+                             f"got {weights.shape}")
         self.weights[judgement][..., run, :, :] = weights
         self.trials[judgement][run] = trial
 

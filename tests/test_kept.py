@@ -150,6 +150,8 @@ def test_kept_policies_refuse_what_does_not_fit(tmp_path, trained):
         kept.keep("other", 0, 1, kept.weights["greedy"][..., 0, :, :])
     with pytest.raises(ValueError, match="trial"):
         kept.keep("greedy", 0, 0, kept.weights["greedy"][..., 0, :, :])
+    with pytest.raises(ValueError, match="one seed's finite weights"):
+        kept.keep("greedy", 0, 1, kept.weights["greedy"][..., 0, :, :1])
     path = tmp_path / "bad.json"
     metadata = json.loads((run_dir / "kept.json").read_text())
     for change, field in (({"kind": "SVIC"}, "kind"), ({"seeds": [1, 1, 2]}, "seeds"),
