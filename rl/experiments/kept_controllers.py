@@ -209,7 +209,7 @@ def plot(results, path):
     the median and interquartile band over seeds."""
     plt = common.pyplot()
 
-    figure, ax = plt.subplots(figsize=(6.5, 4))
+    figure, ax = plt.subplots(figsize=(8, 4))
     by_seed = {}
     for s in results["snapshots"]:
         if s["trials_after_balance"] % results["config"].every == 0:
@@ -228,7 +228,7 @@ def plot(results, path):
     ax.set_xlabel("learning trials after the first balanced greedy trial")
     ax.set_ylabel(f"share of starts lasting {results['config'].eval_time_limit:g} s")
     ax.set_title("greedy policy from unseen starts as learning goes on")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     common.save_figure(figure, path)
 
 
