@@ -94,6 +94,12 @@ class SVICConfig:
         alone: "max" or "expected_sarsa" (π under the same ξ_{t+1}); "sarsa", whose
         k' is unknown for a remembered or simulated transition, refuses them.
         Multiresolution CMACs take every target (without traces, as always).
+        Measured by the chapter's judgement (a learning trial lasts 600 s) at a
+        constant ξ = 0.85 within 60 trials, tuning seeds 2000-2015: at the
+        defaults no target balanced a seed; at β 0.01, γ 0.999, initial_value
+        -0.5, 2 asymmetric partitions of 3×3×1 over ±(12°, 3 rad/s, 3 m/s),
+        collision-free, "max" balanced 1 of 16, "sarsa" 5, "expected_sarsa" 1,
+        Q(λ = 0.8) 5 and SARSA(λ = 0.8) at least 12 (median 32 failures).
       multiresolution: None (vanilla CMACs), or "staged" or "parallel": each
         action's CMAC is a multiresolution stack of num_levels levels, the
         coarsest at `resolution`, each next one twice as fine, each of
