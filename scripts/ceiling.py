@@ -19,4 +19,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)

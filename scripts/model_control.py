@@ -12,10 +12,12 @@ from rl.experiments import model_control
 
 
 def main(argv=None):
-    config, out = cli.parse_config(model_control.ModelControlExperimentConfig, __doc__,
-                                   "out/model_control", argv)
+    config, out = cli.parse_config(
+        model_control.ModelControlExperimentConfig, __doc__, "out/model_control", argv,
+        describe={"learner": ("a JSON object of ModelControlConfig fields to change, e.g. "
+                              "'{\"ridge\": 0.001}'", "{}, ModelControlConfig's defaults")})
     return cli.run_experiment(model_control, config, out, len(config.jobs()), "run")
 
 
 if __name__ == "__main__":
-    main()
+    cli.main_interruptible(main)
