@@ -1,5 +1,6 @@
 # Two commands do all set-up on a fresh machine with CPython 3.11 and make:
-#   make reproduce   every experiment with its defaults -> out/ (figures, REPORT.md)
+#   make reproduce   every experiment, the SVIC ones at smaller trial budgets (REPORT.md's
+#                    header names each size beside its default) -> out/ (figures, REPORT.md)
 #   make test        the test suite
 # Both install exactly requirements.lock (hash-checked) into .venv, then the project, editable.
 PYTHON ?= python3
@@ -32,8 +33,9 @@ reproduce: $(STAMP)
 benchmark: $(STAMP)
 	$(BIN)/python scripts/benchmark.py --out $(OUT)
 
-# Re-resolves the lock from pyproject.toml (dependencies, every extra, the build system) with
-# the newest releases the index serves; run `make test reproduce` on it before committing it.
+# Resolves the lock from pyproject.toml (dependencies, every extra, the build system), keeping
+# the current lock's pins (scripts/lock.py --upgrade takes the newest releases the index serves);
+# run `make test reproduce` on it before committing it.
 lock:
 	@$(call CHECK_PYTHON,$(PYTHON))
 	$(PYTHON) -m venv .venv-lock

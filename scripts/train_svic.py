@@ -3,18 +3,22 @@
     train_svic.py --runs 4 --trials 50 --out runs/svic          # seeds 0-3
     train_svic.py --seeds 10-13 --task balance_continuous --trace 0.8
     train_svic.py --resume runs/svic                             # after a kill
-    train_svic.py --evaluate runs/svic --episodes 2
+    train_svic.py --evaluate runs/svic --starts 100              # kept and final policies
     train_svic.py --runs 8 --watch 3                             # seed 3 live in a browser
 
 The run directory holds config.json, trials.csv (one row per trial and seed, written
-as each ends), checkpoint.json (+ .npz), policies.json (+ .npz: every seed's greedy
-policy) and training.png. Every SVICConfig field is a flag (bools true/false,
+as each ends), checkpoint.json (+ .npz), kept.json (+ .npz: each seed's greedy policy
+at its first balanced judgement, (b) greedy and (a) learning, as it happens),
+policies.json (+ .npz: every seed's final greedy policy) and training.png. Learning
+goes on after balance and can undo a controller: --evaluate runs each seed's kept
+and final policies from --starts unseen starts (`rl.evaluation`; --episodes is the
+flag's former name) and prints, and writes to evaluation.csv, the share of starts
+each lasts the time limit from. Every SVICConfig field is a flag (bools true/false,
 tuples as comma lists, none for None). --watch [SEED] streams one seed (default:
 the first) to MuJoCo Studio's web viewer while the batch trains: its latest state
 at a steady frame rate, as learning runs faster than real time (`rl.watching`).
 """
 
-import argparse
 import contextlib
 import pathlib
 import sys
@@ -23,32 +27,36 @@ from tqdm import tqdm
 
 import cli
 import live
-from rl import io
-from rl.experiments import training
+from rl.evaluation import TARGET_SHARE
+from rl.experiments import markdown, training
 from rl.svic import SVICConfig
 from rl.watching import SeedStream
+from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 FIRST = object()     # --watch without a seed: the run's first
 
 
 def parser():
     p = cli.Parser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("runs/svic"),
-                   help="run directory (default: runs/svic)")
+    cli.add_out(p, "runs/svic")
     which = p.add_mutually_exclusive_group()
-    which.add_argument("--seeds", type=cli.seed_list, help="seeds, e.g. 0-3 or 0,4,9")
-    which.add_argument("--runs", type=int, help="seeds 0..N-1 (default 1)")
-    p.add_argument("--trials", type=int, help="trials per seed at most (max_trials)")
+    which.add_argument("--seeds", type=cli.seed_list,
+                       help="seeds, e.g. 0-3 or 0,4,9 (default: 0)")
+    which.add_argument("--runs", type=int, help="seeds 0..N-1 (default: 1)")
+    p.add_argument("--trials", type=int, help=f"learning trials per seed at most, SVICConfig's "
+                                              f"max_trials (default: {SVICConfig.max_trials})")
     p.add_argument("--checkpoint-every", type=int, default=1000,
                    help="ticks between checkpoints (default: 1000)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--resume", type=pathlib.Path, metavar="RUN_DIR",
                       help="continue the killed run in RUN_DIR")
     mode.add_argument("--evaluate", type=pathlib.Path, metavar="RUN_DIR",
-                      help="run RUN_DIR's greedy policies on tasks.load environments")
-    p.add_argument("--episodes", type=int, default=1, help="--evaluate: trials per policy")
+                      help="run RUN_DIR's kept and final greedy policies from unseen starts")
+    p.add_argument("--starts", "--episodes", dest="starts", type=int, default=100,
+                   help="--evaluate: unseen starts per policy (default: 100)")
     p.add_argument("--eval-time-limit", type=float,
-                   help="--evaluate: s per trial (default: the run's time_limit)")
+                   help="--evaluate: s a policy must last from a start (default: the run's "
+                        "time_limit)")
     p.add_argument("--watch", type=int, nargs="?", const=FIRST, metavar="SEED",
                    help="stream seed SEED (default: the first) live to a browser")
     live.add_flags(p)
@@ -67,7 +75,7 @@ def main(argv=None):
     with view or contextlib.nullcontext():
         try:
             if args.evaluate:
-                return evaluate(args)
+                return evaluate(p, args)
             out, learner, log = start(p, args)
             stream = None if view is None else SeedStream(
                 view, learner, learner.seeds[0] if args.watch == FIRST else args.watch)
@@ -97,14 +105,52 @@ def seeds(args):
     return args.seeds or list(range(args.runs or 1))
 
 
+def judgements(config):
+    """The judgements of balance in use: (letter, name, what it asks, the prefix of its
+    TrialRecord field and `summarize` keys)."""
+    used = [("a", "learning", f"the learning trial lasts the time limit "
+                              f"({config.time_limit:g} s)", "")]
+    if config.greedy_trials:
+        used.append(("b", "greedy", "a greedy trial after it does", "greedy_"))
+    return used
+
+
+def balanced_seeds(records, config):
+    """{prefix: the seeds some record of `records` shows balanced}, one entry for each
+    judgement in use (`judgements`)."""
+    return {prefix: {r.seed for r in records if getattr(r, f"{prefix}balanced")}
+            for *_, prefix in judgements(config)}
+
+
+def balanced_line(balanced, learner):
+    """`balanced: 3/4 learning (a), 4/4 greedy (b)`, from `balanced_seeds`."""
+    return "balanced: " + ", ".join(f"{len(balanced[prefix])}/{learner.num_runs} {name} "
+                                    f"({letter})"
+                                    for letter, name, _, prefix in judgements(learner.config))
+
+
+def judged(row, prefix):
+    """One judgement of a `summarize` row in words."""
+    trial, failures = row[f"{prefix}balanced_trial"], row[f"{prefix}failures"]
+    if trial is None:
+        return f"not balanced in {count(row['trials'], 'trial')} ({count(failures, 'failure')})"
+    return f"balanced at trial {trial} after {count(failures, 'failure')}"
+
+
+def count(number, noun):
+    return f"{number} {noun}{'s' * (number != 1)}"
+
+
 def train(out, learner, log, args, stream):
     total = learner.num_runs * learner.config.max_trials
-    balanced = set()
-    with tqdm(total=total, initial=len(learner.records), desc="trials", unit="trial") as bar:
+    balanced = balanced_seeds(learner.records, learner.config)     # a resumed run's too
+    with tqdm(total=total, initial=len(learner.records), desc="trials (at most)", unit="trial",
+              postfix=balanced_line(balanced, learner)) as bar:
         def progress(record):
-            if record.balanced or record.greedy_balanced:
-                balanced.add(record.seed)
-            bar.set_postfix(balanced=f"{len(balanced)}/{learner.num_runs}", refresh=False)
+            for prefix, seeds in balanced.items():
+                if getattr(record, f"{prefix}balanced"):
+                    seeds.add(record.seed)
+            bar.set_postfix_str(balanced_line(balanced, learner), refresh=False)
             bar.update()
         try:
             training.train(out, learner, log, checkpoint_every=args.checkpoint_every,
@@ -112,32 +158,63 @@ def train(out, learner, log, args, stream):
         except KeyboardInterrupt:
             bar.close()
             if (pathlib.Path(out) / f"{training.CHECKPOINT}.json").exists():
-                print(f"interrupted: {out} keeps its last checkpoint; go on with "
-                      f"--resume {out}", file=sys.stderr)
-            else:
-                print(f"interrupted before the first checkpoint of {out}; start it again",
-                      file=sys.stderr)
-            raise SystemExit(130) from None
+                raise cli.Interrupted(f"{out} keeps its last checkpoint; go on with "
+                                      f"--resume {out}") from None
+            raise cli.Interrupted(f"{out} holds no checkpoint yet; start it again") from None
+    used = judgements(learner.config)
+    print("balanced: " + "; ".join(f"({letter}) {asks}" for letter, _, asks, _ in used))
     for row in learner.summary():
-        print(f"seed {row['seed']}: failures before balance {row['failures']} (learning), "
-              f"{row['greedy_failures']} (greedy); balanced at trial "
-              f"{row['balanced_trial']} / {row['greedy_balanced_trial']}")
-    print(f"wrote {out}")
+        print(f"seed {row['seed']}: " + "; ".join(f"{name} ({letter}) {judged(row, prefix)}"
+                                                  for letter, name, _, prefix in used))
+    print(balanced_line(balanced_seeds(learner.records, learner.config), learner))
+    print(f"wrote {out} (kept.json: each seed's policy at its first balanced judgement; "
+          "policies.json: the final ones; compare them with --evaluate)")
     return out
 
 
-def evaluate(args):
-    policies = training.load_policies(args.evaluate / training.POLICIES)
-    config = next(iter(policies.values())).config
-    rows = training.evaluate(policies, config, episodes=args.episodes,
-                             time_limit=args.eval_time_limit)
-    io.write_csv_atomic(args.evaluate / "evaluation.csv", list(rows[0]),
-                        [list(r.values()) for r in rows])
-    for r in rows:
-        print(f"seed {r['seed']} episode {r['episode']}: {r['seconds']:g} s "
-              f"({'balanced' if r['balanced'] else 'ended early'})")
+POLICY_NAMES = {"kept_greedy": "kept (b)", "kept_learning": "kept (a)", "final": "final"}
+
+
+def evaluate(p, args):
+    """--evaluate: the shares of unseen starts the run's kept and final policies last
+    the time limit from, as a table and evaluation.csv."""
+    if args.starts < 1:
+        p.error(f"argument --starts: must be at least 1, got {args.starts}")
+    if args.eval_time_limit is not None and not 0 < args.eval_time_limit < float("inf"):
+        p.error(f"argument --eval-time-limit: must be positive and finite, "
+                f"got {args.eval_time_limit:g}")
+    try:
+        config = training.load_policy_set(args.evaluate / training.POLICIES).config
+    except ValueError as error:
+        p.error(str(error))
+    limit = config.time_limit if args.eval_time_limit is None else args.eval_time_limit
+    with tqdm(total=round(limit / CONTROL_TIMESTEP), desc="steps (at most)", unit="step",
+              leave=False) as bar:
+        rows = training.evaluate_run(args.evaluate, starts=args.starts,
+                                     time_limit=args.eval_time_limit, progress=bar.update)
+    path = training.write_evaluation(rows, args.evaluate / training.EVALUATION)
+    names = [name for name in POLICY_NAMES if f"{name}_share" in rows[0]]
+    print(f"share of {args.starts} unseen starts per seed that last {limit:g} s "
+          "(kept: the policy at the seed's first balanced judgement; final: after its last "
+          "trial)")
+    header = ["seed", *(f"{POLICY_NAMES[n]} {what}" for n in names for what in ("trial",
+                                                                                 "lasts"))]
+    table = [[r["seed"], *(cell for n in names for cell in (
+        shown(r[f"{n}_trial"]), shown(r[f"{n}_share"], "{:.0%}")))] for r in rows]
+    print(markdown.table(header, table))
+    for name in names:
+        held = [r for r in rows if r[f"{name}_share"] != ""]
+        good = sum(r[f"{name}_share"] >= TARGET_SHARE for r in held)
+        print(f"{POLICY_NAMES[name]}: {good}/{len(rows)} seeds last {limit:g} s from at least "
+              f"{TARGET_SHARE:.0%} of starts ({len(held)} have one)")
+    print(f"wrote {path}")
     return args.evaluate
 
 
+def shown(value, form="{}"):
+    """A cell of the --evaluate table: "—" where the run has no such policy."""
+    return "—" if value == "" else form.format(value)
+
+
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(0 if cli.main_interruptible(main) else 1)

@@ -25,8 +25,10 @@ which for these rewards (≤ 0 but the goal's) never changes.
 
 import functools
 import importlib.resources
+import operator
 
 from dm_control import mujoco
+import mujoco as mj
 from dm_control.mujoco.wrapper.mjbindings import enums
 from dm_control.rl import control
 from dm_control.suite import base
@@ -39,6 +41,8 @@ from tasks import checks
 from tasks import gl
 
 SUITE = containers.TaggedTasks()
+_RK4 = mj.mjtIntegrator.mjINT_RK4.value
+_mj_step, _mj_step1 = mj.mj_step, mj.mj_step1
 
 
 @functools.cache
@@ -129,6 +133,7 @@ class Physics(mujoco.Physics):
     """
 
     _diverged = False
+    _raw = None             # (the data it was taken from, MjModel, MjData, MjOption)
 
     def pole_angle(self):
         """θ in radians, 0 upright, positive toward +x."""
@@ -151,12 +156,36 @@ class Physics(mujoco.Physics):
         return self._diverged
 
     def step(self, nstep=1):
-        qpos, qvel, time = self.data.qpos.copy(), self.data.qvel.copy(), self.data.time
-        try:
-            super().step(nstep)
-        except control.PhysicsError:
-            self.data.qpos[:], self.data.qvel[:], self.data.time = qpos, qvel, time
-            self._diverged = True
+        """dm_control's step; one that raises MuJoCo's warnings is undone instead.
+
+        For an RK4 model stepped as dm_control's environments do (`legacy_step`:
+        mj_step, then mj_step1) with warnings raising, the same MuJoCo calls are
+        made here, with dm_control's check (a warning counter that grew) inlined:
+        the same states, for about a third of the environment step's time
+        (`scripts/benchmarks/cartpole.py`).
+        """
+        raw = self._raw
+        if raw is None or raw[0] is not self._data:     # new, or reloaded
+            model = self._data.model.ptr
+            raw = self._raw = (self._data, model, self._data.ptr, model.opt)
+        _, model, data, options = raw
+        qpos, qvel, time = data.qpos.copy(), data.qvel.copy(), data.time
+        if not (self.legacy_step and self._warnings_cause_exception
+                and options.integrator == _RK4):
+            try:
+                super().step(nstep)
+            except control.PhysicsError:
+                self._undo(qpos, qvel, time)
+            return
+        before = self._warnings.tolist()
+        _mj_step(model, data, nstep)
+        _mj_step1(model, data)
+        if any(map(operator.gt, self._warnings.tolist(), before)):   # a PhysicsError
+            self._undo(qpos, qvel, time)
+
+    def _undo(self, qpos, qvel, time):
+        self.data.qpos[:], self.data.qvel[:], self.data.time = qpos, qvel, time
+        self._diverged = True
 
     def reset(self, keyframe_id=None):
         self._diverged = False

@@ -27,7 +27,7 @@ reported 0-63 (`SVIC_SETTINGS`).
     write(results, "out/barto")      # trials.csv, seeds.csv, ecdf.png, curve.png, report.md
 """
 
-import concurrent.futures
+import contextlib
 import dataclasses
 import math
 import pathlib
@@ -40,6 +40,7 @@ import numpy as np
 from rl import io
 from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
 from rl.experiments import common
+from rl.pool import spawn_pool
 from rl.svic import SVIC, SVICConfig
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
@@ -189,14 +190,13 @@ def run(config, progress=None):
     """
     seeds = config.seed_list
     jobs = [(*job, seeds) for job in config.jobs()]
-    if config.workers == 1 or len(jobs) == 1:
-        outcomes = map(_train, jobs)
-        pool = None
-    else:
-        pool = concurrent.futures.ProcessPoolExecutor(min(config.workers, len(jobs)))
-        outcomes = pool.map(_train, jobs)
-    runs = []
-    try:
+    with contextlib.ExitStack() as stack:
+        if config.workers == 1 or len(jobs) == 1:
+            outcomes = map(_train, jobs)
+        else:
+            outcomes = stack.enter_context(spawn_pool(min(config.workers, len(jobs)))).map(
+                _train, jobs)
+        runs = []
         for (learner, integrator, trials, seconds), job in zip(outcomes, jobs):
             steps = sum(t[2] for t in trials)
             runs.append({
@@ -208,10 +208,27 @@ def run(config, progress=None):
                                              logic.BARTO_BALANCE_STEPS)})
             if progress is not None:
                 progress(runs[-1])
-    finally:
-        if pool is not None:
-            pool.shutdown()
     return {"config": config, "seeds": seeds, "runs": runs}
+
+
+def run_seeds(config, seeds):
+    """ASE/ACE with `config` on `seeds` as one sweep job or tuning trial, as
+    `common.run_seeds` does SVIC's: a dict per seed, in order,
+    of `ASEACE.summary`'s row, its failures before balance under each judgement (None
+    if it never balanced) and its trial records."""
+    if not isinstance(config, ASEACEConfig):
+        raise TypeError(f"config must be an ASEACEConfig, got {type(config).__name__}")
+    learner = ASEACE(config, seeds)
+    records = learner.run()
+    out = []
+    for row in learner.summary():
+        row["learning_failures_to_balance"] = (
+            row["failures"] if row["balanced_trial"] is not None else None)
+        row["chapter_failures_to_balance"] = (
+            row["chapter_failures"] if row["chapter_balanced_trial"] is not None else None)
+        row["records"] = [r.as_dict() for r in records if r.seed == row["seed"]]
+        out.append(row)
+    return out
 
 
 # -- the report -----------------------------------------------------------------------

@@ -22,6 +22,7 @@ import numpy as np
 from rl import io
 from rl import sweep as rl_sweep
 from rl.experiments import common, sweep_summary
+from rl.experiments.registry import EXPERIMENTS
 from rl.svic import SVICConfig, TrialRecord
 from tasks.checks import check_count
 
@@ -36,7 +37,7 @@ VARIANTS = (
     ("resolution 4", "resolution", {"resolution": (4, 4, 4)}),
     ("resolution 6", "resolution", {"resolution": (6, 6, 6)}),
     ("ẋ bound ±1.5", "bounds", {"lower": (-_THETA, -2.0, -1.5), "upper": (_THETA, 2.0, 1.5)}),
-    ("θ̇, ẋ bounds ×2", "bounds", {"lower": (-_THETA, -4.0, -6.0), "upper": (_THETA, 4.0, 6.0)}),
+    ("θ̇ and ẋ bounds ×2", "bounds", {"lower": (-_THETA, -4.0, -6.0), "upper": (_THETA, 4.0, 6.0)}),
     ("β 0.2", "β", {"learning_rate": 0.2}),
     ("β 0.9", "β", {"learning_rate": 0.9}),
     ("γ 0.9", "γ", {"discount": 0.9}),
@@ -127,7 +128,7 @@ class StudyConfig:
 
 def sweep(config):
     """The study as a sweep (`rl.sweep`): one SVIC job per selected variant."""
-    return rl_sweep.Sweep("svic", config.seed_list,
+    return rl_sweep.Sweep(EXPERIMENTS["svic"], config.seed_list,
                           {"max_trials": config.max_trials, "time_limit": config.time_limit},
                           variants=tuple((name, overrides)
                                          for name, _, overrides in config.selected()))
@@ -144,7 +145,8 @@ def run(config, progress=None):
     study = sweep(config)
     start = time.perf_counter()
     done = {}
-    for record in rl_sweep.execute("svic", study.jobs(), rl_sweep.Engine(workers=config.workers)):
+    engine = rl_sweep.Engine(workers=config.workers)
+    for record in rl_sweep.execute(study.experiment, study.jobs(), engine):
         if record["status"] != "ok":
             raise RuntimeError(f"variant {record['name']!r} failed: {record['error']}\n"
                                f"{record['traceback']}")
