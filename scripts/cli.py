@@ -212,12 +212,17 @@ def changed_config_flags(args, config_type):
             if hasattr(args, f.name) and getattr(args, f.name) != getattr(defaults, f.name)]
 
 
-def config_from_args(parser, args, config_type, **overrides):
+def config_from_args(parser, args, config_type, base=None, **overrides):
     """The `config_type` the flags of `add_config_flags` name; an invalid setting
     exits through `parser.error` (one line, status 2) naming the flag at fault,
-    preferring the flags the user set."""
+    preferring the flags the user set. With `base` (a config_type, a preset's), a
+    flag left at its default takes base's value instead."""
     values = {f.name: getattr(args, f.name) for f in dataclasses.fields(config_type)
               if hasattr(args, f.name)}
+    if base is not None:
+        changed = changed_config_flags(args, config_type)
+        values = {name: value if name in changed else getattr(base, name)
+                  for name, value in values.items()}
     try:
         return config_type(**{**values, **overrides})
     except (TypeError, ValueError) as error:

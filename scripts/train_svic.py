@@ -29,7 +29,7 @@ import cli
 import live
 from rl.evaluation import TARGET_SHARE
 from rl.experiments import markdown, training
-from rl.svic import SVICConfig
+from rl.svic import SVICConfig, presets
 from rl.watching import SeedStream
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
@@ -59,6 +59,10 @@ def parser():
                         "time_limit)")
     p.add_argument("--watch", type=int, nargs="?", const=FIRST, metavar="SEED",
                    help="stream seed SEED (default: the first) live to a browser")
+    p.add_argument("--preset", metavar="NAME",
+                   help=f"start from SVICConfig.preset(NAME), tuned settings with their "
+                        f"provenance ({', '.join(presets.presets()) or 'none yet'}); the "
+                        f"flags given change them (default: the chapter's settings)")
     live.add_flags(p)
     cli.add_config_flags(p, SVICConfig, skip=("max_trials",))
     return p
@@ -88,13 +92,20 @@ def start(p, args):
     """The run directory, learner and trial log: a new run or a resumed one."""
     if args.resume:
         given = [f"--{n}" for n in ("seeds", "runs", "trials") if getattr(args, n) is not None]
+        given += ["--preset"] * (args.preset is not None)
         given += [f"--{name.replace('_', '-')}" for name in cli.changed_config_flags(
             args, SVICConfig)]
         if given:
             p.error(f"--resume goes on with the run's own settings; drop {', '.join(given)}")
         return (args.resume, *training.resume(args.resume))
     overrides = {} if args.trials is None else {"max_trials": args.trials}
-    config = cli.config_from_args(p, args, SVICConfig, **overrides)
+    base = None
+    if args.preset is not None:
+        try:
+            base = SVICConfig.preset(args.preset)
+        except ValueError as error:
+            p.error(f"argument --preset: {error}")
+    config = cli.config_from_args(p, args, SVICConfig, base=base, **overrides)
     if args.runs is not None and args.runs < 1:
         p.error(f"--runs must be at least 1, got {args.runs}")
     return (args.out, *training.start(args.out, config, seeds(args)))

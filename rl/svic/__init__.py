@@ -18,6 +18,8 @@ The modules, in reading order:
               `policy_probabilities`, π of the ξ-greedy choice; `td_target` of
               `SVICConfig.target`);
   config      `SVICConfig`, the chapter's settings as defaults;
+  presets     named tuned settings per task and judgement, with their provenance
+              (`SVICConfig.preset(name)`, files in rl/svic/presets/);
   learner     `SVIC`, which holds the arrays and advances B learners in lockstep
               on a `tasks.cartpole_batch.CartPoleBatch` (or, with
               `backend="environments"`, on one `tasks.load("cartpole", ...)`

@@ -8,6 +8,7 @@ import numpy as np
 
 from rl.cmac import CMAC, CMACConfig, _known_fields
 from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
+from rl.svic import presets
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
 from tasks.checks import check_count, is_real
@@ -309,3 +310,12 @@ class SVICConfig:
     @classmethod
     def from_dict(cls, data: dict) -> "SVICConfig":
         return cls(**_known_fields(cls, data))
+
+    @classmethod
+    def preset(cls, name: str, **changes) -> "SVICConfig":
+        """The tuned settings `name` of `rl.svic.presets` (a task and judgement's,
+        with their provenance there), then `changes`: SVICConfig fields on top."""
+        unknown = set(presets.preset(name).settings) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(f"preset {name!r} sets unknown SVICConfig fields {sorted(unknown)}")
+        return cls(**{**presets.preset(name).settings, **changes})

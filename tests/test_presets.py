@@ -1,0 +1,55 @@
+"""Named tuned settings: `SVICConfig.preset(name)` and `train_svic.py --preset`."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+from rl.svic import SVICConfig, presets
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def test_every_shipped_preset_is_a_valid_config_with_its_provenance():
+    for name, found in presets.presets().items():
+        config = SVICConfig.preset(name)
+        for field, value in found.settings.items():
+            assert getattr(SVICConfig.from_dict(config.to_dict()), field) == (
+                tuple(value) if isinstance(value, list) else value), (name, field)
+        tuning = set(found.provenance["tuning_seeds"])
+        assert tuning and not tuning & set(found.report["seeds"]), name
+        assert found.description.strip(), name
+
+
+def test_changes_go_on_top_of_a_preset():
+    for name in presets.presets():
+        assert SVICConfig.preset(name, max_trials=7, hash_seed=3).max_trials == 7
+
+
+def test_an_unknown_preset_names_the_known_ones():
+    with pytest.raises(ValueError, match="unknown SVIC preset 'nope'; known: "):
+        SVICConfig.preset("nope")
+
+
+def test_a_preset_file_must_carry_its_provenance(tmp_path):
+    path = tmp_path / "thin.json"
+    path.write_text(json.dumps({"description": "d", "settings": {}, "report": {},
+                                "provenance": {"study": "s"}}))
+    with pytest.raises(ValueError, match="provenance lacks 'judgement'"):
+        presets.Preset.from_file(path)
+    path.write_text(json.dumps({"settings": {}}))
+    with pytest.raises(ValueError, match="lacks"):
+        presets.Preset.from_file(path)
+
+
+def test_train_svic_refuses_an_unknown_preset_in_one_line(tmp_path):
+    result = subprocess.run([sys.executable, "scripts/train_svic.py", "--preset", "nope",
+                             "--out", str(tmp_path / "run")], cwd=ROOT, capture_output=True,
+                            text=True)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines()[-1].endswith(
+        "argument --preset: unknown SVIC preset 'nope'; known: " +
+        (", ".join(presets.presets()) or "none"))
+    assert not (tmp_path / "run").exists()
