@@ -2,30 +2,41 @@
 #   make reproduce   every experiment, the SVIC ones at smaller trial budgets (REPORT.md's
 #                    header names each size beside its default) -> out/ (figures, REPORT.md)
 #   make test        the test suite
-# Both install exactly requirements.lock (hash-checked) into .venv, then the project, editable.
+# Both install exactly requirements.lock (hash-checked) into .venv, then the project, editable,
+# with uv (itself pinned with hashes in requirements-uv.lock, in .venv-uv): a fifth of pip's
+# CPU time, as it installs in parallel and compiles no bytecode ahead of the first import.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 LOCK   := requirements.lock
 OUT    ?= out
-UV     := uv==0.13.15
+UV_LOCK := requirements-uv.lock
+UV_VENV := .venv-uv
+UV      := $(UV_VENV)/bin/uv
 
 # The one Python the lock is resolved for and the suite runs on (pyproject's requires-python).
 CHECK_PYTHON = $(1) -c 'import sys; v = sys.version_info; sys.exit(0 if v[:2] == (3, 11) else f"rl-control-lab needs Python 3.11; $(1) is {v[0]}.{v[1]}.{v[2]} (make PYTHON=python3.11 ...)")'
 
 .PHONY: test reproduce benchmark lock test-latest clean
 
-$(STAMP): pyproject.toml $(LOCK)
+$(UV): $(UV_LOCK)
+	@$(call CHECK_PYTHON,$(PYTHON))
+	rm -rf $(UV_VENV)
+	$(PYTHON) -m venv $(UV_VENV)
+	$(UV_VENV)/bin/python -m pip install --quiet --no-deps --require-hashes -r $(UV_LOCK)
+	touch $@
+
+$(STAMP): pyproject.toml $(LOCK) $(UV)
 	@$(call CHECK_PYTHON,$(PYTHON))
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --no-deps --require-hashes -r $(LOCK)
-	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation --no-index -e .
+	$(UV) pip install --quiet --python $(BIN)/python --no-deps --require-hashes -r $(LOCK)
+	$(UV) pip install --quiet --python $(BIN)/python --no-deps --no-build-isolation --no-index -e .
 	touch $@
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 reproduce: $(STAMP)
 	$(BIN)/python scripts/reproduce.py --out $(OUT)
@@ -36,11 +47,8 @@ benchmark: $(STAMP)
 # Resolves the lock from pyproject.toml (dependencies, every extra, the build system), keeping
 # the current lock's pins (scripts/lock.py --upgrade takes the newest releases the index serves);
 # run `make test reproduce` on it before committing it.
-lock:
-	@$(call CHECK_PYTHON,$(PYTHON))
-	$(PYTHON) -m venv .venv-lock
-	.venv-lock/bin/python -m pip install --quiet $(UV)
-	.venv-lock/bin/python scripts/lock.py --uv .venv-lock/bin/uv --out $(LOCK)
+lock: $(UV)
+	$(UV_VENV)/bin/python scripts/lock.py --uv $(UV) --out $(LOCK)
 
 # The suite on the newest releases pyproject.toml allows, in a separate environment, so that an
 # upstream break shows as a failing command rather than a broken fresh clone. Needs the index.
@@ -51,7 +59,7 @@ test-latest:
 	.venv-latest/bin/python -m pip install --quiet --upgrade pip
 	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[test,bench]'
 	.venv-latest/bin/python -m pip freeze --exclude-editable
-	RL_LAB_LATEST=1 .venv-latest/bin/python -m pytest -q
+	RL_LAB_LATEST=1 .venv-latest/bin/python -m pytest -q -n 2
 
 clean:
-	rm -rf $(VENV) .venv-lock .venv-latest $(OUT)
+	rm -rf $(VENV) $(UV_VENV) .venv-latest $(OUT)

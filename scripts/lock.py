@@ -6,7 +6,7 @@ for the one Python that pyproject.toml's requires-python admits, on every platfo
 The resolution starts from the current lock (`--out`), so every pin it holds stays and
 only what pyproject.toml newly asks for is resolved; `--upgrade` re-resolves everything
 to the newest releases the index serves. It needs only the standard library and uv:
-`make lock` installs uv into .venv-lock and runs this script there.
+`make lock` installs uv (requirements-uv.lock) into .venv-uv and runs this script there.
 """
 
 import pathlib

@@ -97,7 +97,7 @@ def test_installed_environment_is_the_lock():
 
 
 def test_lock_without_uv_says_make_lock_provides_it(tmp_path):
-    """lock.py in a bare environment (no site-packages, as `make lock`'s .venv-lock has
+    """lock.py in a bare environment (no site-packages, as `make lock`'s .venv-uv has
     none of the project's) and no uv on PATH: one line, exit 2, nothing written."""
     out = tmp_path / "requirements.lock"
     env = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
