@@ -15,7 +15,9 @@ observation is a `Dict` of float32 `Box`es, `state` (3,) = (θ, θ̇, ẋ) and
 stable-baselines3's `MultiInputPolicy` takes as it is. The task ends episodes:
 terminated on failure or at the goal, truncated at `time_limit` seconds, so the
 ids register no `max_episode_steps`. `render_fps` is 50, one frame per 0.02 s
-control step.
+control step. `gymnasium.make_vec(id, num_envs)` builds their vector entry point,
+`tasks.gym_vector.CartPoleVectorEnv`: one batched simulator, bit-identical to
+`SyncVectorEnv` over the single ids.
 
 Tabular ids (`TabularEnv`): `Discrete` states and actions, and the mask of the
 actions available in the new state as `info["action_mask"]` (int8, Gymnasium's
@@ -58,7 +60,9 @@ def register():
             if task == "barto":     # Barto et al.'s settings; two actions (the factory's)
                 kwargs.update(time_limit=logic.BARTO_TIME_LIMIT,
                               track_limit=logic.BARTO_TRACK_LIMIT, force=logic.BARTO_FORCE)
-            gymnasium.register(env_id, entry_point="tasks.gym:CartPoleEnv", kwargs=kwargs)
+            gymnasium.register(env_id, entry_point="tasks.gym:CartPoleEnv",
+                               vector_entry_point="tasks.gym_vector:CartPoleVectorEnv",
+                               kwargs=kwargs)
         else:
             gymnasium.register(env_id, entry_point="tasks.gym:TabularEnv",
                                kwargs={"task": task})
