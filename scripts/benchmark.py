@@ -16,14 +16,14 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import tasks  # noqa: E402, F401  (first: it picks the GL backend before dm_control loads)
 import cli  # noqa: E402
-from benchmarks import (ase_ace, cartpole, cmac, rendering, svi, svic, sweep, tune,  # noqa: E402
-                        watch)
+from benchmarks import (ase_ace, cartpole, cmac, gym_vector, rendering, svi, svic,  # noqa: E402
+                        sweep, tune, watch)
 
 from rl.io import write_json_atomic  # noqa: E402
 
 AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic,
          "rendering": rendering, "sweep": sweep, "watch": watch, "ase_ace": ase_ace,
-         "tune": tune}
+         "tune": tune, "gym_vector": gym_vector}
 
 
 def main(argv=None):

@@ -72,6 +72,8 @@ class CartPoleVectorEnv(VectorEnv):
       autoreset_mode: an `AutoresetMode` or its value ("NextStep", "SameStep",
         "Disabled").
       nthread: `CartPoleBatch`'s threads (results do not depend on it).
+      visualize_reward: False only; the reward colours need the single ids
+        (`vectorization_mode="sync"`).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": round(1 / logic.CONTROL_TIMESTEP),
@@ -80,8 +82,14 @@ class CartPoleVectorEnv(VectorEnv):
     def __init__(self, num_envs=1, task="balance", time_limit=logic.TIME_LIMIT,
                  failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
                  force=logic.FORCE, render_mode=None, width=320, height=240,
-                 camera_id="tracking", autoreset_mode=AutoresetMode.NEXT_STEP, nthread=1):
+                 camera_id="tracking", autoreset_mode=AutoresetMode.NEXT_STEP, nthread=1,
+                 visualize_reward=False):
         self.num_envs = checks.check_count("num_envs", num_envs, 1)
+        if not isinstance(visualize_reward, bool):
+            raise TypeError(f"visualize_reward must be a bool, got {visualize_reward!r}")
+        if visualize_reward:
+            raise ValueError("visualize_reward=True needs the single ids: make_vec(..., "
+                             "vectorization_mode='sync')")
         if task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {task!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):

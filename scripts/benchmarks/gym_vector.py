@@ -1,0 +1,88 @@
+"""Sub-environment steps per second of `gymnasium.make_vec` on our cart-pole ids.
+
+(a) ours: `gymnasium.make_vec("tasks/CartPoleBalance-v0", num_envs=n)`, the
+    vector entry point `tasks.gym_vector.CartPoleVectorEnv` (one thread), at
+    n = 64 and 256, random actions, next-step autoreset as episodes end.
+(b) peer: `SyncVectorEnv` over n of our single envs (`vectorization_mode="sync"`),
+    the same actions: what `make_vec` gave before the vector entry point.
+(c) peer: `AsyncVectorEnv` over 2 workers (one sub-environment each, one per core).
+(d) peer: `tasks.cartpole_batch.CartPoleBatch.step` at n, one thread: the
+    simulator underneath, so (a) / (d) is what the wrapper keeps.
+(e) orientation only, target 0 (none): Gymnasium's own `CartPoleVectorEnv`
+    (`CartPole-v1`), numpy's explicit Euler on a frictionless cart-pole: other
+    physics, so its ratio is no goal.
+
+Each is timed once per round, for three rounds, and keeps its best.
+"""
+
+import gymnasium
+import numpy as np
+
+import tasks
+from benchmarks.common import Comparison, interleaved_rates
+from tasks.cartpole_batch import CartPoleBatch
+
+ENV_ID = tasks.gym.IDS["cartpole", "balance"]
+NUM_ENVS = (64, 256)
+ASYNC_WORKERS = 2
+TARGETS = {"sync": 15.0, "async": 8.0, "batch": 0.8}
+
+
+def _stepper(step, actions):
+    """A call that steps `step` with the next row of `actions` each time."""
+    rows = iter(())
+
+    def call():
+        nonlocal rows
+        row = next(rows, None)
+        if row is None:
+            rows = iter(actions)
+            row = next(rows)
+        step(row)
+    return call
+
+
+def compare(quick):
+    rng = np.random.default_rng(0)
+    candidates, envs = {}, []
+    for n in NUM_ENVS:
+        actions = rng.integers(0, 3, (100, n))
+        for name, mode in (("ours", "vector_entry_point"), ("sync", "sync")):
+            env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode=mode)
+            env.reset(seed=0)
+            envs.append(env)
+            candidates[name, n] = (n, _stepper(env.step, actions))
+        batch = CartPoleBatch("balance", n, random=0)
+        batch.reset()
+        candidates["batch", n] = (n, _stepper(batch.step, actions))
+        gym_env = gymnasium.make_vec("CartPole-v1", num_envs=n,
+                                     vectorization_mode="vector_entry_point")
+        gym_env.reset(seed=0)
+        envs.append(gym_env)
+        candidates["gymnasium", n] = (n, _stepper(gym_env.step, actions % 2))
+    async_env = gymnasium.make_vec(ENV_ID, num_envs=ASYNC_WORKERS, vectorization_mode="async")
+    async_env.reset(seed=0)
+    envs.append(async_env)
+    candidates["async"] = (ASYNC_WORKERS, _stepper(
+        async_env.step, rng.integers(0, 3, (100, ASYNC_WORKERS))))
+    try:
+        rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
+    finally:
+        for env in envs:
+            env.close()
+
+    rows = []
+    for n in NUM_ENVS:
+        ours = rates["ours", n]
+        rows += [
+            Comparison(f"gym make_vec n={n} vs SyncVectorEnv of our envs", ours,
+                       rates["sync", n], "env steps/s", TARGETS["sync"]),
+            Comparison(f"gym make_vec n={n} vs AsyncVectorEnv, {ASYNC_WORKERS} workers", ours,
+                       rates["async"], "env steps/s", TARGETS["async"]),
+            Comparison(f"gym make_vec n={n} vs CartPoleBatch.step (overhead)", ours,
+                       rates["batch", n], "env steps/s", TARGETS["batch"]),
+            Comparison(f"gym make_vec n={n} vs gymnasium CartPole-v1 vector "
+                       "(orientation: other physics, no target)", ours,
+                       rates["gymnasium", n], "env steps/s", 0.0),
+        ]
+    return rows
