@@ -34,6 +34,7 @@ import dataclasses
 import math
 import typing
 
+import numba
 import numpy as np
 
 from rl.svic import seed_streams
@@ -48,6 +49,8 @@ X_DOT_THRESHOLDS = (-0.5, 0.5)                                    # m/s
 THETA_THRESHOLDS = tuple(math.radians(d) for d in (-6.0, -1.0, 0.0, 1.0, 6.0))   # rad
 THETA_DOT_THRESHOLDS = (-math.radians(50.0), math.radians(50.0))  # rad/s
 NUM_BOXES = 3 * 3 * 6 * 3
+_AXES = tuple((np.asarray(thresholds), stride) for thresholds, stride in (
+    (X_THRESHOLDS, 1), (X_DOT_THRESHOLDS, 3), (THETA_THRESHOLDS, 9), (THETA_DOT_THRESHOLDS, 54)))
 _PUSH, _PULL = 0, 1          # the task's actions for y = 1 (+F) and y = 0 (−F)
 _BLOCK = 256                 # action draws fetched from a seed's stream at a time
 
@@ -61,10 +64,8 @@ def box_index(x, x_dot, theta, theta_dot):
     axis's thresholds at or below the value. States past the track or the
     failure angle fall into the outermost boxes (the task ends them)."""
     index = 0
-    for value, thresholds, stride in ((x, X_THRESHOLDS, 1), (x_dot, X_DOT_THRESHOLDS, 3),
-                                      (theta, THETA_THRESHOLDS, 9),
-                                      (theta_dot, THETA_DOT_THRESHOLDS, 54)):
-        index = index + stride * np.searchsorted(thresholds, value, side="right")
+    for value, (thresholds, stride) in zip((x, x_dot, theta, theta_dot), _AXES):
+        index = index + stride * thresholds.searchsorted(value, side="right")
     return np.asarray(index, dtype=np.int64)
 
 
@@ -104,19 +105,38 @@ def ase_ace_update(weights, box, y, r_t, discount_t, box_t, failed, *, alpha, be
       failed: whether the step failed (traces reset to 0), bool (B,).
       alpha, beta: α and β; action_trace_decay, critic_trace_decay: λw and λv.
     """
-    rows = np.arange(len(box))
-    e = weights.action_traces.copy()
-    xbar = weights.critic_traces.copy()
-    e[rows, box] += (1.0 - action_trace_decay) * (np.asarray(y, dtype=float) - 0.5)
-    xbar[rows, box] += 1.0 - critic_trace_decay
-    p_tm1 = weights.critic[rows, box]
-    p_t = np.where(np.asarray(discount_t) > 0, weights.critic[rows, box_t], 0.0)
-    rhat = np.asarray(r_t, dtype=float) + np.asarray(discount_t, dtype=float) * p_t - p_tm1
-    w = weights.action + alpha * rhat[:, None] * e
-    v = weights.critic + beta * rhat[:, None] * xbar
-    keep = np.where(failed, 0.0, 1.0)[:, None]
-    return Weights(w, v, e * (action_trace_decay * keep),
-                   xbar * (critic_trace_decay * keep)), rhat
+    new = Weights(*(np.array(array, dtype=float) for array in weights))
+    size = len(box)
+    rhat = np.zeros(size)
+    _update_kernel(*new, np.asarray(box, np.int64), np.asarray(y, dtype=float),
+                   np.asarray(r_t, dtype=float), np.asarray(discount_t, dtype=float),
+                   np.asarray(box_t, np.int64), np.asarray(failed, bool), np.ones(size, bool),
+                   float(alpha), float(beta), float(action_trace_decay),
+                   float(critic_trace_decay), rhat)
+    return new, rhat
+
+
+@numba.njit(cache=True)
+def _update_kernel(w, v, e, xbar, box, y, r_t, discount_t, box_t, failed, active, alpha, beta,
+                   action_trace_decay, critic_trace_decay, rhat):
+    """`ase_ace_update` in place, on the runs `active` only: the same float64
+    operations in the same order as the rule's array form, so the same bits."""
+    for b in range(w.shape[0]):
+        if not active[b]:
+            continue
+        e[b, box[b]] += (1.0 - action_trace_decay) * (y[b] - 0.5)
+        xbar[b, box[b]] += 1.0 - critic_trace_decay
+        p_tm1 = v[b, box[b]]
+        p_t = v[b, box_t[b]] if discount_t[b] > 0 else 0.0
+        rhat[b] = r_t[b] + discount_t[b] * p_t - p_tm1
+        action_step, critic_step = alpha * rhat[b], beta * rhat[b]
+        keep = 0.0 if failed[b] else 1.0
+        action_keep, critic_keep = action_trace_decay * keep, critic_trace_decay * keep
+        for j in range(w.shape[1]):
+            w[b, j] = w[b, j] + action_step * e[b, j]
+            v[b, j] = v[b, j] + critic_step * xbar[b, j]
+            e[b, j] = e[b, j] * action_keep
+            xbar[b, j] = xbar[b, j] * critic_keep
 
 
 # -- configuration and records --------------------------------------------------------
@@ -229,6 +249,8 @@ class ASEACE:
         zeros = np.zeros((size, NUM_BOXES))
         self.weights = Weights(zeros, zeros.copy(), zeros.copy(), zeros.copy())
         self._draws = np.zeros((size, _BLOCK))
+        self._runs = np.arange(size)
+        self._rhat = np.zeros(size)
         self._cursor = np.full(size, _BLOCK, np.int64)
         self._trial = np.zeros(size, np.int64)
         self._done = np.zeros(size, bool)
@@ -249,7 +271,7 @@ class ASEACE:
         for b in np.flatnonzero(active & (self._cursor >= _BLOCK)):
             self._draws[b] = self._generators[b].random(_BLOCK)
             self._cursor[b] = 0
-        row = self._draws[np.arange(self.num_runs), np.minimum(self._cursor, _BLOCK - 1)]
+        row = self._draws[self._runs, np.minimum(self._cursor, _BLOCK - 1)]
         self._cursor += active
         return row
 
@@ -258,26 +280,14 @@ class ASEACE:
         `TrialRecord`s it completed."""
         config = self.config
         active = ~self._done
-        ids = np.flatnonzero(active)
         draws = self._take_draws(active)
-        y = draws < push_probability(self.weights.action[np.arange(self.num_runs), self._box])
+        y = draws < push_probability(self.weights.action[self._runs, self._box])
         step = self._sim.step(np.where(y, _PUSH, _PULL))
         box_next = observation_boxes(step.observation)
-        failed = step.failed
-        discount = config.discount * step.discount
-        every = ids.size == self.num_runs
-        rows = slice(None) if every else ids
-        part = self.weights if every else Weights(*(array[ids] for array in self.weights))
-        new, _ = ase_ace_update(
-            part, self._box[rows], y[rows], step.reward[rows], discount[rows],
-            box_next[rows], failed[rows], alpha=config.action_learning_rate,
-            beta=config.critic_learning_rate, action_trace_decay=config.action_trace_decay,
-            critic_trace_decay=config.critic_trace_decay)
-        if every:
-            self.weights = new
-        else:
-            for array, value in zip(self.weights, new):
-                array[ids] = value
+        _update_kernel(*self.weights, self._box, y.astype(float), step.reward,
+                       config.discount * step.discount, box_next, step.failed, active,
+                       config.action_learning_rate, config.critic_learning_rate,
+                       config.action_trace_decay, config.critic_trace_decay, self._rhat)
         self._box = np.where(active, box_next, self._box)
         self.ticks += 1
         ended = np.flatnonzero(active & step.last())
