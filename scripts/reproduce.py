@@ -35,7 +35,8 @@ import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
 from rl.pool import spawn_pool  # noqa: E402
-from rl.experiments import barto, figure_1_4, montage, reinforcement, svic_study  # noqa: E402
+from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montage,  # noqa: E402
+                            reinforcement, svic_study)
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
@@ -54,14 +55,23 @@ SVIC_SIZES = {
     # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
     # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
     barto: barto.BartoConfig(max_trials=50),
+    # the ceiling: every controller on 16 seeds of 64 (one 600 s trial each, with and
+    # without exploration); the survival table at its full grid
+    ceiling: ceiling.CeilingConfig(seeds=16),
+    # 16 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
+    # for 60 s of 120, every 10 trials after balance instead of every 5
+    kept_controllers: kept_controllers.KeptControllersConfig(
+        seeds=16, every=10, starts=16, eval_time_limit=60.0),
 }
 SCRIPTS = {"planning": planning_table, "figure_1_2": figure_1_2,
            "explicit_model": explicit_model, "cmac": cmac_demo}
 MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
-           "reinforcement": reinforcement, "montage": montage, "barto": barto}
+           "reinforcement": reinforcement, "montage": montage, "barto": barto,
+           "ceiling": ceiling, "kept_controllers": kept_controllers}
 # The report's order; the names --only takes.
 EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
-               "svic_study", "reinforcement", "montage", "barto")
+               "svic_study", "reinforcement", "montage", "barto", "ceiling",
+               "kept_controllers")
 # CPU seconds of each section at these sizes, measured one at a time (the study and
 # Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
 # which they start, heaviest first.

@@ -126,18 +126,16 @@ class SVIC:
         a greedy trial one greedy step. Returns the `TrialRecord`s it completed."""
         learning = self._phase == _LEARN
         greedy = self._phase == _GREEDY
-        actions = np.zeros(self.num_runs, np.int64)
-        greedy_actions = np.zeros(self.num_runs, np.int64)
-        was_greedy = np.zeros(self.num_runs, bool)
-        if learning.any():
+        any_learning, any_greedy = bool(learning.any()), bool(greedy.any())
+        if any_learning:
             actions, was_greedy = self._actions(learning)
-        if greedy.any():
+        if any_greedy:
             greedy_actions = np.argmax(self.cmac.predict(self._greedy_x), axis=1)
         records = []
-        if learning.any():
+        if any_learning:
             learned = self._sim.step(actions)
             self._learn(learned, actions, was_greedy, learning)
-        if greedy.any():
+        if any_greedy:
             step = self._greedy_sim.step(greedy_actions)
             self._greedy_x[greedy] = self._state(step.observation)[greedy]
             speed = np.abs(step.observation["state"][:, 2])
@@ -148,7 +146,7 @@ class SVIC:
             ended = greedy & step.last()
             if ended.any():
                 records += self._end_greedy(np.flatnonzero(ended), step)
-        if learning.any():
+        if any_learning:
             ended = learning & learned.last()
             if ended.any():
                 records += self._end_learning(np.flatnonzero(ended), learned)
