@@ -55,9 +55,12 @@ SVIC_SIZES = {
     # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
     # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
     barto: barto.BartoConfig(max_trials=50),
-    # the ceiling: every controller on 16 seeds of 64 (one 600 s trial each, with and
-    # without exploration); the survival table at its full grid
-    ceiling: ceiling.CeilingConfig(seeds=16),
+    # the ceiling: every controller, with and without exploration, on 16 seeds of 64,
+    # trials of 60 s instead of the chapter's 600 (a 600 s trial is 30,000 periods of
+    # every controller whatever the seeds: the default would take about 12 times as
+    # long), the survival table's full grid solved for 300 backups (6 s) instead of
+    # 1000, its hazard carrying the ceiling to 60 s
+    ceiling: ceiling.CeilingConfig(seeds=16, time_limit=60.0, table_steps=300),
     # 16 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
     # for 60 s of 120, every 10 trials after balance instead of every 5
     kept_controllers: kept_controllers.KeptControllersConfig(
@@ -72,12 +75,13 @@ MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
 EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
                "svic_study", "reinforcement", "montage", "barto", "ceiling",
                "kept_controllers")
-# CPU seconds of each section at these sizes, measured one at a time (the study and
-# Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
-# which they start, heaviest first.
-CPU_SECONDS = {"planning": 1, "figure_1_2": 17, "explicit_model": 9, "cmac": 108,
-               "figure_1_4": 170, "svic_study": 330, "reinforcement": 70, "montage": 30,
-               "barto": 230}
+# CPU seconds of each section at these sizes on an idle core, the order in which they
+# start, heaviest first: measured one at a time on loaded cores (the study and Barto's
+# comparison on their 2 workers; the montage after Figure 1-4) and divided by 1.6, the
+# slowdown of a loaded core.
+CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 68,
+               "figure_1_4": 165, "svic_study": 330, "reinforcement": 50, "montage": 20,
+               "barto": 275, "ceiling": 90, "kept_controllers": 95}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)

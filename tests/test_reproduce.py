@@ -30,6 +30,11 @@ def test_sizes_name_what_differs_from_the_defaults():
     assert reproduce.size("barto") == ("max_trials 50", "max_trials 100")
     ran, default = reproduce.size("montage")
     assert "width 320, height 240" in ran and "width 640, height 480" in default
+    assert reproduce.size("ceiling") == ("seeds 16, time_limit 60, table_steps 300",
+                                         "seeds 64, time_limit 600, table_steps 1000")
+    assert reproduce.size("kept_controllers") == (
+        "seeds 16, every 10, starts 16, eval_time_limit 60",
+        "seeds 64, every 5, starts 32, eval_time_limit 120")
     assert reproduce.size("cmac") == ("its defaults", "its defaults")
     assert reproduce.size("benchmark", quick_benchmark=True)[1] == "full sizes"
 
@@ -40,6 +45,9 @@ def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
     assert "ran every experiment of the lab and the benchmark" in head
     assert "2 sections at a time, then the benchmark alone" in head
     assert "| figure_1_4 | max_trials 60 | max_trials 300 |" in head
+    assert "| ceiling | seeds 16, time_limit 60, table_steps 300 |" in head
+    assert "| kept_controllers | seeds 16, every 10," in head
+    assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
     assert "left out" not in head
 
 
@@ -69,6 +77,31 @@ def test_the_report_keeps_the_section_order_whatever_order_they_finish_in(
     assert [text.index(f"## Section {n}") for n in names] == sorted(
         text.index(f"## Section {n}") for n in names)
     assert "![f](cmac/f.png)" in text
+
+
+def test_only_the_new_sections_run_them_at_their_sizes_and_name_the_rest(
+        tmp_path, monkeypatch):
+    ran = []
+
+    def run_sections(chosen, out, workers):
+        ran.extend(chosen)
+        done = {}
+        for name in chosen:
+            (out / name).mkdir(parents=True)
+            (out / name / "report.md").write_text(f"## Section {name}\n")
+            done[name] = (str(out / name), 1.0, 1.0)
+        return done
+
+    monkeypatch.setattr(reproduce, "run_sections", run_sections)
+    text = reproduce.main(["--out", str(tmp_path), "--only", "kept_controllers",
+                           "--only", "ceiling"]).read_text()
+    head = text[:text.index("\n## ")]
+    assert ran == ["ceiling", "kept_controllers"]          # the report's order
+    assert "ran only ceiling, kept_controllers" in head
+    left_out = head[head.index("left out:"):].split(".")[0]
+    assert "barto" in left_out and "ceiling" not in left_out
+    assert "ceiling, kept_controllers ran smaller than their defaults" in head
+    assert text.index("## Section ceiling") < text.index("## Section kept_controllers")
 
 
 def test_help_says_the_svic_experiments_run_smaller(capsys):
