@@ -1,13 +1,16 @@
 """Runs the experiments (the SVIC ones at smaller trial budgets) and the benchmark: out/REPORT.md.
 
 The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
-experiments at smaller trial budgets and the montage at a smaller picture
-(`SVIC_SIZES`), so that the whole run takes about 9 minutes on 2 idle cores.
+experiments at smaller trial budgets, the study, the ceiling and the kept controllers
+on fewer seeds, the ceiling's trials shorter and the montage at a smaller picture
+(`SVIC_SIZES`), so that the whole run takes about MINUTES minutes on 2 idle cores.
 REPORT.md's header names each section's size beside its default, and, with --only,
 the sections that ran and those left out.
 
 Sections run --jobs at a time (2 by default), each in its own process and run
-directory under --out, the heaviest first (`CPU_SECONDS`); the report joins them in
+directory under --out, the heaviest first (`CPU_SECONDS`; the study and Barto's
+comparison run their own 2 workers beside them, so both cores stay busy to the end:
+the experiments take about half their summed CPU time); the report joins them in
 a fixed order whatever order they finish in. The montage follows Figure 1-4 in the
 same process and takes seed 0's trial records from it, so that it does not run the
 600 s greedy trial inside its learner again (`rl.experiments.montage`). The
@@ -39,12 +42,15 @@ from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montag
                             reinforcement, svic_study)
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
-# per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
-# study with 30 instead of 40, continuous reinforcement with 60 instead of 100. Their
-# reports name the budget.
+# per seed instead of 300 (the greedy judgement's third quartile is 39), the study on
+# 16 seeds instead of 32 with 30 trials instead of 40, continuous reinforcement with 60
+# instead of 100. Their reports name the budget. A learner's seeds run in lockstep, so
+# its cost follows its longest seed (a greedy trial that balances is 30,000 ticks)
+# more than its seed count: the study's 32 seeds cost 1.4 times its 16, and 30
+# trials 1.15 times 20.
 SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
-    svic_study: svic_study.StudyConfig(max_trials=30),
+    svic_study: svic_study.StudyConfig(seeds=16, max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,

@@ -25,7 +25,8 @@ def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
 
 def test_sizes_name_what_differs_from_the_defaults():
     assert reproduce.size("figure_1_4") == ("max_trials 60", "max_trials 300")
-    assert reproduce.size("svic_study") == ("max_trials 30", "max_trials 40")
+    assert reproduce.size("svic_study") == ("seeds 16, max_trials 30",
+                                            "seeds 32, max_trials 40")
     assert reproduce.size("reinforcement") == ("continuous_trials 60", "continuous_trials 100")
     assert reproduce.size("barto") == ("max_trials 50", "max_trials 100")
     ran, default = reproduce.size("montage")
