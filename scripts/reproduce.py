@@ -61,12 +61,14 @@ SVIC_SIZES = {
     # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
     # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
     barto: barto.BartoConfig(max_trials=50),
-    # the ceiling: every controller, with and without exploration, on 16 seeds of 64,
-    # trials of 60 s instead of the chapter's 600 (a 600 s trial is 30,000 periods of
-    # every controller whatever the seeds: the default would take about 12 times as
-    # long), the survival table's full grid solved for 300 backups (6 s) instead of
-    # 1000, its hazard carrying the ceiling to 60 s
-    ceiling: ceiling.CeilingConfig(seeds=16, time_limit=60.0, table_steps=300),
+    # the ceiling: the chapter's 600 s trials under exploration, on 16 seeds of 64, of
+    # the cheapest controller (lqr) and the best (survival, on the table) of the four,
+    # not again without exploration (there every controller lasts); the survival
+    # table's full grid solved for 300 backups (6 s) instead of 1000, its hazard
+    # carrying the ceiling to 600 s. A 600 s trial is 30,000 periods of a controller
+    # whatever the seeds: the default takes about 10 times as long
+    ceiling: ceiling.CeilingConfig(seeds=16, controllers="lqr,survival", table_steps=300,
+                                   exploration_off=False),
     # 16 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
     # for 60 s of 120, every 10 trials after balance instead of every 5
     kept_controllers: kept_controllers.KeptControllersConfig(

@@ -31,8 +31,9 @@ def test_sizes_name_what_differs_from_the_defaults():
     assert reproduce.size("barto") == ("max_trials 50", "max_trials 100")
     ran, default = reproduce.size("montage")
     assert "width 320, height 240" in ran and "width 640, height 480" in default
-    assert reproduce.size("ceiling") == ("seeds 16, time_limit 60, table_steps 300",
-                                         "seeds 64, time_limit 600, table_steps 1000")
+    ran, default = reproduce.size("ceiling")
+    assert ran == "seeds 16, controllers lqr,survival, table_steps 300, exploration_off False"
+    assert default.startswith("seeds 64, controllers lqr,lqr-next,expectimax,survival, ")
     assert reproduce.size("kept_controllers") == (
         "seeds 16, every 10, starts 16, eval_time_limit 60",
         "seeds 64, every 5, starts 32, eval_time_limit 120")
@@ -46,7 +47,7 @@ def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
     assert "ran every experiment of the lab and the benchmark" in head
     assert "2 sections at a time, then the benchmark alone" in head
     assert "| figure_1_4 | max_trials 60 | max_trials 300 |" in head
-    assert "| ceiling | seeds 16, time_limit 60, table_steps 300 |" in head
+    assert "| ceiling | seeds 16, controllers lqr,survival, table_steps 300," in head
     assert "| kept_controllers | seeds 16, every 10," in head
     assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
     assert "left out" not in head
