@@ -1,13 +1,16 @@
 """Runs the experiments (the SVIC ones at smaller trial budgets) and the benchmark: out/REPORT.md.
 
 The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
-experiments at smaller trial budgets and the montage at a smaller picture
-(`SVIC_SIZES`), so that the whole run takes about 9 minutes on 2 idle cores.
+experiments at smaller trial budgets, the study, the ceiling and the kept controllers
+on fewer seeds, the ceiling's trials shorter and the montage at a smaller picture
+(`SVIC_SIZES`), so that the whole run takes about MINUTES minutes on 2 idle cores.
 REPORT.md's header names each section's size beside its default, and, with --only,
 the sections that ran and those left out.
 
 Sections run --jobs at a time (2 by default), each in its own process and run
-directory under --out, the heaviest first (`CPU_SECONDS`); the report joins them in
+directory under --out, the heaviest first (`CPU_SECONDS`; the study and Barto's
+comparison run their own 2 workers beside them, so both cores stay busy to the end:
+the experiments take about half their summed CPU time); the report joins them in
 a fixed order whatever order they finish in. The montage follows Figure 1-4 in the
 same process and takes seed 0's trial records from it, so that it does not run the
 600 s greedy trial inside its learner again (`rl.experiments.montage`). The
@@ -35,15 +38,19 @@ import planning_table  # noqa: E402
 
 from rl import io  # noqa: E402
 from rl.pool import spawn_pool  # noqa: E402
-from rl.experiments import barto, figure_1_4, montage, reinforcement, svic_study  # noqa: E402
+from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montage,  # noqa: E402
+                            reinforcement, svic_study)
 
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
-# per seed instead of 300 (the greedy judgement's third quartile is 39), the 32-seed
-# study with 30 instead of 40, continuous reinforcement with 60 instead of 100. Their
-# reports name the budget.
+# per seed instead of 300 (the greedy judgement's third quartile is 39), the study on
+# 16 seeds instead of 32 with 30 trials instead of 40, continuous reinforcement with 60
+# instead of 100. Their reports name the budget. A learner's seeds run in lockstep, so
+# its cost follows its longest seed (a greedy trial that balances is 30,000 ticks)
+# more than its seed count: the study's 32 seeds cost 1.4 times its 16, and 30
+# trials 1.15 times 20.
 SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60),
-    svic_study: svic_study.StudyConfig(max_trials=30),
+    svic_study: svic_study.StudyConfig(seeds=16, max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
@@ -54,20 +61,35 @@ SVIC_SIZES = {
     # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
     # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
     barto: barto.BartoConfig(max_trials=50),
+    # the ceiling: the chapter's 600 s trials under exploration, on 16 seeds of 64, of
+    # the cheapest controller (lqr) and the best (survival, on the table) of the four,
+    # not again without exploration (there every controller lasts); the survival
+    # table's full grid solved for 300 backups (6 s) instead of 1000, its hazard
+    # carrying the ceiling to 600 s. A 600 s trial is 30,000 periods of a controller
+    # whatever the seeds: the default takes about 10 times as long
+    ceiling: ceiling.CeilingConfig(seeds=16, controllers="lqr,survival", table_steps=300,
+                                   exploration_off=False),
+    # 16 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
+    # for 60 s of 120, every 10 trials after balance instead of every 5
+    kept_controllers: kept_controllers.KeptControllersConfig(
+        seeds=16, every=10, starts=16, eval_time_limit=60.0),
 }
 SCRIPTS = {"planning": planning_table, "figure_1_2": figure_1_2,
            "explicit_model": explicit_model, "cmac": cmac_demo}
 MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
-           "reinforcement": reinforcement, "montage": montage, "barto": barto}
+           "reinforcement": reinforcement, "montage": montage, "barto": barto,
+           "ceiling": ceiling, "kept_controllers": kept_controllers}
 # The report's order; the names --only takes.
 EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
-               "svic_study", "reinforcement", "montage", "barto")
-# CPU seconds of each section at these sizes, measured one at a time (the study and
-# Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
-# which they start, heaviest first.
-CPU_SECONDS = {"planning": 1, "figure_1_2": 17, "explicit_model": 9, "cmac": 108,
-               "figure_1_4": 170, "svic_study": 330, "reinforcement": 70, "montage": 30,
-               "barto": 230}
+               "svic_study", "reinforcement", "montage", "barto", "ceiling",
+               "kept_controllers")
+# CPU seconds of each section at these sizes on an idle core, the order in which they
+# start, heaviest first: measured one at a time on loaded cores (the study and Barto's
+# comparison on their 2 workers; the montage after Figure 1-4) and divided by 1.6, the
+# slowdown of a loaded core.
+CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 68,
+               "figure_1_4": 165, "svic_study": 330, "reinforcement": 50, "montage": 20,
+               "barto": 275, "ceiling": 90, "kept_controllers": 95}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
