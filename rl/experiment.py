@@ -22,6 +22,9 @@ class Experiment:
         before balance under it (None: never balanced); empty if it cannot be tuned.
       budget: the config's field of trials per seed, the count an unbalanced seed is
         censored at when tuning.
+      censors: for a judgement whose measure is not a count of trials (seconds, say),
+        judgement -> (censor, unit): `censor(config)` is the value an unbalanced seed
+        counts as, at least any measured one, and `unit` names the measure's unit.
     """
 
     name: str
@@ -30,6 +33,7 @@ class Experiment:
     metrics: dict
     judgements: dict = dataclasses.field(default_factory=dict)
     budget: str = "max_trials"
+    censors: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -52,3 +56,19 @@ class Experiment:
                 f.name for f in dataclasses.fields(self.config_type)}:
             raise ValueError(f"budget must be a field of {self.config_type.__name__}, "
                              f"got {self.budget!r}")
+        if not (isinstance(self.censors, dict) and set(self.censors) <= set(self.judgements)
+                and all(isinstance(v, tuple) and len(v) == 2 and callable(v[0])
+                        and isinstance(v[1], str) for v in self.censors.values())):
+            raise ValueError(f"censors must map judgements of {sorted(self.judgements)} to "
+                             f"(censor(config), unit), got {self.censors!r}")
+
+    def censored_at(self, config, judgement):
+        """What a seed that never balanced under `judgement` counts as: its censor's
+        value, or the config's trial budget."""
+        if judgement in self.censors:
+            return self.censors[judgement][0](config)
+        return getattr(config, self.budget)
+
+    def unit(self, judgement):
+        """The unit of `judgement`'s measure: "trials" unless its censor names another."""
+        return self.censors[judgement][1] if judgement in self.censors else "trials"

@@ -5,7 +5,9 @@ A tuning searches ranges of fields of a config dataclass (`rl.svic.SVICConfig`,
 learner on the tuning seeds and scores it by the censored median of the failures before
 balance under one judgement (a seed that never balanced counts as its trial budget,
 `censored_median`), minimised; the share of seeds balanced is kept with the trial and
-breaks ties between equal medians (`best_trial`). TPE draws its first 10 trials at random,
+breaks ties between equal medians (`best_trial`). A judgement may measure something
+else than failures (simulated seconds, trials to learn): the experiment names it, and
+what an unbalanced seed counts as (`Experiment.censored_at`). TPE draws its first 10 trials at random,
 then models the good and the bad trials' settings. The study ends by re-running the best
 settings, and the base settings beside them, on report seeds disjoint from the tuning seeds.
 
@@ -171,7 +173,8 @@ class Tuning:
         """What a study must agree on to share trials: the experiment, the judgement,
         the tuning seeds, the base and the space."""
         return {"experiment": self.experiment.name, "judgement": self.judgement,
-                "seeds": list(self.seeds), "base": plain(self.base),
+                "seeds": list(self.seeds),
+                "base": {k: plain(v) for k, v in self.base.items()},   # as the storage keeps it
                 "params": {p.name: p.to_dict() for p in self.params}}
 
     def to_dict(self):
@@ -318,7 +321,7 @@ def objective(tuning):
         trial.set_user_attr("outcome", {"failures": failures,
                                         "seconds": time.perf_counter() - start})
         trial.set_user_attr("balanced", share_balanced(failures))
-        return censored_median(failures, getattr(config, experiment.budget))
+        return censored_median(failures, experiment.censored_at(config, tuning.judgement))
 
     return score
 
@@ -353,7 +356,7 @@ def evaluate(tuning, settings, seeds):
     config = tuning.config(settings)
     rows = tuning.experiment.run_seeds(config, seeds)
     failures = [row[tuning.experiment.judgements[tuning.judgement]] for row in rows]
-    budget = getattr(config, tuning.experiment.budget)
+    budget = tuning.experiment.censored_at(config, tuning.judgement)
     values = np.array([budget if f is None else f for f in failures], dtype=float)
     q1, q3 = (float(np.quantile(values, q, method="inverted_cdf")) for q in (0.25, 0.75))
     return {"seeds": list(seeds), "failures": failures, "budget": budget, "q1": q1,

@@ -26,6 +26,11 @@ def _count(value, budget):
     return "—" if value >= budget else f"{value:g}"
 
 
+def _measure(tuning):
+    """What the study's judgement measures, in the experiment's words."""
+    return tuning.experiment.metrics[tuning.experiment.judgements[tuning.judgement]]
+
+
 def _shown(value):
     """A setting for a table: floats to 4 significant digits, the rest as they are."""
     return f"{value:.4g}" if isinstance(value, float) else str(value)
@@ -70,12 +75,14 @@ def plot(results, path):
     left.plot(numbers, values, "o", ms=4, color="C0", label="trial")
     best = [min(values[:i + 1]) for i in range(len(values))]
     left.step(numbers, best, where="post", color="C1", label="best so far")
-    budget = getattr(results["tuning"].experiment.config_type(**results["tuning"].base),
-                     results["tuning"].experiment.budget)
-    left.axhline(budget, color="k", lw=1, ls=":", label=f"budget ({budget} trials)")
+    tuning = results["tuning"]
+    experiment = tuning.experiment
+    budget = experiment.censored_at(experiment.config_type(**tuning.base), tuning.judgement)
+    left.axhline(budget, color="k", lw=1, ls=":",
+                 label=f"budget ({budget:g} {experiment.unit(tuning.judgement)})")
     left.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     left.set_xlabel("trial")
-    left.set_ylabel(f"median failures before balance ({results['tuning'].judgement})")
+    left.set_ylabel(f"median {_measure(tuning)}", fontsize=8)
     left.legend(fontsize=8)
     importances = results["importances"]
     if importances:
@@ -110,14 +117,14 @@ def markdown(results):
               f"combinations the config refused, {states.count('FAIL')} failed or interrupted"
               + (f", {states.count('RUNNING')} running or left by a killed process"
                  if "RUNNING" in states else "") + ")")
-    title = (f"Tuning {tuning.experiment.name}: failures before balance, "
-             f"{tuning.judgement} judgement")
+    title = f"Tuning {tuning.experiment.name}: {_measure(tuning)}, {tuning.judgement} judgement"
+    unit = tuning.experiment.unit(tuning.judgement)
     return f"""# {title}
 
 Study `{tuning.study}` in `{provenance['storage']}`: Optuna {provenance['optuna']}'s
 {provenance['sampler']}, {counts}, each on the tuning seeds {_seed_text(tuning.seeds)}.
-A trial's score is the median of failures before balance under the {tuning.judgement}
-judgement, a seed that never balanced counting as its budget of {budget} trials,
+A trial's score is the median of {_measure(tuning)} (the {tuning.judgement}
+judgement), a seed that never balanced counting as its budget of {budget:g} {unit},
 minimised; among equal medians the larger share of seeds balanced wins.
 Fixed settings: {fixed}.
 
@@ -130,7 +137,7 @@ the tuning seeds ({provenance['tuning_balanced']:.0%} balanced).
 
 On the report seeds {_seed_text(best['seeds'])}, never tuned on (— : beyond the budget):
 
-| settings | balanced | Q1 | median failures | Q3 |
+| settings | balanced | Q1 | median [{unit}] | Q3 |
 |---|---|---|---|---|
 {table}
 

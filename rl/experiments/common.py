@@ -65,19 +65,41 @@ def train(config, seeds, progress=None):
     return learner, list(learner.records)
 
 
+def seconds_to_balance(own, trial, judgement):
+    """Simulated seconds of learning before balance of one seed's records `own` (in
+    trial order) whose first balanced trial under `judgement` is `trial` (None: never,
+    NaN): (a) the learning trials before the balanced one; (b) those up to and
+    including the learning trial after which the greedy trial balanced."""
+    if trial is None:
+        return math.nan
+    upto = trial - 1 if judgement == "learning" else trial
+    return sum(r.steps for r in own[:upto]) * CONTROL_TIMESTEP
+
+
+def simulated_budget(config):
+    """The simulated seconds a seed can learn for at most, max_trials × time_limit: what
+    one that never balanced counts as when tuning by seconds."""
+    return config.max_trials * config.time_limit
+
+
 def run_seeds(config, seeds):
     """`config` on `seeds` as one sweep job (`rl.sweep`): a dict per seed, in order, of
-    `summarize`'s row, its failures before balance under each judgement (None if it
-    never balanced) and its trial records (`TrialRecord.as_dict`, with "index", the
-    record's place in the learner's `records`, in the order the trials ended)."""
+    `summarize`'s row, its failures and simulated seconds of learning before balance
+    under each judgement (None if it never balanced) and its trial records
+    (`TrialRecord.as_dict`, with "index", the record's place in the learner's
+    `records`, in the order the trials ended)."""
     if not isinstance(config, SVICConfig):
         raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
     learner, records = train(config, seeds)
     out = []
     for row in learner.summary():
+        own = [r for r in records if r.seed == row["seed"]]
         for judgement, prefix in JUDGEMENTS.items():
+            trial = row[f"{prefix}balanced_trial"]
             row[f"{judgement}_failures_to_balance"] = (
-                row[f"{prefix}failures"] if row[f"{prefix}balanced_trial"] is not None else None)
+                row[f"{prefix}failures"] if trial is not None else None)
+            row[f"{judgement}_seconds_to_balance"] = (
+                None if trial is None else seconds_to_balance(own, trial, judgement))
         row["records"] = [{**r.as_dict(), "index": i} for i, r in enumerate(records)
                           if r.seed == row["seed"]]
         out.append(row)

@@ -22,7 +22,7 @@ import numpy as np
 
 from rl import io
 from rl.experiments import common
-from rl.svic import SVICConfig, summarize
+from rl.svic import SVIC, SVICConfig, summarize
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, is_real
 
@@ -74,9 +74,57 @@ class ReinforcementConfig:
             "stop_when_balanced": False, "greedy_trials": False})
 
 
-def reached_goal(record, time_limit):
+def reached_goal(record, time_limit=None):
     """Whether a goal trial ended at the goal: neither failed nor cut at the time limit."""
     return not record.failed and not record.balanced
+
+
+def learned_trial(hits):
+    """The trial (from 1) by which a seed has learned to reach the goal, given whether
+    each of its trials reached it: the first at which at least LEARNED_HITS of the last
+    LEARNED_WINDOW trials did (so the earliest is trial LEARNED_HITS); None if none."""
+    hits = [bool(h) for h in hits]
+    for trial in range(LEARNED_HITS, len(hits) + 1):
+        if sum(hits[max(0, trial - LEARNED_WINDOW):trial]) >= LEARNED_HITS:
+            return trial
+    return None
+
+
+def train_goal(config, seeds, stop_when_learned=False, progress=None):
+    """Runs SVIC with `config` (the goal task) on `seeds`; with `stop_when_learned`
+    it stops once every seed has learned (`learned_trial`). Returns the records."""
+    if not isinstance(config, SVICConfig) or config.task != "goal":
+        raise ValueError(f"config must be an SVICConfig of the goal task, got {config!r}")
+    learner = SVIC(config, seeds, nthread=1)
+    hits = {seed: [] for seed in seeds}
+    learning = set(seeds)
+    for record in learner.train():
+        if progress is not None:
+            progress(record)
+        hits[record.seed].append(reached_goal(record))
+        if sum(hits[record.seed][-LEARNED_WINDOW:]) >= LEARNED_HITS:
+            learning.discard(record.seed)
+        if stop_when_learned and not learning:
+            break
+    return list(learner.records)
+
+
+def goal_run_seeds(config, seeds):
+    """The goal task as one tuning or sweep job (`rl.tune`, `rl.sweep`), stopping once
+    every seed has learned: a dict per seed of the trial by which it learned to reach
+    the goal ("trials_to_learn", None if not within max_trials) and the failures before
+    that ("failures_to_learn"), with the trials run and those that reached it."""
+    records = train_goal(config, seeds, stop_when_learned=True)
+    out = []
+    for seed in seeds:
+        own = [r for r in records if r.seed == seed]
+        trial = learned_trial(reached_goal(r) for r in own)
+        out.append({"seed": seed, "trials": len(own),
+                    "reached": sum(reached_goal(r) for r in own),
+                    "trials_to_learn": trial,
+                    "failures_to_learn": (None if trial is None
+                                          else sum(r.failed for r in own[:trial]))})
+    return out
 
 
 def learning_time(records, seeds):
@@ -88,13 +136,7 @@ def learning_time(records, seeds):
         for row in summarize(records, seeds):
             trial = row[f"{prefix}balanced_trial"]
             own = [r for r in records if r.seed == row["seed"]]
-            if trial is None:
-                seconds.append(math.nan)
-            else:
-                # (a) the trials before the balanced one; (b) up to and including the
-                # learning trial after which the greedy trial balanced
-                upto = trial - 1 if judgement == "learning" else trial
-                seconds.append(sum(r.steps for r in own[:upto]) * CONTROL_TIMESTEP)
+            seconds.append(common.seconds_to_balance(own, trial, judgement))
             balanced.append(trial is not None)
         out[judgement] = (np.array(seconds), np.array(balanced))
     return out
