@@ -39,9 +39,10 @@ import numpy as np
 
 from rl import io
 from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
-from rl.experiments import common
+from rl.experiments import common, model_control
+from rl.model_control import ModelControl
 from rl.pool import spawn_pool
-from rl.svic import SVIC, SVICConfig
+from rl.svic import SVIC, SVICConfig, presets
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
 from tasks.checks import check_count
@@ -70,8 +71,16 @@ SVIC_SETTINGS = {
     "SVIC (θ, θ̇, ẋ)": _SVIC,
     "SVIC (θ, θ̇, ẋ, x)": {**_SVIC, "include_cart_position": True, "resolution": (3, 3, 3, 3)},
 }
-LEARNERS = ("ASE/ACE", *SVIC_SETTINGS)
-LEARNER_KEYS = dict(zip(("ase_ace", "svic", "svic_x"), LEARNERS))   # for the command line
+SVIC_PRESET = "barto"       # SVIC over (θ, θ̇, ẋ, x) takes this preset's settings where it exists
+MODEL_LQR = "model + LQR"   # `rl.model_control`'s LQR on per-action affine fits
+LEARNERS = ("ASE/ACE", *SVIC_SETTINGS, MODEL_LQR)
+LEARNER_KEYS = dict(zip(("ase_ace", "svic", "svic_x", "lqr"), LEARNERS))   # for the command line
+
+
+def tuned_svic():
+    """Whether SVIC over (θ, θ̇, ẋ, x) runs the tuned preset `SVIC_PRESET` (it exists in
+    `rl.svic.presets`) rather than the hand-chosen `SVIC_SETTINGS`."""
+    return SVIC_PRESET in presets.presets()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,9 +135,19 @@ class BartoConfig:
         return [name.strip() for name in self.integrators.split(",") if name.strip()]
 
     def learner_config(self, learner, integrator):
-        """The `ASEACEConfig` or `SVICConfig` of `learner` (one of LEARNERS)."""
+        """The `ASEACEConfig`, `SVICConfig` or `ModelControlConfig` of `learner` (one of
+        LEARNERS). SVIC over (θ, θ̇, ẋ, x) is the preset `SVIC_PRESET` where it exists
+        (`tuned_svic`), on Barto's task and judged by its learning trial whatever the
+        preset says; the model's LQR is `rl.experiments.model_control`'s on Barto's task."""
         if learner == "ASE/ACE":
             return ASEACEConfig(max_trials=self.max_trials, integrator=integrator)
+        if learner == MODEL_LQR:
+            return model_control.ModelControlExperimentConfig(
+                max_trials=self.max_trials, tasks="barto", controllers="lqr",
+                integrator=integrator).learner_config("barto", "lqr")
+        if learner == LEARNERS[2] and tuned_svic():
+            return SVICConfig.preset(SVIC_PRESET, **_BARTO_TASK, greedy_trials=False,
+                                     max_trials=self.max_trials, integrator=integrator)
         return SVICConfig(**SVIC_SETTINGS[learner], max_trials=self.max_trials,
                           integrator=integrator)
 
@@ -147,25 +166,32 @@ class Trial(typing.NamedTuple):
     failed: bool
 
 
+_AGENTS = {"ASE/ACE": ASEACE, MODEL_LQR: ModelControl}
+
+
 def _train(job):
-    """Runs one learner on `seeds`; returns (learner, integrator, [Trial], seconds)."""
+    """Runs one learner on `seeds`; returns (learner, integrator, [Trial], wall seconds,
+    CPU seconds of the process that ran it)."""
     learner, integrator, config, seeds = job
-    start = time.perf_counter()
-    agent = ASEACE(config, seeds) if learner == "ASE/ACE" else SVIC(config, seeds)
+    start, cpu = time.perf_counter(), time.process_time()
+    agent = _AGENTS.get(learner, SVIC)(config, seeds)
     for _ in agent.train():
         pass
     trials = [Trial(r.seed, r.trial, r.steps, r.failed) for r in agent.records]
-    return learner, integrator, trials, time.perf_counter() - start
+    return (learner, integrator, trials, time.perf_counter() - start,
+            time.process_time() - cpu)
 
 
 def stats(trials, seeds, steps):
     """Failures before a trial of `steps` steps: per-seed counts, balanced flags,
-    censored quartiles (an unbalanced seed beyond any budget) and share balanced."""
+    censored quartiles (an unbalanced seed beyond any budget), the most (inf unless
+    every seed balanced) and share balanced."""
     pairs = [failures_before(trials, seed, steps) for seed in seeds]
     count = np.array([p[0] for p in pairs], dtype=float)
     balanced = np.array([p[1] is not None for p in pairs])
     q1, median, q3 = common.censored_quantiles(count, balanced)
     return {"failures": count, "balanced": balanced, "q1": q1, "median": median, "q3": q3,
+            "max": float(count.max()) if balanced.all() else math.inf,
             "share": float(balanced.mean())}
 
 
@@ -197,11 +223,11 @@ def run(config, progress=None):
             outcomes = stack.enter_context(spawn_pool(min(config.workers, len(jobs)))).map(
                 _train, jobs)
         runs = []
-        for (learner, integrator, trials, seconds), job in zip(outcomes, jobs):
+        for (learner, integrator, trials, seconds, cpu), job in zip(outcomes, jobs):
             steps = sum(t[2] for t in trials)
             runs.append({
                 "learner": learner, "integrator": integrator, "config": job[2],
-                "trials": trials, "wall_s": seconds, "steps": steps,
+                "trials": trials, "wall_s": seconds, "cpu_s": cpu, "steps": steps,
                 "balance": stats(trials, seeds, logic.BARTO_BALANCE_STEPS),
                 "chapter": stats(trials, seeds, logic.CHAPTER_BALANCE_STEPS),
                 "curve": steps_until_failure(trials, seeds, config.max_trials,
@@ -269,14 +295,17 @@ def report(results):
         lines.append(
             f"| {entry['learner']} | {entry['integrator']} | {b['share']:.0%} "
             f"| {common.fmt(b['q1'])} | {common.fmt(b['median'])} | {common.fmt(b['q3'])} "
+            f"| {common.fmt(b['max'])} "
             f"| {c['share']:.0%} | {common.fmt(c['q1'])} | {common.fmt(c['median'])} "
-            f"| {common.fmt(c['q3'])} | {entry['wall_s']:.0f} | {rate:.3g} |")
+            f"| {common.fmt(c['q3'])} | {entry['cpu_s']:.0f} | {entry['wall_s']:.0f} "
+            f"| {rate:.3g} |")
     verdicts = "\n".join(f"- {_verdict(results['runs'], i)}" for i in config.integrator_list)
     svic = SVICConfig(**SVIC_SETTINGS[LEARNERS[1]])
     budget_note = ("" if config.max_trials >= 100 else
                    " (below pole.c's 100, to keep the reproduction within its time; "
                    "`scripts/barto.py` runs 100)")
     integration = ""
+    learners = _learner_notes(config)
     if len(config.integrator_list) > 1:
         integration = "\n" + integration_note(results) + "\n"
     return f"""## ASE/ACE beside SVIC on Barto's task (±2.4 m, ±10 N, 100,000 steps)
@@ -294,13 +323,14 @@ storage element per region (collision-free), β = {svic.learning_rate}, γ = {sv
 Watkins' Q(λ = {svic.trace}), judged on its learning trial (no greedy trials) and so with
 ξ = {svic.greedy_probability:g}: it explores only through the CMACs' optimistic start at 0 —
 settings chosen on seeds 2000–2015 (the choice is in `SVIC_SETTINGS`'s comment); over
-(θ, θ̇, ẋ), the chapter's state, and over (θ, θ̇, ẋ, x). Quartiles are order
-statistics over all seeds, an unbalanced seed counting as beyond the budget (—). The last two
-columns: the run's seconds and its simulated steps per second (all seeds together, measured
-in this run{", runs side by side" if config.workers > 1 else ""}).
+(θ, θ̇, ẋ), the chapter's state, and over (θ, θ̇, ẋ, x).{learners} Quartiles are order
+statistics over all seeds, an unbalanced seed counting as beyond the budget (—); "most" is
+the largest count (— unless every seed balanced). The last three columns: the run's CPU
+seconds (its process's), its wall seconds and its simulated steps per second (all seeds
+together, measured in this run{", runs side by side" if config.workers > 1 else ""}).
 
-| learner | integration | balanced (100,000) | Q1 | median failures | Q3 | balanced (600 s) | Q1 | median | Q3 | s | steps/s |
-|---|---|---|---|---|---|---|---|---|---|---|---|
+| learner | integration | balanced (100,000) | Q1 | median failures | Q3 | most | balanced (600 s) | Q1 | median | Q3 | CPU s | s | steps/s |
+|---|---|---|---|---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(lines)}
 
 {verdicts}
@@ -317,6 +347,36 @@ ECDF above.
 
 ![learning curves](curve.png)
 """
+
+
+def _learner_notes(config):
+    """What the report says of the tuned SVIC and the model's LQR, where they run."""
+    notes = []
+    if LEARNERS[2] in config.learner_list:
+        if tuned_svic():
+            preset = presets.preset(SVIC_PRESET)
+            provenance = preset.provenance
+            seeds = provenance["tuning_seeds"]
+            changed = ", ".join(f"{k} {v}" for k, v in sorted(preset.settings.items())
+                                if k not in _BARTO_TASK and k != "max_trials")
+            notes.append(
+                f" SVIC over (θ, θ̇, ẋ, x) runs the tuned preset `{SVIC_PRESET}` ({preset.description};"
+                f" study `{provenance['study']}`, {provenance['trials']} trials on seeds "
+                f"{seeds[0]}–{seeds[-1]}, {provenance['date'][:10]}): {changed}.")
+        else:
+            notes.append(f" SVIC over (θ, θ̇, ẋ, x) runs the hand-chosen settings above, as "
+                         f"no tuned preset `{SVIC_PRESET}` is in `rl/svic/presets/` yet.")
+    if MODEL_LQR in config.learner_list:
+        lqr = config.learner_config(MODEL_LQR, config.integrator_list[0])
+        notes.append(
+            f" {MODEL_LQR}: `rl.model_control` with `controller=\"lqr\"` — each seed fits per "
+            f"push an affine model x' ≈ x + [x, 1]·W_k of its own transitions over "
+            f"(θ, θ̇, ẋ, x), pushes at random until each push has "
+            f"{lqr.warmup_transitions} transitions, then takes the push nearest the LQR "
+            f"force of the fitted linear model, refitting every {lqr.refit_interval} steps "
+            f"and after each trial (settings chosen on seeds 2000–2015; "
+            f"`scripts/model_control.py` has the other tasks and the lookahead).")
+    return "".join(notes)
 
 
 def integration_note(results):

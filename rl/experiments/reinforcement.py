@@ -4,10 +4,12 @@ Continuous: on `balance_continuous` (reward −|θ|/12° each step, −1 on fail
 chapter's controller "was able to learn to balance the pendulum in just a few seconds
 of simulated time"; here, per seed, the simulated time of learning before its first
 600 s trial, under both judgements ((a) that learning trial, (b) a greedy trial after
-it). Goal: on `goal` (−0.001 each step, +10 on reaching |x − 1 m| < 0.1 m, |θ| < 3°,
-|ẋ| < 0.2 m/s, which ends the trial, −1 on failure) every seed runs a fixed number
-of trials (a trial ends at the goal, at failure or at the goal trial's time limit);
-it has learned to reach the goal when at least 8 of its last 10 trials reach it.
+it), with the tuned preset "continuous" (`rl.svic.presets`). Goal: on `goal` (−0.001
+each step, +10 on reaching |x − 1 m| < 0.1 m, |θ| < 3°, |ẋ| < 0.2 m/s, which ends the
+trial, −1 on failure) with the cart position in the state (the preset "goal"), a trial
+ends at the goal, at failure or at the goal trial's time limit; a seed has learned to
+reach the goal at the first trial by which 8 of its last 10 reached it (`learned_trial`),
+and the run stops once every seed has.
 
     results = run(ReinforcementConfig(seeds=4, continuous_trials=10, goal_trials=10))
     write(results, "out/reinforcement")
@@ -22,12 +24,12 @@ import numpy as np
 
 from rl import io
 from rl.experiments import common
-from rl.svic import SVIC, SVICConfig, summarize
-from tasks.cartpole_logic import CONTROL_TIMESTEP
+from rl.svic import SVIC, SVICConfig, presets, summarize
 from tasks.checks import check_count, is_real
 
 FEW_SECONDS = 10.0          # "a few seconds of simulated time", read generously
 LEARNED_WINDOW, LEARNED_HITS = 10, 8
+CONTINUOUS_PRESET, GOAL_PRESET = "continuous", "goal"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +39,8 @@ class ReinforcementConfig:
     Attributes:
       seeds, first_seed: the seeds of both, one batch each.
       continuous_trials: trial budget on balance_continuous.
-      goal_trials: trials per seed on goal (all of them run).
+      goal_trials: trials per seed on goal at most (the run stops once every seed
+        has learned).
       goal_time_limit: s before a goal trial that neither fails nor reaches the goal ends.
       learner: a JSON object of SVICConfig fields to change ("" for none).
     """
@@ -65,16 +68,20 @@ class ReinforcementConfig:
         return list(range(self.first_seed, self.first_seed + self.seeds))
 
     def continuous_config(self):
-        return SVICConfig(**{"max_trials": self.continuous_trials, **common.svic_overrides(
-            self.learner), "task": "balance_continuous"})
+        """The preset "continuous" (judgement (b), simulated seconds), then `learner`."""
+        return SVICConfig.preset(CONTINUOUS_PRESET, **{
+            "max_trials": self.continuous_trials, **common.svic_overrides(self.learner),
+            "task": "balance_continuous"})
 
     def goal_config(self):
-        return SVICConfig(**{"max_trials": self.goal_trials, **common.svic_overrides(
-            self.learner), "task": "goal", "time_limit": self.goal_time_limit,
+        """The preset "goal" (state (θ, θ̇, ẋ, x)), then `learner`."""
+        return SVICConfig.preset(GOAL_PRESET, **{
+            "max_trials": self.goal_trials, **common.svic_overrides(self.learner),
+            "task": "goal", "time_limit": self.goal_time_limit,
             "stop_when_balanced": False, "greedy_trials": False})
 
 
-def reached_goal(record, time_limit=None):
+def reached_goal(record):
     """Whether a goal trial ended at the goal: neither failed nor cut at the time limit."""
     return not record.failed and not record.balanced
 
@@ -142,31 +149,44 @@ def learning_time(records, seeds):
     return out
 
 
-def goal_outcomes(records, seeds, config):
-    """Per seed: trials that reached the goal, the first such trial, and whether
-    it learned (at least 8 of its last 10 trials reached it)."""
+def goal_outcomes(records, seeds):
+    """Per seed: the trial by which it learned to reach the goal (`learned_trial`, None
+    if not within its trials), the failures before it, the trials run and those that
+    reached the goal, and the first that did."""
     rows = []
     for seed in seeds:
         own = [r for r in records if r.seed == seed]
-        hits = [reached_goal(r, config.goal_time_limit) for r in own]
-        first = next((r.trial for r, hit in zip(own, hits) if hit), None)
+        hits = [reached_goal(r) for r in own]
+        learned = learned_trial(hits)
         rows.append({"seed": seed, "trials": len(own), "reached": int(sum(hits)),
-                     "first_reached": first,
-                     "learned": sum(hits[-LEARNED_WINDOW:]) >= LEARNED_HITS,
-                     "reached_late": sum(hits[-LEARNED_WINDOW:]),
+                     "first_reached": next((r.trial for r, hit in zip(own, hits) if hit), None),
+                     "learned": learned is not None, "learned_trial": learned,
+                     "failures_to_learn": (None if learned is None
+                                           else int(sum(r.failed for r in own[:learned]))),
                      "failed": int(sum(r.failed for r in own)),
                      "timed_out": int(sum(r.balanced for r in own))})
     return rows
 
 
+def goal_stats(rows, budget):
+    """Share of seeds that learned, and the quartiles of the trials it took (order
+    statistics, a seed that never learned counting as beyond the budget, inf)."""
+    learned = np.array([r["learned"] for r in rows])
+    trials = np.array([r["learned_trial"] if r["learned"] else budget for r in rows],
+                      dtype=float)
+    q1, median, q3 = common.censored_quantiles(trials, learned)
+    return {"learned": float(learned.mean()), "q1": q1, "median": median, "q3": q3,
+            "max": float(trials.max()) if learned.all() else math.inf}
+
+
 def run(config, progress=None):
     """Runs both experiments; returns a dict of results."""
     seeds = config.seed_list
-    start = time.perf_counter()
+    start = time.process_time()
     _, continuous = common.train(config.continuous_config(), seeds, progress)
-    middle = time.perf_counter()
-    _, goal = common.train(config.goal_config(), seeds, progress)
-    end = time.perf_counter()
+    middle = time.process_time()
+    goal = train_goal(config.goal_config(), seeds, stop_when_learned=True, progress=progress)
+    end = time.process_time()
     times = learning_time(continuous, seeds)
     stats = {}
     for judgement, (seconds, balanced) in times.items():
@@ -175,14 +195,36 @@ def run(config, progress=None):
         stats[judgement] = {"q1": q[0], "median": q[1], "q3": q[2],
                             "balanced": float(balanced.mean()),
                             "failures": common.judgement_stats(continuous, seeds, judgement)}
+    rows = goal_outcomes(goal, seeds)
     return {"config": config, "seeds": seeds, "continuous": continuous, "goal": goal,
-            "times": times, "continuous_stats": stats,
-            "goal_rows": goal_outcomes(goal, seeds, config),
-            "wall_s": {"continuous": middle - start, "goal": end - middle}}
+            "times": times, "continuous_stats": stats, "goal_rows": rows,
+            "goal_stats": goal_stats(rows, config.goal_trials),
+            "cpu_s": {"continuous": middle - start, "goal": end - middle}}
 
 
-def report(results):
-    """The markdown section."""
+def _provenance(name):
+    """A preset's origin for a report: its study, tuning seeds and trials."""
+    provenance = presets.preset(name).provenance
+    seeds = provenance["tuning_seeds"]
+    return (f"the preset `{name}` (`rl/svic/presets/{name}.json`: study "
+            f"`{provenance['study']}`, {provenance['trials']} trials on the tuning seeds "
+            f"{seeds[0]}–{seeds[-1]}, never these)")
+
+
+def _settings(config, keys):
+    return ", ".join(f"{k} = {common.fmt(v) if isinstance(v, float) else v}"
+                     for k, v in ((k, getattr(config, k)) for k in keys))
+
+
+_CONTINUOUS_KEYS = ("greedy_probability", "learning_rate", "discount", "initial_value",
+                    "trace", "num_partitions", "resolution", "offsets")
+_GOAL_KEYS = ("greedy_probability", "exploration_decay", "learning_rate", "discount",
+              "initial_value", "trace", "num_partitions", "resolution", "cart_bounds",
+              "collision_free")
+
+
+def continuous_report(results):
+    """The continuous reinforcement section."""
     config = results["config"]
     lines, verdicts = [], []
     for judgement, stats in results["continuous_stats"].items():
@@ -197,22 +239,15 @@ def report(results):
                         f"{common.fmt(stats['median'])} s of simulated learning — "
                         f"\"a few seconds\" **{'holds' if holds else 'does not hold'}** "
                         f"(read as ≤ {FEW_SECONDS:g} s).")
-    goal = results["goal_rows"]
-    learned = [r for r in goal if r["learned"]]
-    ever = [r for r in goal if r["reached"]]
-    firsts = [r["first_reached"] for r in ever]
-    wall = ", ".join(f"{k} {v:.0f} s" for k, v in results["wall_s"].items())
-    first_text = (f"the first reach came at trial {np.median(firsts):g} (median; quartiles "
-                  f"{np.percentile(firsts, 25):g}–{np.percentile(firsts, 75):g})"
-                  if firsts else "no seed reached it")
-    return f"""## Continuous and goal reinforcement
+    return f"""## Continuous reinforcement
 
-`scripts/reinforcement.py`: SVIC with the chapter's settings on seeds
-{config.first_seed}–{config.first_seed + config.seeds - 1}. Times: {wall}.
-
-**Continuous reinforcement** (`balance_continuous`: −|θ|/12° each step, −1 on failure), at most
-{config.continuous_trials} trials: simulated seconds of learning before the first 600 s trial
-(quartiles over all seeds; — is beyond the budget), and failures before it.
+`scripts/reinforcement.py`: SVIC on `balance_continuous` (−|θ|/12° each step, −1 on
+failure), seeds {config.first_seed}–{config.first_seed + config.seeds - 1}, at most
+{config.continuous_trials} trials, with {_provenance(CONTINUOUS_PRESET)}, tuned by judgement
+(b) on the simulated seconds of learning before balance: {_settings(
+        config.continuous_config(), _CONTINUOUS_KEYS)}. The measure: simulated seconds of
+learning before the first 600 s trial (quartiles over all seeds; — is beyond the budget),
+and failures before it. CPU time: {results['cpu_s']['continuous']:.0f} s.
 
 | balance judged by | balanced | Q1 [s] | median [s] | Q3 [s] | failures, median (quartiles) | median peak \\|ẋ\\| [m/s] |
 |---|---|---|---|---|---|---|
@@ -221,22 +256,50 @@ def report(results):
 The chapter: "learn to balance the pendulum in just a few seconds of simulated time".
 {chr(10).join(verdicts)}
 
-**Goal reinforcement** (`goal`: −0.001 each step, +10 on reaching |x − 1 m| < 0.1 m, |θ| < 3°,
-|ẋ| < 0.2 m/s, −1 on failure; the chapter gives these only in words, the numbers are ours),
-{config.goal_trials} trials per seed, each ending at the goal, at failure or after
-{config.goal_time_limit:g} s. {len(learned) / len(goal):.0%} of seeds learned to reach the goal
-(at least {LEARNED_HITS} of their last {LEARNED_WINDOW} trials reached it); {len(ever) / len(goal):.0%}
-reached it at least once, and {first_text}. Trials that reached it: median
-{np.median([r['reached'] for r in goal]):g} of {config.goal_trials} per seed;
-{np.mean([r['reached_late'] > 0 for r in goal]):.0%} of seeds reached it at least once in their
-last {LEARNED_WINDOW} trials.
-
 ![continuous and goal](reinforcement.png)
 """
 
 
+def goal_report(results):
+    """The goal reinforcement section."""
+    config = results["config"]
+    goal, stats = results["goal_rows"], results["goal_stats"]
+    ever = [r for r in goal if r["reached"]]
+    firsts = [r["first_reached"] for r in ever]
+    first_text = (f"the first reach came at trial {np.median(firsts):g} (median; quartiles "
+                  f"{np.percentile(firsts, 25):g}–{np.percentile(firsts, 75):g})"
+                  if firsts else "no seed reached it")
+    failures = [r["failures_to_learn"] for r in goal if r["learned"]]
+    failure_text = (f"; the failures before it: median {np.median(failures):g}, most "
+                    f"{max(failures)}" if failures else "")
+    return f"""## Goal reinforcement
+
+`scripts/reinforcement.py`: SVIC on `goal` (−0.001 each step, +10 on reaching
+|x − 1 m| < 0.1 m, |θ| < 3°, |ẋ| < 0.2 m/s, −1 on failure; the chapter gives these only in
+words, the numbers are ours), seeds {config.first_seed}–{config.first_seed + config.seeds - 1},
+each trial ending at the goal, at failure or after {config.goal_time_limit:g} s. The state is
+(θ, θ̇, ẋ, x): without the cart position the learner cannot know where the goal is. The
+settings are {_provenance(GOAL_PRESET)}, tuned on the trials until the seed has learned:
+{_settings(config.goal_config(), _GOAL_KEYS)}. A seed has **learned** at the first trial by
+which {LEARNED_HITS} of its last {LEARNED_WINDOW} trials reached the goal (learning trials,
+exploration and all); the run stops once every seed has, or after {config.goal_trials}
+trials. CPU time: {results['cpu_s']['goal']:.0f} s.
+
+**{stats['learned']:.0%} of seeds learned within {config.goal_trials} trials**, at trial
+{common.fmt(stats['median'])} (median; quartiles {common.fmt(stats['q1'])}–{common.fmt(stats['q3'])},
+latest {common.fmt(stats['max'])}; — is beyond the budget){failure_text}.
+{len(ever) / len(goal):.0%} reached it at least once, and {first_text}.
+"""
+
+
+def report(results):
+    """The markdown: the continuous and the goal sections."""
+    return continuous_report(results) + "\n" + goal_report(results)
+
+
 def plot(results, path):
-    """Left: ECDF of learning time before the first 600 s trial; right: goal reaches."""
+    """Left: ECDF of learning time before the first 600 s trial; right: of the trial by
+    which the goal was learned."""
     plt = common.pyplot()
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
@@ -254,13 +317,13 @@ def plot(results, path):
     axes[0].set_ylim(0, 1)
     axes[0].legend(fontsize=7)
     axes[0].set_title("continuous reinforcement")
-    trials = results["config"].goal_trials
-    hits = np.zeros(trials)
-    for r in results["goal"]:
-        hits[r.trial - 1] += reached_goal(r, results["config"].goal_time_limit)
-    axes[1].plot(np.arange(1, trials + 1), hits / n)
-    axes[1].set_xlabel("trial")
-    axes[1].set_ylabel("share of seeds reaching the goal")
+    learned = np.sort([r["learned_trial"] for r in results["goal_rows"] if r["learned"]])
+    axes[1].step(np.concatenate([[0], learned]),
+                 np.concatenate([[0], np.arange(1, learned.size + 1) / n]), where="post")
+    axes[1].set_xlim(0, results["config"].goal_trials)
+    axes[1].set_xlabel(f"trial by which {LEARNED_HITS} of the last {LEARNED_WINDOW} "
+                       f"reached the goal")
+    axes[1].set_ylabel("share of seeds learned")
     axes[1].set_ylim(0, 1)
     axes[1].set_title("goal reinforcement")
     common.save_figure(figure, path)
