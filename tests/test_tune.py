@@ -16,6 +16,7 @@ import optuna
 import pytest
 
 from rl import tune
+from rl.experiment import Experiment
 from rl.experiments import common
 from rl.experiments.registry import TUNABLE as EXPERIMENTS
 from rl.tune_space import Param
@@ -340,3 +341,34 @@ def test_ase_ace_is_tuned_by_the_same_runner(tmp_path):
     assert all(r["learning_failures_to_balance"] in (None, r["failures"]) for r in rows)
     assert json.loads((tmp_path / "best.json").read_text())["provenance"]["experiment"] == (
         "ase_ace")
+
+
+def test_a_study_by_simulated_seconds_censors_at_the_whole_budget(tmp_path):
+    assert SVIC.censored_at(SVIC.config_type(**TINY), "learning") == 3
+    assert SVIC.censored_at(SVIC.config_type(**TINY), "learning_seconds") == pytest.approx(1.2)
+    assert (SVIC.unit("learning"), SVIC.unit("greedy_seconds")) == ("trials", "s")
+    seconds = tiny(judgement="learning_seconds", trials=2, study="seconds")
+    ran, results = tune.run(seconds, tmp_path / "run")
+    assert ran == 2 and results["report"]["budget"] == pytest.approx(1.2)
+    rerun = common.run_seeds(seconds.config(results["searched"]), [10, 11])
+    assert results["report"]["failures"] == [r["learning_seconds_to_balance"] for r in rerun]
+    report = (tmp_path / "run" / "report.md").read_text()
+    assert "simulated seconds of learning before (a)" in report and "median [s]" in report
+
+
+def test_an_experiment_refuses_a_censor_of_no_judgement():
+    with pytest.raises(ValueError, match="censors must map judgements"):
+        Experiment("x", SVIC.config_type, common.run_seeds, {"m": "a measure"},
+                   judgements={"j": "m"}, censors={"other": (len, "s")})
+    with pytest.raises(ValueError, match="censors must map judgements"):
+        Experiment("x", SVIC.config_type, common.run_seeds, {"m": "a measure"},
+                   judgements={"j": "m"}, censors={"j": len})
+
+
+def test_the_goal_and_continuous_studies_are_valid_tunings():
+    for name in ("goal", "continuous"):
+        tuning = tune.Tuning.from_toml(SCRIPTS.parent / "docs" / "tune" / f"{name}.toml",
+                                       EXPERIMENTS)
+        assert not set(tuning.seeds) & set(tuning.report_seeds) and tuning.study == name
+    goal = tune.Tuning.from_toml(SCRIPTS.parent / "docs" / "tune" / "goal.toml", EXPERIMENTS)
+    assert goal.experiment.name == "svic_goal" and goal.config({}).include_cart_position

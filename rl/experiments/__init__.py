@@ -13,12 +13,16 @@ call them and write the run directory.
     kept_controllers  how a seed's balanced greedy policy fares from unseen starts as
                     learning goes on after its first balanced greedy trial
     reinforcement   continuous reinforcement (time to the first 600 s trial) and
-                    goal reinforcement (share of seeds that learn to reach the goal)
+                    goal reinforcement (share of seeds that learn to reach the goal),
+                    each from its tuned preset
+    ceiling         how often controllers that know the model last 600 s under 15%
+                    random actions: the bound exploration puts on judgement (a)
     stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
     cmac_fit        a CMAC fitting a target from noisy samples, on many seeds
     sweep_summary   a sweep's (rl.sweep) table and plots per swept setting
     registry        the experiments the runners take by name: a sweep runs any of them
-                    ("svi", "svic", "cmac", "ase_ace"), a study tunes "svic" and "ase_ace"
+                    ("svi", "svic", "svic_goal", "cmac", "ase_ace"), a study tunes
+                    "svic", "svic_goal" and "ase_ace"
     common, taxicab, markdown
                     what the SVIC experiments, the taxicab experiments and every
                     report share
