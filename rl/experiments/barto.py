@@ -21,7 +21,10 @@ without x none; 38 seeds balanced ASE/ACE on both integrations.
 
 SVIC is judged on its learning trial too, so it explores only through its CMACs'
 optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never the
-reported 0-63 (`SVIC_SETTINGS`).
+reported 0-63 (`SVIC_SETTINGS`). Over (θ, θ̇, ẋ, x) it runs the tuned preset "barto"
+(`rl.svic.presets`) instead where that exists (`tuned_svic`). Beside them runs the
+model-using learner, "model + LQR" (`rl.model_control`, `controller="lqr"`): per-action
+affine least-squares fits of each seed's own transitions, controlled by LQR.
 
     results = run(BartoConfig(seeds=4, max_trials=10))
     write(results, "out/barto")      # trials.csv, seeds.csv, ecdf.png, curve.png, report.md

@@ -385,10 +385,15 @@ def report(results):
                   if tuned else "are set by hand, not the defaults chosen on seeds "
                   f"{TUNING_SEEDS[0]}–{TUNING_SEEDS[1]}")
     rows = "\n".join(_row(entry, xi) for entry in results["runs"])
-    return f"""## A ceiling for judgement (a)
+    cpu = table["cpu_s"] + sum(float(entry["outcome"]["cpu_s"]) for entry in results["runs"])
+    return f"""## A ceiling for judgement (a): lasting {limit} with {1 - xi:.0%} of the actions random
 
-`scripts/ceiling.py`: judgement (a) asks the learning trial itself, explored with constant
-ξ = {xi:g}, to last {limit} ({config.steps} periods of 0.02 s). Here controllers that know the
+`scripts/ceiling.py`. The chapter counts SVIC as balanced when a learning trial lasts
+{limit}, judgement (a); judgement (b) asks it of a greedy trial after it, with exploration
+and learning off. A learning trial explores: with ξ = {xi:g} constant, a share 1 − ξ of its
+actions are random. How much of the failure to balance by (a) is the exploration's, and
+how much the learner's? Judgement (a) asks the learning trial itself to last {limit}
+({config.steps} periods of 0.02 s). Here controllers that know the
 true model take the learner's place in that trial: {_task_words(config)}, failure at
 |θ| ≥ 12°. Each seed's trial starts at the initial angle and draws the exploration stream of
 SVIC's first learning trial of that seed, and with probability {1 - xi:.2g} the chosen action is
@@ -417,11 +422,15 @@ Times are seconds lasted, a trial that lasted {limit} counting as {limit}; failu
 use every period lasted, so they compare controllers more finely than the share does.
 
 **What it means for a learner.** With per-trial success p, failures before the first success
-are geometric: expected (1 − p)/p, and a success within N trials has chance 1 − (1 − p)^N.
+are geometric: expected (1 − p)/p, and a success within N trials has chance 1 − (1 − p)^N
+(N = {CHAPTER_TRIAL}: the chapter's learner lasted 600 s on its {CHAPTER_TRIAL}th trial, after
+38 failures; N = {LAB_BUDGET}: the trial budget of this lab's Figure 1-4).
 
 {meaning}
 
 {verdict}
+
+The run took {cpu:.0f} s of CPU, {table['cpu_s']:.0f} s of it the dynamic programme's.
 """
 
 
