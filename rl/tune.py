@@ -171,7 +171,8 @@ class Tuning:
         """What a study must agree on to share trials: the experiment, the judgement,
         the tuning seeds, the base and the space."""
         return {"experiment": self.experiment.name, "judgement": self.judgement,
-                "seeds": list(self.seeds), "base": plain(self.base),
+                "seeds": list(self.seeds),
+                "base": {k: plain(v) for k, v in self.base.items()},   # as the storage keeps it
                 "params": {p.name: p.to_dict() for p in self.params}}
 
     def to_dict(self):

@@ -194,6 +194,13 @@ def test_a_study_refuses_another_search(tmp_path):
         tune.open_study(tiny(params=(Param("discount", "float", 0.9, 0.99),)), url)
 
 
+def test_a_study_with_a_tuple_in_its_base_reopens(tmp_path):
+    url = tune.storage_url(tmp_path)
+    base = {**TINY, "resolution": [3, 3, 1]}
+    tune.open_study(tiny(base=base), url)
+    tune.open_study(tiny(base=base), url)
+
+
 def _open_together(url, barrier, results):
     barrier.wait()
     try:
