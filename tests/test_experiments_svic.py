@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rl.experiments import common, figure_1_4, reinforcement, svic_study
-from rl.svic import TrialRecord
+from rl.svic import SVICConfig, TrialRecord
 
 SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
 
@@ -162,3 +162,25 @@ def test_reproduce_sizes_keep_seeds_apart():
     study = reproduce.SVIC_SIZES[svic_study]
     assert figure.seeds >= 64 and study.seeds >= 32
     assert not set(figure.seed_list) & set(study.seed_list)
+
+
+def test_figure_1_4_tuned_rows_follow_the_chapter_rows_of_their_track_and_judgement(tmp_path):
+    config = figure_1_4.Figure14Config(seeds=2, max_trials=2, time_limit=0.5, value_points=3,
+                                       tuned="chapter-a, track")
+    assert figure_1_4.Figure14Config().tuned == ""        # off by default: no extra cost
+    results = figure_1_4.run(config)
+    names = [entry["name"] for entry in results["runs"]]
+    assert names == ["unbounded", "track ±2.4 m", "unbounded, tuned chapter-a",
+                     "track ±2.4 m, tuned track"]
+    tuned = results["runs"][2]["svic"]
+    assert tuned == SVICConfig.preset("chapter-a", max_trials=2, time_limit=0.5)
+    rows = [line.split(" | ")[:2] for line in figure_1_4.report(results).splitlines()
+            if line.startswith("| unbounded") or line.startswith("| track")]
+    (a, b) = (common.JUDGEMENT_NAMES[j] for j in ("learning", "greedy"))
+    assert rows == [["| unbounded", a], ["| unbounded, tuned chapter-a", a], ["| unbounded", b],
+                    ["| track ±2.4 m", a], ["| track ±2.4 m", b],
+                    ["| track ±2.4 m, tuned track", b]]
+    out = figure_1_4.write(results, tmp_path)
+    assert "SVICConfig.preset(NAME)" in (out / "report.md").read_text()
+    with pytest.raises(ValueError, match="unknown SVIC preset 'nope'"):
+        figure_1_4.Figure14Config(tuned="nope")

@@ -10,6 +10,17 @@ import pytest
 from rl.svic import SVICConfig, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+# The presets the lab ships: the chapter's task under judgement (a) with exploration decay
+# and at the chapter's constant ξ, and a ±2.4 m track with x in the state under (b).
+SHIPPED = ("chapter-a", "chapter-a-constant", "track")
+
+
+def test_the_lab_ships_its_presets_each_reported_on_64_seeds_or_more():
+    assert set(SHIPPED) <= set(presets.presets())
+    for name in SHIPPED:
+        found = presets.preset(name)
+        assert len(found.report["seeds"]) >= 64, name
+        assert len(found.report["failures"]) == len(found.report["seeds"]), name
 
 
 def test_every_shipped_preset_is_a_valid_config_with_its_provenance():
@@ -53,3 +64,18 @@ def test_train_svic_refuses_an_unknown_preset_in_one_line(tmp_path):
         "argument --preset: unknown SVIC preset 'nope'; known: " +
         (", ".join(presets.presets()) or "none"))
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_train_svic_runs_a_preset_with_a_flag_on_top(name, tmp_path):
+    out = tmp_path / "run"
+    result = subprocess.run([sys.executable, "scripts/train_svic.py", "--preset", name,
+                             "--seeds", "0", "--trials", "2", "--time-limit", "0.5",
+                             "--learning-rate", "0.123", "--out", str(out)], cwd=ROOT,
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    saved = json.loads((out / "config.json").read_text())
+    assert saved["seeds"] == [0]
+    config = SVICConfig.from_dict(saved["svic"])
+    assert (config.learning_rate, config.max_trials, config.time_limit) == (0.123, 2, 0.5)
+    assert config == SVICConfig.preset(name, learning_rate=0.123, max_trials=2, time_limit=0.5)

@@ -6,11 +6,13 @@ batch learns with `SVICConfig()`'s settings (the chapter's where it gives them, 
 an unbounded track) until it balances or the trial budget runs out, and balance is
 judged two ways: (a) the learning trial itself lasts the time limit (600 s), (b) a
 greedy trial (no exploration, no learning) after it does. The same seeds rerun on a
-±2.4 m track. Every balanced trial reports how fast (peak |ẋ|) and how far (final |x|)
-the cart went. A value picture shows one trained seed's greedy action and
+±2.4 m track. Tuned settings (`SVICConfig.preset`, the option `tuned`) may run on the
+same seeds beside them, each reported under the track and judgement it was tuned for.
+Every balanced trial reports how fast (peak |ẋ|) and how far (final |x|) the cart went. A value picture shows one trained seed's greedy action and
 max_i CMAC_i over a (θ, θ̇) slice at ẋ = 0 beside the failure boundary.
 
     results = run(Figure14Config(seeds=8, max_trials=20))
+    results = run(Figure14Config(tuned="chapter-a,track"))     # with the tuned rows
     write(results, "out/figure_1_4")     # trials.csv, seeds.csv, figures, report.md
 """
 
@@ -24,7 +26,7 @@ import numpy as np
 
 from rl import io
 from rl.experiments import common
-from rl.svic import SVICConfig, summarize
+from rl.svic import SVICConfig, presets, summarize
 from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES
 from tasks.checks import check_count, is_real
 
@@ -43,6 +45,9 @@ class Figure14Config:
       time_limit: s a trial must last to balance (the chapter's 600).
       rerun_track_limit: |x| [m] of the rerun's track (Barto's 2.4); 0 for no rerun.
       learner: a JSON object of SVICConfig fields to change ("" for none).
+      tuned: comma-separated names of `SVICConfig.preset`s of the chapter's task ("" for
+        none), each run on the same seeds, budget and time limit beside the chapter's
+        settings and reported under the track and judgement it was tuned for.
       value_points: grid points per axis of the value picture.
     """
 
@@ -52,6 +57,7 @@ class Figure14Config:
     time_limit: float = 600.0
     rerun_track_limit: float = 2.4
     learner: str = ""
+    tuned: str = ""
     value_points: int = 61
 
     def __post_init__(self):
@@ -63,6 +69,10 @@ class Figure14Config:
             raise ValueError(f"rerun_track_limit must be a real number >= 0, "
                              f"got {self.rerun_track_limit!r}")
         self.svic_config()              # validates time_limit and learner
+        if not isinstance(self.tuned, str):
+            raise TypeError(f"tuned must be a comma-separated list of presets, got {self.tuned!r}")
+        for name in self.tuned_names:
+            self.tuned_config(name)     # validates the preset's name and task
 
     @property
     def seed_list(self):
@@ -75,13 +85,44 @@ class Figure14Config:
                              **overrides,
                              **({"track_limit": track_limit} if track_limit else {})})
 
+    @property
+    def tuned_names(self):
+        return [name.strip() for name in self.tuned.split(",") if name.strip()]
+
+    def tuned_config(self, name) -> SVICConfig:
+        """The preset `name` at this budget and time limit; ValueError unless it is of
+        the chapter's task (its force and actions; any track)."""
+        svic = SVICConfig.preset(name, max_trials=self.max_trials, time_limit=self.time_limit)
+        chapter = SVICConfig(time_limit=self.time_limit, track_limit=svic.track_limit)
+        if (svic.task_config() != chapter.task_config()
+                or svic.integrator != chapter.integrator):
+            raise ValueError(f"tuned: preset {name!r} is not of the chapter's task")
+        return svic
+
     def runs(self):
-        """(name, SVICConfig) of each run: the chapter's track, then the rerun's."""
-        out = [("unbounded", self.svic_config())]
+        """Each run as {name, track, svic (its SVICConfig), judgements (those reported),
+        preset (None for the chapter's settings)}: the chapter's track, the rerun's, then
+        each tuned preset under the judgement it was tuned for."""
+        both = tuple(common.JUDGEMENTS)
+        out = [{"name": "unbounded", "track": "unbounded", "svic": self.svic_config(),
+                "judgements": both, "preset": None}]
         if self.rerun_track_limit:
-            out.append((f"track ±{self.rerun_track_limit:g} m",
-                        self.svic_config(self.rerun_track_limit)))
+            track = track_name(self.rerun_track_limit)
+            out.append({"name": track, "track": track,
+                        "svic": self.svic_config(self.rerun_track_limit),
+                        "judgements": both, "preset": None})
+        for name in self.tuned_names:
+            svic = self.tuned_config(name)
+            track = track_name(svic.track_limit)
+            out.append({"name": f"{track}, tuned {name}", "track": track, "svic": svic,
+                        "judgements": (presets.preset(name).provenance["judgement"],),
+                        "preset": name})
         return out
+
+
+def track_name(track_limit):
+    """A run's track: "unbounded" (None) or "track ±2.4 m"."""
+    return "unbounded" if track_limit is None else f"track ±{track_limit:g} m"
 
 
 def run(config, progress=None):
@@ -94,13 +135,14 @@ def run(config, progress=None):
     seeds = config.seed_list
     results = {"config": config, "seeds": seeds, "runs": [], "wall_s": {}}
     trained = None
-    for name, svic in config.runs():
+    for spec in config.runs():
+        svic = spec["svic"]
         start = time.perf_counter()
         learner, records = common.train(svic, seeds, progress)
-        results["wall_s"][name] = time.perf_counter() - start
+        results["wall_s"][spec["name"]] = time.perf_counter() - start
         bound = common.speed_bound(svic)
         results["runs"].append({
-            "name": name, "svic": svic, "records": records,
+            **spec, "records": records,
             "stats": {j: common.judgement_stats(records, seeds, j, bound)
                       for j in common.JUDGEMENTS},
             "time_til_failure": common.time_til_failure(records, seeds, svic.max_trials,
@@ -139,29 +181,30 @@ def report(results):
     svic = first["svic"]
     bound = common.speed_bound(svic)
     lines = []
-    for entry in results["runs"]:
-        for judgement, stats in entry["stats"].items():
-            within = stats["within_speed_bound"]
-            lines.append(
-                f"| {entry['name']} | {common.JUDGEMENT_NAMES[judgement]} "
-                f"| {stats['balanced']:.0%} | {common.fmt(stats['q1'])} "
-                f"| {common.fmt(stats['median'])} | {common.fmt(stats['q3'])} "
-                f"| **{stats['verdict']}** | {common.fmt(stats['median_peak_speed'])} "
-                f"| {common.fmt(stats['median_final_position'])} "
-                f"| {'—' if math.isnan(within) else f'{within:.0%}'} |")
+    for entry, judgement in table_order(results["runs"]):
+        stats = entry["stats"][judgement]
+        within = stats["within_speed_bound"]
+        lines.append(
+            f"| {entry['name']} | {common.JUDGEMENT_NAMES[judgement]} "
+            f"| {stats['balanced']:.0%} | {common.fmt(stats['q1'])} "
+            f"| {common.fmt(stats['median'])} | {common.fmt(stats['q3'])} "
+            f"| **{stats['verdict']}** | {common.fmt(stats['median_peak_speed'])} "
+            f"| {common.fmt(stats['median_final_position'])} "
+            f"| {'—' if math.isnan(within) else f'{within:.0%}'} |")
     plain = []
-    for entry in results["runs"]:
-        for judgement, stats in entry["stats"].items():
-            median = ("beyond the budget (fewer than half the seeds balanced)"
-                      if math.isinf(stats["median"]) else common.fmt(stats["median"]))
-            plain.append(
-                f"- {entry['name']}, judgement {common.JUDGEMENT_NAMES[judgement]}: median "
-                f"failures before balance {median}, quartiles {common.fmt(stats['q1'])} and "
-                f"{common.fmt(stats['q3'])} (— is beyond the budget); {stats['balanced']:.0%} "
-                f"balance within {svic.max_trials} trials. \"Balances after 38 failures\" "
-                f"**{stats['verdict']}**.")
+    for entry, judgement in table_order(results["runs"]):
+        stats = entry["stats"][judgement]
+        median = ("beyond the budget (fewer than half the seeds balanced)"
+                  if math.isinf(stats["median"]) else common.fmt(stats["median"]))
+        plain.append(
+            f"- {entry['name']}, judgement {common.JUDGEMENT_NAMES[judgement]}: median "
+            f"failures before balance {median}, quartiles {common.fmt(stats['q1'])} and "
+            f"{common.fmt(stats['q3'])} (— is beyond the budget); {stats['balanced']:.0%} "
+            f"balance within {svic.max_trials} trials. \"Balances after 38 failures\" "
+            f"**{stats['verdict']}**.")
     value = results["value"]
     wall = ", ".join(f"{name} {seconds:.0f} s" for name, seconds in results["wall_s"].items())
+    note = tuned_note(results["runs"])
     budget_note = ("" if config.max_trials >= 300 else
                    f" (a trial budget of {config.max_trials}, below the default 300, "
                    "to keep the reproduction within its time)")
@@ -177,7 +220,7 @@ balanced by both judgements. Balance is a trial lasting {svic.time_limit:g} s. T
 balanced on trial 39, after 38 failures. Quartiles are order statistics over all seeds, an
 unbalanced seed counting as more than any budget (— where a quartile is not reached). The
 velocity bound is the CMAC box's ẋ bound, ±{bound:g} m/s: a balanced seed whose cart went faster
-balanced with its velocity input clipped at the box's edge. Times: {wall}.
+balanced with its velocity input clipped at the box's edge.{note} Times: {wall}.
 
 ![time-til-failure](figure_1_4.png)
 
@@ -200,6 +243,34 @@ training, with the failure boundary |θ| = 12° dashed.
 
 ![value picture](value.png)
 """
+
+
+def table_order(runs):
+    """(entry, judgement) of each table row: each of the chapter's runs under each
+    judgement, followed by the tuned runs of its track and judgement."""
+    chapter = [e for e in runs if e["preset"] is None]
+    tuned = [e for e in runs if e["preset"] is not None]
+    order = []
+    for entry in chapter:
+        for judgement in entry["judgements"]:
+            order.append((entry, judgement))
+            order += [(t, judgement) for t in tuned
+                      if t["track"] == entry["track"] and judgement in t["judgements"]]
+    shown = {id(e) for e, _ in order}
+    return order + [(t, j) for t in tuned if id(t) not in shown for j in t["judgements"]]
+
+
+def tuned_note(runs):
+    """What the tuned rows are, or "" without them."""
+    parts = []
+    for name in (e["preset"] for e in runs if e["preset"] is not None):
+        found = presets.preset(name)
+        seeds = found.provenance["tuning_seeds"]
+        parts.append(f"`{name}` ({found.description.rstrip('.')}; tuned on seeds "
+                     f"{min(seeds)}–{max(seeds)}, {found.provenance['trials']} trials)")
+    return ("\n\nThe tuned rows run `SVICConfig.preset(NAME)` on the same seeds, budget and "
+            "time limit, under the judgement it was tuned for: " + "; ".join(parts) + "."
+            if parts else "")
 
 
 # -- the figures --------------------------------------------------------------------------
@@ -252,6 +323,8 @@ def plot_ecdf(results, path):
     seeds = results["seeds"]
     for i, entry in enumerate(results["runs"]):
         for judgement, style in (("learning", "-"), ("greedy", "--")):
+            if judgement not in entry["judgements"]:
+                continue
             count, balanced = common.failures(entry["records"], seeds, judgement)
             values = np.sort(count[balanced])
             share = np.arange(1, values.size + 1) / len(seeds)
