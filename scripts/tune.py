@@ -130,8 +130,9 @@ def main(argv=None):
                               "command goes on") from None
     if results is not None:
         r, b = results["report"], results["base_report"]
+        unit = tuning.experiment.unit(tuning.judgement)
         print(f"best: {results['searched']} (trial {results['provenance']['best_trial']}); "
-              f"on the report seeds median {r['median']:g} failures, {r['balanced']:.0%} "
+              f"on the report seeds median {r['median']:g} {unit}, {r['balanced']:.0%} "
               f"balanced (base: {b['median']:g}, {b['balanced']:.0%})")
     print(f"wrote {args.out}")
     return args.out

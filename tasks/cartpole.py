@@ -31,7 +31,6 @@ from dm_control import mujoco
 import mujoco as mj
 from dm_control.mujoco.wrapper.mjbindings import enums
 from dm_control.rl import control
-from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 import numpy as np
@@ -225,8 +224,14 @@ def _centre_floor(physics, scene):
             geom.pos[:2] = origin + period * np.round((head - origin) / period)
 
 
-class CartPoleTask(base.Task):
-    """A cart-pole task: bang-bang actions, the chapter's state, `config`'s reward."""
+class CartPoleTask(control.Task):
+    """A cart-pole task: bang-bang actions, the chapter's state, `config`'s reward.
+
+    It implements `dm_control.rl.control.Task` itself, with the `random` and
+    `visualize_reward` that `dm_control.suite.base.Task` adds, rather than subclass
+    that: importing `dm_control.suite` loads every suite domain (and SciPy), 0.6 s of
+    CPU on every start of a process that only wants the cart-pole.
+    """
 
     def __init__(self, config, random=None):
         """Initializes the task.
@@ -238,9 +243,26 @@ class CartPoleTask(base.Task):
         """
         if not isinstance(config, logic.TaskConfig):
             raise TypeError(f"config must be a tasks.cartpole_logic.TaskConfig, got {config!r}")
-        super().__init__(random=logic.random_state(random))
         self.config = config
+        self._random = logic.random_state(random)
+        self._visualize_reward = False
         self._reward, self._ended = 0.0, False
+
+    @property
+    def random(self):
+        """The task's `numpy.random.RandomState`: every random draw comes from it."""
+        return self._random
+
+    @property
+    def visualize_reward(self):
+        """Whether the cart, pole and goal pad colours show the failure margin."""
+        return self._visualize_reward
+
+    @visualize_reward.setter
+    def visualize_reward(self, value):
+        if not isinstance(value, bool):
+            raise ValueError(f"visualize_reward must be a bool, got {value!r}")
+        self._visualize_reward = value
 
     def action_spec(self, physics):
         """`DiscreteArray(3)`: 0 = +F, 1 = -F, 2 = no force (`DiscreteArray(2)`
@@ -250,7 +272,7 @@ class CartPoleTask(base.Task):
     def initialize_episode(self, physics):
         """θ uniform in ±0.1° from `self.random`; x, ẋ and θ̇ zero."""
         physics.data.qpos[1] = logic.initial_angle(self.random)
-        super().initialize_episode(physics)
+        self.after_step(physics)        # the start's reward and ending, as suite tasks do
         if self.visualize_reward:
             _set_margin_colors(physics, self.config, reached_goal=False)
 
@@ -263,7 +285,7 @@ class CartPoleTask(base.Task):
         reward, ended = logic.outcome(self.config, physics.data.qpos, physics.data.qvel,
                                       physics.diverged())
         self._reward, self._ended = float(reward), bool(ended)
-        if self.visualize_reward:       # instead of base.Task's clipped-reward colours
+        if self.visualize_reward:       # instead of dm_control suite's clipped-reward colours
             _set_margin_colors(physics, self.config,
                                reached_goal=self._reward == logic.GOAL_REWARD)
 

@@ -3,7 +3,6 @@
 import csv
 import json
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
@@ -13,6 +12,7 @@ SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
 import cmac_demo as script  # noqa: E402
+from script_helpers import run_main  # noqa: E402
 import tasks  # noqa: E402
 from rl import planning  # noqa: E402
 from rl.experiments import cmac_demo, cmac_demo_report  # noqa: E402
@@ -24,8 +24,7 @@ SMALL = ["--seeds", "2", "--storage-max", "256", "--samples-1d", "2000", "--samp
 
 
 def test_help():
-    result = subprocess.run([sys.executable, str(SCRIPTS / "cmac_demo.py"), "--help"],
-                            capture_output=True, text=True, timeout=120)
+    result = run_main(script.main, ["--help"])
     assert result.returncode == 0 and "--storage-max" in result.stdout
 
 

@@ -3,7 +3,6 @@
 import csv
 import json
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
@@ -87,13 +86,13 @@ def test_config_validates(kwargs, match):
 
 
 def test_script_help_and_bad_flags(tmp_path):
-    script = str(SCRIPTS / "barto.py")
-    result = subprocess.run([sys.executable, script, "--help"], capture_output=True, text=True,
-                            timeout=120)
+    sys.path.insert(0, str(SCRIPTS))
+    import barto as script
+    from script_helpers import run_main
+
+    result = run_main(script.main, ["--help"])
     assert result.returncode == 0 and "usage" in result.stdout
-    result = subprocess.run([sys.executable, script, "--out", str(tmp_path / "x"),
-                             "--integrators", "rk45"], capture_output=True, text=True,
-                            timeout=120)
+    result = run_main(script.main, ["--out", str(tmp_path / "x"), "--integrators", "rk45"])
     assert result.returncode == 2 and "integrators" in result.stderr.strip().splitlines()[-1]
     assert len(result.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()

@@ -2,9 +2,9 @@
 real runs of each experiment and their scripts."""
 
 import csv
+import importlib
 import math
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
@@ -131,13 +131,15 @@ def test_learning_time_sums_the_trials_before_balance():
     assert times["greedy"][0][0] == pytest.approx(2 * 100 * 0.02)
 
 
-@pytest.mark.parametrize("script", ["figure_1_4.py", "svic_study.py", "reinforcement.py"])
+@pytest.mark.parametrize("script", ["figure_1_4", "svic_study", "reinforcement"])
 def test_scripts_help_and_bad_flags(script, tmp_path):
-    result = subprocess.run([sys.executable, str(SCRIPTS / script), "--help"],
-                            capture_output=True, text=True, timeout=120)
+    sys.path.insert(0, str(SCRIPTS))
+    from script_helpers import run_main
+
+    main = importlib.import_module(script).main
+    result = run_main(main, ["--help"])
     assert result.returncode == 0 and "usage" in result.stdout
-    result = subprocess.run([sys.executable, str(SCRIPTS / script), "--out", str(tmp_path / "x"),
-                             "--seeds", "0"], capture_output=True, text=True, timeout=120)
+    result = run_main(main, ["--out", str(tmp_path / "x"), "--seeds", "0"])
     assert result.returncode == 2 and "seeds" in result.stderr.strip().splitlines()[-1]
     assert not (tmp_path / "x").exists()
 

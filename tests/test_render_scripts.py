@@ -12,12 +12,12 @@ sys.path.insert(0, str(SCRIPTS))
 
 import learning_montage  # noqa: E402
 import render_rollout  # noqa: E402
+from script_helpers import run_main  # noqa: E402
 
 
-@pytest.mark.parametrize("script", ["render_rollout.py", "learning_montage.py"])
-def test_help(script):
-    result = subprocess.run([sys.executable, str(SCRIPTS / script), "--help"],
-                            capture_output=True, text=True, timeout=120)
+@pytest.mark.parametrize("main", [render_rollout.main, learning_montage.main])
+def test_help(main):
+    result = run_main(main, ["--help"])
     assert result.returncode == 0 and "usage" in result.stdout
 
 

@@ -20,17 +20,17 @@ import explicit_model  # noqa: E402
 import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 import reproduce  # noqa: E402
+from script_helpers import run_main  # noqa: E402
 
 MAINS = {"figure_1_2": figure_1_2.main, "planning_table": planning_table.main,
          "explicit_model": explicit_model.main, "cmac_demo": cmac_demo.main,
          "benchmark": benchmark.main, "reproduce": reproduce.main}
 
 
-@pytest.mark.parametrize("script", ["figure_1_2.py", "planning_table.py", "explicit_model.py",
-                                    "benchmark.py", "reproduce.py"])
+@pytest.mark.parametrize("script", ["figure_1_2", "planning_table", "explicit_model",
+                                    "benchmark", "reproduce"])
 def test_help(script):
-    result = subprocess.run([sys.executable, str(SCRIPTS / script), "--help"],
-                            capture_output=True, text=True, timeout=120)
+    result = run_main(MAINS[script], ["--help"])
     assert result.returncode == 0 and "usage" in result.stdout
 
 
@@ -142,7 +142,9 @@ def test_out_on_a_file_exits_2_before_any_work(tmp_path, capsys, script, under):
     assert blocker.read_text() == "keep"
 
 
-@pytest.mark.parametrize("script", sorted(MAINS))
+# In a new interpreter too, for two of them (the test above covers every script's main):
+# nothing but argparse's line reaches stderr.
+@pytest.mark.parametrize("script", ["figure_1_2", "reproduce"])
 def test_out_on_a_file_from_the_shell_is_one_line(tmp_path, script):
     blocker = tmp_path / "a_file"
     blocker.write_text("keep")

@@ -423,11 +423,13 @@ def test_a_worker_killed_mid_job_costs_only_a_rerun(cluster, tmp_path):
      "local_cluster must be an integer >= 1"),
 ])
 def test_a_bad_command_line_exits_2_with_one_line(tmp_path, args, message):
-    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"), *args,
-                             "--out", str(tmp_path / "run")],
-                            capture_output=True, text=True, timeout=120)
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import sweep as sweep_script
+    from script_helpers import run_main
+
+    result = run_main(sweep_script.main, [*args, "--out", str(tmp_path / "run")])
     assert result.returncode == 2
-    errors = [line for line in result.stderr.splitlines() if "sweep.py: error" in line]
+    errors = [line for line in result.stderr.splitlines() if "error:" in line]
     assert len(errors) == 1 and message in errors[0]
     assert not (tmp_path / "run" / sweep.RESULTS).exists()
 

@@ -1,4 +1,5 @@
-"""scripts/train_svic.py as a real subprocess: rows, policies, resume after SIGKILL."""
+"""scripts/train_svic.py: rows, policies, flags, and as a real subprocess, resume after
+SIGKILL and Ctrl-C."""
 
 import csv
 import os
@@ -9,16 +10,30 @@ import subprocess
 import sys
 import time
 
+from script_helpers import run_main
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "train_svic.py"
+sys.path.insert(0, str(SCRIPT.parent))
+import train_svic  # noqa: E402
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
 # 2 seeds, 2 s trials: a few seconds of work that a kill can interrupt.
 ARGS = ["--runs", "2", "--trials", "25", "--time-limit", "2", "--checkpoint-every", "40"]
 
 
 def train(*args, timeout=180):
+    """train_svic.py as a new process."""
     return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True,
                           text=True, timeout=timeout, env=ENV)
+
+
+def train_here(*args):
+    """train_svic.py's command line in this process (its `__main__`: status 1 when
+    `main` returns a falsy value)."""
+    def main(argv):
+        if not train_svic.main(argv):
+            raise SystemExit(1)
+    return run_main(main, args)
 
 
 def rows(path):
@@ -27,18 +42,18 @@ def rows(path):
 
 
 def test_help_and_bad_flags():
-    result = train("--help")
+    result = train_here("--help")
     assert result.returncode == 0 and "--resume" in result.stdout and "--trace" in result.stdout
     for bad in (["--learning-rate", "2"], ["--seeds", "x"], ["--collision-free", "maybe"],
                 ["--no-such-flag"]):
-        result = train(*bad)
+        result = train_here(*bad)
         assert result.returncode == 2, bad
         assert len(result.stderr.strip().splitlines()[-1]) > 0
         assert "error:" in result.stderr.strip().splitlines()[-1]
 
 
 def test_killed_run_resumes_to_the_uninterrupted_rows(tmp_path):
-    whole = train("--out", str(tmp_path / "whole"), *ARGS)
+    whole = train_here("--out", str(tmp_path / "whole"), *ARGS)
     assert whole.returncode == 0, whole.stderr
     expected = rows(tmp_path / "whole" / "trials.csv")
     assert expected[0][:2] == ["seed", "trial"] and len(expected) > 10
@@ -56,7 +71,7 @@ def test_killed_run_resumes_to_the_uninterrupted_rows(tmp_path):
     process.wait()
     written = rows(killed / "trials.csv")
     assert len(written) < len(expected), "the kill came too late to test resuming"
-    again = train("--resume", str(killed))
+    again = train_here("--resume", str(killed))
     assert again.returncode == 0, again.stderr
     assert rows(killed / "trials.csv") == expected
     kept, resumed = (training_module().KeptPolicies.load(run / "kept")
@@ -72,14 +87,14 @@ def test_policies_load_and_evaluate(tmp_path):
     from rl.experiments import training
 
     out = tmp_path / "run"
-    result = train("--out", str(out), "--seeds", "3,5", "--trials", "3", "--time-limit", "1")
+    result = train_here("--out", str(out), "--seeds", "3,5", "--trials", "3", "--time-limit", "1")
     assert result.returncode == 0, result.stderr
     policies = training.load_policies(out / "policies")
     assert sorted(policies) == [3, 5]
     records = training.read_trials(out / "trials.csv")
     assert {r.seed for r in records} == {3, 5} and len(records) == len(rows(out / "trials.csv")) - 1
     assert all(isinstance(r.failed, bool) and r.trial >= 1 for r in records)
-    evaluation = train("--evaluate", str(out), "--eval-time-limit", "0.5", "--starts", "4")
+    evaluation = train_here("--evaluate", str(out), "--eval-time-limit", "0.5", "--starts", "4")
     assert evaluation.returncode == 0, evaluation.stderr
     lines = evaluation.stdout.splitlines()
     assert lines[0].startswith("share of 4 unseen starts per seed that last 0.5 s")
@@ -100,12 +115,12 @@ def test_policies_load_and_evaluate(tmp_path):
         assert row["kept_greedy_trial"] == ("" if trial is None else str(trial))
         assert (row["kept_greedy_share"] == "") == (trial is None)
     # --episodes, the former name of --starts, still counts the starts
-    again = train("--evaluate", str(out), "--eval-time-limit", "0.2", "--episodes", "2")
+    again = train_here("--evaluate", str(out), "--eval-time-limit", "0.2", "--episodes", "2")
     assert again.returncode == 0 and "share of 2 unseen starts" in again.stdout
-    assert train("--evaluate", str(out), "--starts", "0").returncode == 2
+    assert train_here("--evaluate", str(out), "--starts", "0").returncode == 2
     assert (out / "training.png").read_bytes()[:4] == b"\x89PNG"
     # a finished run refuses a fresh start into it
-    again = train("--out", str(out), "--runs", "1")
+    again = train_here("--out", str(out), "--runs", "1")
     assert again.returncode == 2 and "--resume" in again.stderr
 
 
@@ -141,16 +156,16 @@ def test_ctrl_c_stops_with_a_line_that_says_how_to_resume(tmp_path):
     assert process.returncode == 130 and "Traceback" not in stderr
     assert stderr.strip().splitlines()[-1] == (
         f"interrupted: {out} keeps its last checkpoint; go on with --resume {out}")
-    again = train("--resume", str(out))
+    again = train_here("--resume", str(out))
     assert again.returncode == 0, again.stderr
 
 
 def test_resume_refuses_new_settings(tmp_path):
-    result = train("--resume", str(tmp_path), "--runs", "3")
+    result = train_here("--resume", str(tmp_path), "--runs", "3")
     assert result.returncode == 2 and "drop --runs" in result.stderr
-    result = train("--resume", str(tmp_path), "--learning-rate", "0.2", "--return-steps", "4")
+    result = train_here("--resume", str(tmp_path), "--learning-rate", "0.2", "--return-steps", "4")
     assert result.returncode == 2 and "drop --learning-rate, --return-steps" in result.stderr
-    result = train("--resume", str(tmp_path / "none"))
+    result = train_here("--resume", str(tmp_path / "none"))
     assert result.returncode == 2 and "config.json" in result.stderr
 
 
@@ -165,7 +180,7 @@ def bar_states(stderr):
 
 def test_the_bar_and_the_summary_count_the_same_judgements_in_words(tmp_path):
     out = tmp_path / "run"
-    result = train("--out", str(out), "--runs", "2", "--trials", "25", "--time-limit", "2")
+    result = train_here("--out", str(out), "--runs", "2", "--trials", "25", "--time-limit", "2")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
     assert lines[0] == ("balanced: (a) the learning trial lasts the time limit (2 s); "
@@ -183,13 +198,13 @@ def test_the_bar_and_the_summary_count_the_same_judgements_in_words(tmp_path):
     assert total == f"balanced: {learning}/2 learning (a), {greedy}/2 greedy (b)"
     assert bar_states(result.stderr)[-1] == total
     # Resumed, the bar counts the run's records from its first state on.
-    again = train("--resume", str(out))
+    again = train_here("--resume", str(out))
     assert again.returncode == 0, again.stderr
     assert set(bar_states(again.stderr)) == {total} and again.stdout.splitlines()[-2] == total
 
 
 def test_one_judgement_without_greedy_trials(tmp_path):
-    result = train("--out", str(tmp_path / "run"), "--runs", "2", "--trials", "1",
+    result = train_here("--out", str(tmp_path / "run"), "--runs", "2", "--trials", "1",
                    "--time-limit", "2", "--greedy-trials", "false")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()

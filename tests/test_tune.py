@@ -25,6 +25,7 @@ SCRIPTS = pathlib.Path(__file__).resolve().parents[1] / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
 import tune as tune_script  # noqa: E402
+from script_helpers import run_main  # noqa: E402
 
 SVIC = EXPERIMENTS["svic"]
 TINY = {"max_trials": 3, "time_limit": 0.4, "greedy_trials": False}
@@ -113,7 +114,8 @@ def test_a_bad_parameter_is_one_value_error_naming_it(param, message):
 
 @pytest.mark.parametrize("change, message", [
     ({"report_seeds": (1, 2)}, "report_seeds must not be tuning seeds; both hold \\[1\\]"),
-    ({"judgement": "chapter"}, "judgement must be one of \\['greedy', 'learning'\\]"),
+    ({"judgement": "chapter"},
+     "judgement must be one of \\['greedy', 'greedy_seconds', 'learning', 'learning_seconds'\\]"),
     ({"base": {"bogus": 1}}, "base: unknown SVICConfig fields \\['bogus'\\]"),
     ({"base": {"learning_rate": 3}}, "base: learning_rate must lie in"),
     ({"params": ()}, "at least one parameter"),
@@ -270,8 +272,7 @@ def wait_for_a_trial(process, db, limit=60):
 
 
 def test_help():
-    result = subprocess.run([sys.executable, str(SCRIPTS / "tune.py"), "--help"], env=ENV,
-                            capture_output=True, text=True, timeout=120)
+    result = run_main(tune_script.main, ["--help"])
     assert result.returncode == 0 and "--storage URL" in result.stdout
 
 
