@@ -5,7 +5,6 @@ import csv
 import json
 import math
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
@@ -128,16 +127,16 @@ def test_bad_config_fields_name_the_field(field, value):
 
 
 def test_the_script_writes_a_run_directory_and_names_a_bad_flag(tmp_path):
-    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "ceiling.py"
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "scripts"))
+    import ceiling as script
+    from script_helpers import run_main
+
     tiny = ["--seeds", "2", "--time-limit", "0.2", "--controllers", "lqr",
             "--table-angle-points", "31", "--table-rate-points", "61", "--table-steps", "5"]
-    done = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "run"), *tiny],
-                          capture_output=True, text=True, timeout=300)
+    done = run_main(script.main, ["--out", str(tmp_path / "run"), *tiny])
     assert done.returncode == 0, done.stderr
     assert json.loads((tmp_path / "run" / "config.json").read_text())["controllers"] == "lqr"
     assert "## A ceiling for judgement (a)" in (tmp_path / "run" / "report.md").read_text()
-    bad = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "bad"),
-                          "--greedy-probability", "2"], capture_output=True, text=True,
-                         timeout=300)
+    bad = run_main(script.main, ["--out", str(tmp_path / "bad"), "--greedy-probability", "2"])
     assert bad.returncode == 2 and "--greedy-probability" in bad.stderr
     assert not (tmp_path / "bad").exists()

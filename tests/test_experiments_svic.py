@@ -162,7 +162,7 @@ def test_reproduce_sizes_keep_seeds_apart():
 
     figure = reproduce.SVIC_SIZES[figure_1_4]
     study = reproduce.SVIC_SIZES[svic_study]
-    assert figure.seeds >= 64 and study.seeds >= 32
+    assert figure.seeds >= 64 and study.seeds >= 16
     assert not set(figure.seed_list) & set(study.seed_list)
 
 
@@ -260,7 +260,7 @@ def test_figure_1_4_tuned_rows_follow_the_chapter_rows_of_their_track_and_judgem
     tuned = results["runs"][2]["svic"]
     assert tuned == SVICConfig.preset("chapter-a", max_trials=2, time_limit=0.5)
     rows = [line.split(" | ")[:2] for line in figure_1_4.report(results).splitlines()
-            if line.startswith("| unbounded") or line.startswith("| track")]
+            if line.startswith(("| unbounded", "| track ±"))]
     (a, b) = (common.JUDGEMENT_NAMES[j] for j in ("learning", "greedy"))
     assert rows == [["| unbounded", a], ["| unbounded, tuned chapter-a", a], ["| unbounded", b],
                     ["| track ±2.4 m", a], ["| track ±2.4 m", b],

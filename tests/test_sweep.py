@@ -101,7 +101,7 @@ def test_a_sweep_runs_an_experiment_value_not_a_name():
 
 
 def test_the_registry_names_each_experiment_by_its_name_and_pickles_by_reference():
-    assert sorted(EXPERIMENTS) == ["ase_ace", "cmac", "svi", "svic"]
+    assert sorted(EXPERIMENTS) == ["ase_ace", "cmac", "svi", "svic", "svic_goal"]
     for name, experiment in EXPERIMENTS.items():
         assert experiment.name == name
         data = pickle.dumps(experiment)       # what a spawned local worker receives

@@ -102,8 +102,13 @@ def test_the_page_shows_the_cart_pole_moving(tmp_path):
         if driver is not None:
             driver.quit()
         watch.send_signal(signal.SIGINT)
-        watch.wait(timeout=60)
-        log.close()
+        try:
+            watch.wait(timeout=60)
+        finally:
+            if watch.poll() is None:        # never left behind, even when the test fails
+                watch.kill()
+                watch.wait()
+            log.close()
         shutil.rmtree(profile, ignore_errors=True)
     for image in pairs[-1]:
         assert image.std() > 10                       # not blank
