@@ -2,8 +2,8 @@
 
 The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
 experiments at smaller trial budgets, the study, the ceiling and the kept controllers
-on fewer seeds, the ceiling's trials shorter and the montage at a smaller picture
-(`SVIC_SIZES`), so that the whole run takes about MINUTES minutes on 2 idle cores.
+on fewer seeds, the ceiling with two of its four controllers and the montage at a smaller
+picture (`SVIC_SIZES`), so that the whole run takes about MINUTES minutes on 2 idle cores.
 REPORT.md's header names each section's size beside its default, and, with --only,
 the sections that ran and those left out.
 
@@ -44,12 +44,15 @@ from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montag
 # The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
 # per seed instead of 300 (the greedy judgement's third quartile is 39), the study on
 # 16 seeds instead of 32 with 30 trials instead of 40, continuous reinforcement with 60
-# instead of 100. Their reports name the budget. A learner's seeds run in lockstep, so
+# instead of 100. Figure 1-4 adds the tuned preset chapter-a's row beside the chapter's
+# judgement (a), 64 seeds learning at most 60 trials, about 80 CPU s (the track preset's
+# row beside (b) on the track is `scripts/figure_1_4.py --tuned chapter-a,track`). Their
+# reports name the budget. A learner's seeds run in lockstep, so
 # its cost follows its longest seed (a greedy trial that balances is 30,000 ticks)
 # more than its seed count: the study's 32 seeds cost 1.4 times its 16, and 30
 # trials 1.15 times 20.
 SVIC_SIZES = {
-    figure_1_4: figure_1_4.Figure14Config(max_trials=60),
+    figure_1_4: figure_1_4.Figure14Config(max_trials=60, tuned="chapter-a"),
     svic_study: svic_study.StudyConfig(seeds=16, max_trials=30),
     reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
@@ -88,7 +91,7 @@ EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
 # comparison on their 2 workers; the montage after Figure 1-4) and divided by 1.6, the
 # slowdown of a loaded core.
 CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 68,
-               "figure_1_4": 165, "svic_study": 330, "reinforcement": 50, "montage": 20,
+               "figure_1_4": 240, "svic_study": 330, "reinforcement": 50, "montage": 20,
                "barto": 275, "ceiling": 90, "kept_controllers": 95}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
@@ -96,7 +99,7 @@ NOT_SIZES = ("workers",)
 
 
 def _text(value):
-    return f"{value:g}" if isinstance(value, float) else str(value)
+    return f"{value:g}" if isinstance(value, float) else str(value) if value != "" else "none"
 
 
 def size(name, quick_benchmark=False):

@@ -24,7 +24,8 @@ def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
 
 
 def test_sizes_name_what_differs_from_the_defaults():
-    assert reproduce.size("figure_1_4") == ("max_trials 60", "max_trials 300")
+    assert reproduce.size("figure_1_4") == ("max_trials 60, tuned chapter-a",
+                                            "max_trials 300, tuned none")
     assert reproduce.size("svic_study") == ("seeds 16, max_trials 30",
                                             "seeds 32, max_trials 40")
     assert reproduce.size("reinforcement") == ("continuous_trials 60", "continuous_trials 100")
@@ -46,7 +47,7 @@ def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
     head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 600.0, 2)
     assert "ran every experiment of the lab and the benchmark" in head
     assert "2 sections at a time, then the benchmark alone" in head
-    assert "| figure_1_4 | max_trials 60 | max_trials 300 |" in head
+    assert "| figure_1_4 | max_trials 60, tuned chapter-a | max_trials 300, tuned none |" in head
     assert "| ceiling | seeds 16, controllers lqr,survival, table_steps 300," in head
     assert "| kept_controllers | seeds 16, every 10," in head
     assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
