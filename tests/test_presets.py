@@ -10,10 +10,10 @@ import pytest
 from rl.svic import SVICConfig, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-# The presets the lab ships: the chapter's task under judgement (a) with exploration decay,
-# a ±2.4 m track with x in the state under (b), continuous reinforcement under (b) and the
-# goal task with x in the state.
-SHIPPED = ("chapter-a", "track", "continuous", "goal")
+# The presets the lab ships: the chapter's task under judgement (a) with exploration decay
+# and at the chapter's constant ξ, a ±2.4 m track with x in the state under (b), continuous
+# reinforcement under (b) and the goal task with x in the state.
+SHIPPED = ("chapter-a", "chapter-a-constant", "track", "continuous", "goal")
 
 
 def test_the_lab_ships_its_presets_each_reported_on_64_seeds_or_more():
