@@ -51,19 +51,31 @@ from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montag
 # its cost follows its longest seed (a greedy trial that balances is 30,000 ticks)
 # more than its seed count: the study's 32 seeds cost 1.4 times its 16, and 30
 # trials 1.15 times 20.
+STUDY_VARIANTS = ", ".join((
+    "defaults", "β 0.2", "γ 0.999", "ξ 1 (no exploration)", "decay trials τ 10", "trace 0.8",
+    "collision-free", "decay trials τ 10 + trace 0.8 + ẋ ±1.5"))
 SVIC_SIZES = {
     figure_1_4: figure_1_4.Figure14Config(max_trials=60, tuned="chapter-a"),
-    svic_study: svic_study.StudyConfig(seeds=16, max_trials=30),
-    reinforcement: reinforcement.ReinforcementConfig(continuous_trials=60),
+    # 8 of the study's 33 variants (the defaults, one of each rule's step sizes, exploration
+    # off and decayed, the trace, collisions off and the best combination), 8 seeds, 20
+    # trials: its 33 variants on 16 seeds for 30 trials took over 1,400 CPU s in a fresh
+    # clone without finishing. `scripts/svic_study.py` runs all of them.
+    svic_study: svic_study.StudyConfig(seeds=8, max_trials=20, variants=STUDY_VARIANTS),
+    # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200 (the
+    # goal preset was reported at 100)
+    reinforcement: reinforcement.ReinforcementConfig(seeds=16, continuous_trials=60,
+                                                     goal_trials=100),
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
                                    head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
-    # ASE/ACE beside SVIC on Barto's task, 64 seeds, MuJoCo's RK4 only, 50 trials per
+    # ASE/ACE beside SVIC and the model's LQR on Barto's task, 16 seeds of 64 (the 64 took
+    # 724 CPU s in a fresh clone: each seed that balances costs 100,000 steps of each
+    # learner), MuJoCo's RK4 only, 50 trials per
     # seed instead of pole.c's 100 (the cost is the 100,000-step trials and the long
     # failed ones; each seed's first 50 trials are those of the 100-trial run); the
     # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
     # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
-    barto: barto.BartoConfig(max_trials=50),
+    barto: barto.BartoConfig(seeds=16, max_trials=50),
     # the ceiling: the chapter's 600 s trials under exploration, on 16 seeds of 64, of
     # the cheapest controller (lqr) and the best (survival, on the table) of the four,
     # not again without exploration (there every controller lasts); the survival
@@ -91,15 +103,21 @@ EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
 # comparison on their 2 workers; the montage after Figure 1-4) and divided by 1.6, the
 # slowdown of a loaded core.
 CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 68,
-               "figure_1_4": 240, "svic_study": 330, "reinforcement": 50, "montage": 20,
-               "barto": 275, "ceiling": 90, "kept_controllers": 95}
+               "figure_1_4": 240, "svic_study": 200, "reinforcement": 50, "montage": 20,
+               "barto": 200, "ceiling": 90, "kept_controllers": 95}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
 
 
-def _text(value):
-    return f"{value:g}" if isinstance(value, float) else str(value) if value != "" else "none"
+# How an empty string field reads in the sizes table.
+EMPTY = {"variants": "all", "tuned": "none"}
+
+
+def _text(field, value):
+    if value == "":
+        return EMPTY.get(field, '""')
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def size(name, quick_benchmark=False):
@@ -115,7 +133,7 @@ def size(name, quick_benchmark=False):
                and getattr(config, f.name) != getattr(default, f.name)]
     if not changed:
         return "its defaults", "its defaults"
-    return tuple(", ".join(f"{field} {_text(getattr(c, field))}" for field in changed)
+    return tuple(", ".join(f"{field} {_text(field, getattr(c, field))}" for field in changed)
                  for c in (config, default))
 
 
