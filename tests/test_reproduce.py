@@ -26,10 +26,12 @@ def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
 def test_sizes_name_what_differs_from_the_defaults():
     assert reproduce.size("figure_1_4") == ("max_trials 60, tuned chapter-a",
                                             "max_trials 300, tuned none")
-    assert reproduce.size("svic_study") == ("seeds 16, max_trials 30",
-                                            "seeds 32, max_trials 40")
-    assert reproduce.size("reinforcement") == ("continuous_trials 60", "continuous_trials 100")
-    assert reproduce.size("barto") == ("max_trials 50", "max_trials 100")
+    ran, default = reproduce.size("svic_study")
+    assert ran == f"seeds 8, max_trials 20, variants {reproduce.STUDY_VARIANTS}"
+    assert default == "seeds 32, max_trials 40, variants all"
+    assert reproduce.size("reinforcement") == ("seeds 16, continuous_trials 60, goal_trials 100",
+                                               "seeds 32, continuous_trials 100, goal_trials 200")
+    assert reproduce.size("barto") == ("seeds 16, max_trials 50", "seeds 64, max_trials 100")
     ran, default = reproduce.size("montage")
     assert "width 320, height 240" in ran and "width 640, height 480" in default
     ran, default = reproduce.size("ceiling")
