@@ -3,7 +3,9 @@
 The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
 experiments at smaller trial budgets, the study, the ceiling and the kept controllers
 on fewer seeds, the ceiling with two of its four controllers and the montage at a smaller
-picture (`SVIC_SIZES`), so that the whole run takes about MINUTES minutes on 2 idle cores.
+picture (`SVIC_SIZES`). In a fresh clone on 2 idle cores the whole run took 17 min 53 s
+(25 min of CPU: Barto's comparison 416 s, Figure 1-4 361 s, the benchmark 323 s, the
+study 250 s), over the 12 minutes it is meant to fit in.
 REPORT.md's header names each section's size beside its default, and, with --only,
 the sections that ran and those left out.
 
