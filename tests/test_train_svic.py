@@ -143,6 +143,10 @@ def test_config_flags_parse_every_kind():
 
 
 def test_ctrl_c_stops_with_a_line_that_says_how_to_resume(tmp_path):
+    # The same settings once in this process first, so that the kernels are compiled and
+    # in numba's cache: the interrupt must land in training, not in a first compilation.
+    assert train_here("--out", str(tmp_path / "warm"), *ARGS[:2], "--trials", "3",
+                      *ARGS[4:]).returncode == 0
     out = tmp_path / "run"
     process = subprocess.Popen([sys.executable, str(SCRIPT), "--out", str(out), *ARGS],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -153,7 +157,7 @@ def test_ctrl_c_stops_with_a_line_that_says_how_to_resume(tmp_path):
         time.sleep(0.02)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130 and "Traceback" not in stderr
+    assert process.returncode == 130 and "Traceback" not in stderr, stderr
     assert stderr.strip().splitlines()[-1] == (
         f"interrupted: {out} keeps its last checkpoint; go on with --resume {out}")
     again = train_here("--resume", str(out))
