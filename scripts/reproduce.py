@@ -1,22 +1,21 @@
-"""Runs the experiments (the SVIC ones at smaller trial budgets) and the benchmark: out/REPORT.md.
+"""Runs the experiments (the SVIC ones at smaller sizes) and a quick benchmark: out/REPORT.md.
 
 The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
-experiments at smaller trial budgets, the study, the ceiling and the kept controllers
-on fewer seeds, the ceiling with two of its four controllers and the montage at a smaller
-picture (`SVIC_SIZES`). In a fresh clone on 2 idle cores the whole run took 17 min 53 s
-(25 min of CPU: Barto's comparison 416 s, Figure 1-4 361 s, the benchmark 323 s, the
-study 250 s), over the 12 minutes it is meant to fit in.
+experiments on fewer seeds and at smaller trial budgets, the study with 4 of its
+variants, the ceiling with two of its four controllers and the montage at a smaller
+picture (`SVIC_SIZES`), and the benchmark at its quick sizes (`--full-benchmark` for
+`make benchmark`'s). The sizes are what fits the 12 minutes the whole run is meant to
+take on 2 cores (times measured are in the README).
 REPORT.md's header names each section's size beside its default, and, with --only,
 the sections that ran and those left out.
 
 Sections run --jobs at a time (2 by default), each in its own process and run
 directory under --out, the heaviest first (`CPU_SECONDS`; the study and Barto's
-comparison run their own 2 workers beside them, so both cores stay busy to the end:
-the experiments take about half their summed CPU time); the report joins them in
-a fixed order whatever order they finish in. The montage follows Figure 1-4 in the
-same process and takes seed 0's trial records from it, so that it does not run the
-600 s greedy trial inside its learner again (`rl.experiments.montage`). The
-benchmark runs last, alone: its ratios need quiet cores.
+comparison run their own 2 workers beside them, so both cores stay busy to the end);
+the report joins them in a fixed order whatever order they finish in. The montage
+follows Figure 1-4 in the same process and takes seed 0's trial records from it, so
+that it does not run the 600 s greedy trial inside its learner again
+(`rl.experiments.montage`). The benchmark runs last, alone: its ratios need quiet cores.
 """
 
 import concurrent.futures
@@ -43,25 +42,23 @@ from rl.pool import spawn_pool  # noqa: E402
 from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montage,  # noqa: E402
                             reinforcement, svic_study)
 
-# The SVIC experiments at the reproduction's sizes: the 64-seed figure with 60 trials
-# per seed instead of 300 (the greedy judgement's third quartile is 39), the study on
-# 16 seeds instead of 32 with 30 trials instead of 40, continuous reinforcement with 60
-# instead of 100. Figure 1-4 adds the tuned preset chapter-a's row beside the chapter's
-# judgement (a), 64 seeds learning at most 60 trials, about 80 CPU s (the track preset's
-# row beside (b) on the track is `scripts/figure_1_4.py --tuned chapter-a,track`). Their
-# reports name the budget. A learner's seeds run in lockstep, so
-# its cost follows its longest seed (a greedy trial that balances is 30,000 ticks)
-# more than its seed count: the study's 32 seeds cost 1.4 times its 16, and 30
-# trials 1.15 times 20.
+# The SVIC experiments at the reproduction's sizes. A learner's seeds run in lockstep, so
+# its cost follows its longest seed (a greedy trial that balances is 30,000 ticks) and
+# grows with its seed count. On the 2-core machines measured a section beside another
+# runs about 1.6 times slower than alone (the cores share caches and memory), so two
+# side by side take about 1.25 times one alone, not twice its time. Their reports name
+# the sizes they ran at.
 STUDY_VARIANTS = ", ".join((
-    "defaults", "β 0.2", "γ 0.999", "ξ 1 (no exploration)", "decay trials τ 10", "trace 0.8",
-    "collision-free", "decay trials τ 10 + trace 0.8 + ẋ ±1.5"))
+    "defaults", "ξ 1 (no exploration)", "decay trials τ 10",
+    "decay trials τ 10 + trace 0.8 + ẋ ±1.5"))
 SVIC_SIZES = {
-    figure_1_4: figure_1_4.Figure14Config(max_trials=60, tuned="chapter-a"),
-    # 8 of the study's 33 variants (the defaults, one of each rule's step sizes, exploration
-    # off and decayed, the trace, collisions off and the best combination), 8 seeds, 20
-    # trials: its 33 variants on 16 seeds for 30 trials took over 1,400 CPU s in a fresh
-    # clone without finishing. `scripts/svic_study.py` runs all of them.
+    # 32 seeds of 64, 60 trials of 300 (the greedy judgement's third quartile is 39 on
+    # 64 seeds), with the tuned preset chapter-a's row beside the chapter's judgement (a)
+    # (the track preset's row beside (b) on the track is
+    # `scripts/figure_1_4.py --tuned chapter-a,track`)
+    figure_1_4: figure_1_4.Figure14Config(seeds=32, max_trials=60, tuned="chapter-a"),
+    # 4 of the study's 33 variants (the defaults, exploration off and decayed, and the
+    # best combination), 8 seeds of 32, 20 trials of 40: `scripts/svic_study.py` runs all
     svic_study: svic_study.StudyConfig(seeds=8, max_trials=20, variants=STUDY_VARIANTS),
     # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200 (the
     # goal preset was reported at 100)
@@ -70,26 +67,24 @@ SVIC_SIZES = {
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
                                    head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
-    # ASE/ACE beside SVIC and the model's LQR on Barto's task, 16 seeds of 64 (the 64 took
-    # 724 CPU s in a fresh clone: each seed that balances costs 100,000 steps of each
-    # learner), MuJoCo's RK4 only, 50 trials per
-    # seed instead of pole.c's 100 (the cost is the 100,000-step trials and the long
-    # failed ones; each seed's first 50 trials are those of the 100-trial run); the
-    # 100-trial run on both integrations is `scripts/barto.py --integrators rk4,euler`;
-    # 100 trials would take about 2.5 times as long (ASE/ACE's 12.4 million steps, 4.4 here).
-    barto: barto.BartoConfig(seeds=16, max_trials=50),
-    # the ceiling: the chapter's 600 s trials under exploration, on 16 seeds of 64, of
+    # ASE/ACE beside SVIC and the model's LQR on Barto's task, 8 seeds of 64 (each seed
+    # that balances costs 100,000 steps of each learner), MuJoCo's RK4 only, 50 trials
+    # per seed of pole.c's 100 (each seed's first 50 trials are those of the 100-trial
+    # run); the 100-trial run on both integrations is
+    # `scripts/barto.py --integrators rk4,euler`
+    barto: barto.BartoConfig(seeds=8, max_trials=50),
+    # the ceiling: the chapter's 600 s trials under exploration, on 8 seeds of 64, of
     # the cheapest controller (lqr) and the best (survival, on the table) of the four,
     # not again without exploration (there every controller lasts); the survival
     # table's full grid solved for 300 backups (6 s) instead of 1000, its hazard
     # carrying the ceiling to 600 s. A 600 s trial is 30,000 periods of a controller
-    # whatever the seeds: the default takes about 10 times as long
-    ceiling: ceiling.CeilingConfig(seeds=16, controllers="lqr,survival", table_steps=300,
+    # whatever the seeds
+    ceiling: ceiling.CeilingConfig(seeds=8, controllers="lqr,survival", table_steps=300,
                                    exploration_off=False),
-    # 16 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
+    # 8 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
     # for 60 s of 120, every 10 trials after balance instead of every 5
     kept_controllers: kept_controllers.KeptControllersConfig(
-        seeds=16, every=10, starts=16, eval_time_limit=60.0),
+        seeds=8, every=10, starts=16, eval_time_limit=60.0),
 }
 SCRIPTS = {"planning": planning_table, "figure_1_2": figure_1_2,
            "explicit_model": explicit_model, "cmac": cmac_demo}
@@ -100,13 +95,12 @@ MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
 EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
                "svic_study", "reinforcement", "montage", "barto", "ceiling",
                "kept_controllers")
-# CPU seconds of each section at these sizes on an idle core, the order in which they
-# start, heaviest first: measured one at a time on loaded cores (the study and Barto's
-# comparison on their 2 workers; the montage after Figure 1-4) and divided by 1.6, the
-# slowdown of a loaded core.
-CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 68,
-               "figure_1_4": 240, "svic_study": 200, "reinforcement": 50, "montage": 20,
-               "barto": 200, "ceiling": 90, "kept_controllers": 95}
+# CPU seconds of each section at these sizes, one at a time on an idle core (the study
+# and Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
+# which they start, heaviest first.
+CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 60,
+               "figure_1_4": 125, "svic_study": 80, "reinforcement": 75, "montage": 25,
+               "barto": 150, "ceiling": 35, "kept_controllers": 33}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
@@ -270,8 +264,9 @@ def main(argv=None):
                         help="run only these sections (repeatable); the report says which ran")
     parser.add_argument("--jobs", type=int, default=2,
                         help="sections run side by side, each in its own process (default: 2)")
-    parser.add_argument("--quick-benchmark", action="store_true",
-                        help="run the benchmark at its quick sizes")
+    parser.add_argument("--full-benchmark", action="store_true",
+                        help="run the benchmark at its full sizes, as `make benchmark` does "
+                             "(default: its quick sizes, --quick)")
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"argument --jobs: must be at least 1, got {args.jobs}")
@@ -286,10 +281,10 @@ def main(argv=None):
     sections = [section_text(name, done[name][0]) for name in EXPERIMENTS if name in done]
     if BENCHMARK in names:
         bench, cpu = time.perf_counter(), _cpu_seconds()
-        benchmark.main(["--out", str(args.out)] + (["--quick"] if args.quick_benchmark else []))
+        benchmark.main(["--out", str(args.out)] + ([] if args.full_benchmark else ["--quick"]))
         timings[BENCHMARK] = (time.perf_counter() - bench, _cpu_seconds() - cpu)
         sections.append(benchmark_section(args.out / "benchmark.json"))
-    text = header(names, timings, time.perf_counter() - start, args.jobs, args.quick_benchmark)
+    text = header(names, timings, time.perf_counter() - start, args.jobs, not args.full_benchmark)
     path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([text, *sections]))
     print(f"wrote {path}")
     return path

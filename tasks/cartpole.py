@@ -23,12 +23,14 @@ reaches the goal. dm_control's own colouring shows the reward clipped to [0, 1],
 which for these rewards (≤ 0 but the goal's) never changes.
 """
 
+import copy
 import functools
 import importlib.resources
 import operator
 
 from dm_control import mujoco
 import mujoco as mj
+from dm_control.mujoco import wrapper
 from dm_control.mujoco.wrapper.mjbindings import enums
 from dm_control.rl import control
 from dm_control.utils import containers
@@ -52,6 +54,23 @@ def _model_xml():
 def get_model_and_assets():
     """Returns the model's MJCF string and its (empty) dict of assets."""
     return _model_xml(), {}
+
+
+@functools.cache
+def _compiled():
+    return mj.MjModel.from_xml_string(*get_model_and_assets())
+
+
+def compiled_model():
+    """A `mujoco.MjModel` of the cart-pole, the caller's own: a copy of the MJCF compiled
+    once per process (compiling takes about 85 ms, a copy about 3 ms; the copy is the
+    same model, bit for bit, and changing it changes no other)."""
+    return copy.copy(_compiled())
+
+
+def new_physics():
+    """A `Physics` of the cart-pole on its own `compiled_model()`."""
+    return Physics.from_model(wrapper.MjModel(compiled_model()))
 
 
 @SUITE.add("chapter")
@@ -119,7 +138,7 @@ def _environment(task, time_limit, random, failure_angle_degrees, track_limit, f
                               failure_angle_degrees=failure_angle_degrees,
                               track_limit=track_limit, force=force, num_actions=num_actions)
     environment_kwargs = _environment_kwargs(environment_kwargs)
-    physics = Physics.from_xml_string(*get_model_and_assets())
+    physics = new_physics()
     return control.Environment(physics, CartPoleTask(config, random=random),
                                time_limit=config.time_limit, **environment_kwargs)
 

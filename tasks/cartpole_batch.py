@@ -152,7 +152,7 @@ class CartPoleBatch:
         control_timestep = checks.positive_number("control_timestep", control_timestep)
         self._randoms, self.seeds = _member_randoms(random, self.batch_size)
 
-        self.model = mujoco.MjModel.from_xml_string(*cartpole.get_model_and_assets())
+        self.model = cartpole.compiled_model()
         timestep = self.model.opt.timestep
         self._n_sub_steps = control.compute_n_steps(control_timestep, timestep)
         # the step count at which dm_control's Environment truncates an episode

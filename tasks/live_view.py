@@ -115,7 +115,7 @@ class LiveView:
         if not isinstance(public, bool):
             raise TypeError(f"public must be a bool, got {public!r}")
         self.public = public
-        self.model = mujoco.MjModel.from_xml_string(*cartpole.get_model_and_assets())
+        self.model = cartpole.compiled_model()
         self.data = mujoco.MjData(self.model)
         self._panel = _Panel()
         config = ViewerConfig(gfx="web", http_port=port or 0, private=not public,

@@ -184,7 +184,7 @@ class Renderer:
     def __init__(self, width=640, height=480, camera="tracking"):
         self.width, self.height, self.camera = self.check(width, height, camera)
         gl.require()
-        self.physics = cartpole.Physics.from_xml_string(*cartpole.get_model_and_assets())
+        self.physics = cartpole.new_physics()
         self._size = max(12, self.height // 20)
 
     @staticmethod
@@ -231,8 +231,7 @@ class Renderer:
 
 @functools.cache
 def _model():
-    import mujoco
-    return mujoco.MjModel.from_xml_string(cartpole.get_model_and_assets()[0])
+    return cartpole.compiled_model()
 
 
 def montage(trials, card_seconds=1.0, head_seconds=2.0, tail_seconds=2.0):

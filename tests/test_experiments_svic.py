@@ -162,7 +162,7 @@ def test_reproduce_sizes_keep_seeds_apart():
 
     figure = reproduce.SVIC_SIZES[figure_1_4]
     study = reproduce.SVIC_SIZES[svic_study]
-    assert figure.seeds >= 64 and study.seeds >= 8
+    assert figure.seeds >= 32 and study.seeds >= 8
     assert not set(figure.seed_list) & set(study.seed_list)
 
 

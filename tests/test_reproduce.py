@@ -24,24 +24,25 @@ def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
 
 
 def test_sizes_name_what_differs_from_the_defaults():
-    assert reproduce.size("figure_1_4") == ("max_trials 60, tuned chapter-a",
-                                            "max_trials 300, tuned none")
+    assert reproduce.size("figure_1_4") == ("seeds 32, max_trials 60, tuned chapter-a",
+                                            "seeds 64, max_trials 300, tuned none")
     ran, default = reproduce.size("svic_study")
     assert ran == f"seeds 8, max_trials 20, variants {reproduce.STUDY_VARIANTS}"
     assert default == "seeds 32, max_trials 40, variants all"
     assert reproduce.size("reinforcement") == ("seeds 16, continuous_trials 60, goal_trials 100",
                                                "seeds 32, continuous_trials 100, goal_trials 200")
-    assert reproduce.size("barto") == ("seeds 16, max_trials 50", "seeds 64, max_trials 100")
+    assert reproduce.size("barto") == ("seeds 8, max_trials 50", "seeds 64, max_trials 100")
     ran, default = reproduce.size("montage")
     assert "width 320, height 240" in ran and "width 640, height 480" in default
     ran, default = reproduce.size("ceiling")
-    assert ran == "seeds 16, controllers lqr,survival, table_steps 300, exploration_off False"
+    assert ran == "seeds 8, controllers lqr,survival, table_steps 300, exploration_off False"
     assert default.startswith("seeds 64, controllers lqr,lqr-next,expectimax,survival, ")
     assert reproduce.size("kept_controllers") == (
-        "seeds 16, every 10, starts 16, eval_time_limit 60",
+        "seeds 8, every 10, starts 16, eval_time_limit 60",
         "seeds 64, every 5, starts 32, eval_time_limit 120")
     assert reproduce.size("cmac") == ("its defaults", "its defaults")
-    assert reproduce.size("benchmark", quick_benchmark=True)[1] == "full sizes"
+    assert reproduce.size("benchmark", quick_benchmark=True) == ("quick sizes (--quick)",
+                                                             "full sizes")
 
 
 def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
@@ -49,9 +50,10 @@ def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
     head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 600.0, 2)
     assert "ran every experiment of the lab and the benchmark" in head
     assert "2 sections at a time, then the benchmark alone" in head
-    assert "| figure_1_4 | max_trials 60, tuned chapter-a | max_trials 300, tuned none |" in head
-    assert "| ceiling | seeds 16, controllers lqr,survival, table_steps 300," in head
-    assert "| kept_controllers | seeds 16, every 10," in head
+    assert ("| figure_1_4 | seeds 32, max_trials 60, tuned chapter-a | seeds 64, max_trials 300, "
+            "tuned none |") in head
+    assert "| ceiling | seeds 8, controllers lqr,survival, table_steps 300," in head
+    assert "| kept_controllers | seeds 8, every 10," in head
     assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
     assert "left out" not in head
 
@@ -115,7 +117,8 @@ def test_help_says_the_svic_experiments_run_smaller(capsys):
     except SystemExit:
         pass
     out = capsys.readouterr().out
-    assert "smaller trial budgets" in out and "with its defaults" not in out
+    assert "the SVIC ones at smaller sizes" in out and "a quick benchmark" in out
+    assert "with its defaults" not in out
 
 
 def test_jobs_must_be_positive(tmp_path, capsys):

@@ -26,6 +26,7 @@ from tasks.cartpole_batch import CartPoleBatch
 NTHREAD = 2
 BATCH_SIZES = (64, 256)
 RAW_TARGETS = {64: 0.6, 256: 0.8}   # fraction of NTHREAD x raw mj_step
+ENV_STEP_TARGET = 2.5               # (b) against (a): our task's own cost is small
 
 
 def _stepper(env, actions):
@@ -59,7 +60,7 @@ def compare(quick):
 
     peer = rates["peer"]
     rows = [Comparison("cartpole env.step vs dm_control suite cartpole",
-                       rates["ours"], peer, "steps/s", 0.8)]
+                       rates["ours"], peer, "steps/s", ENV_STEP_TARGET)]
     rows += [Comparison(f"cartpole batched B={b}, {NTHREAD} threads vs suite env.step",
                         rates[b], peer, "steps/s", 10.0) for b in BATCH_SIZES]
     rows += [Comparison(f"cartpole batched B={b}, {NTHREAD} threads vs {NTHREAD} x raw mj_step",

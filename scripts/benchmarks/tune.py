@@ -7,6 +7,8 @@ no overhead. 8 seeds × 20 trials of at most 5 s each (4 seeds × 10 trials × 2
 about a second of CPU a trial: real tuning trials are longer still.
 """
 
+import optuna
+
 from benchmarks.common import Comparison
 from rl import tune
 from rl.experiments.registry import TUNABLE as EXPERIMENTS
@@ -14,6 +16,7 @@ from rl.tune_space import Param
 
 
 def compare(quick):
+    optuna.logging.set_verbosity(optuna.logging.WARNING)   # not a line per trial
     seeds, trials, seconds = (4, 10, 2.0) if quick else (8, 20, 5.0)
     tuning = tune.Tuning(EXPERIMENTS["svic"], (Param("learning_rate", "float", 0.5, 0.9),),
                          seeds=range(seeds), report_seeds=range(seeds, 2 * seeds),
