@@ -1,7 +1,7 @@
 """Times our code against named peers in the same run and prints the ratios.
 
     python scripts/benchmark.py            # full sizes
-    python scripts/benchmark.py --quick    # within a minute
+    python scripts/benchmark.py --quick    # smaller sizes, about two minutes
 
 Writes `<out>/benchmark.json`: one row per comparison with name, ours, peer,
 unit, ratio and target. Absolute rates vary from machine to machine and run to
@@ -28,7 +28,7 @@ AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic,
 
 def main(argv=None):
     parser = cli.Parser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="small sizes, under a minute")
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, about two minutes on 2 cores")
     parser.add_argument("--only", choices=sorted(AREAS), action="append",
                         help="run only these areas (repeatable)")
     cli.add_out(parser, "out", help="directory for benchmark.json")
