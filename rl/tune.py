@@ -27,12 +27,15 @@ The runner takes what it runs as a value, an `Experiment`, and never imports
 `rl.experiments` (where the lab's experiments are listed for `scripts/tune.py`).
 """
 
+import contextlib
 import dataclasses
 import datetime
 import os
 import pathlib
+import signal
 import socket
 import tempfile
+import threading
 import time
 import tomllib
 import warnings
@@ -329,16 +332,62 @@ def objective(tuning):
 def optimize(tuning, study, progress=None):
     """Runs trials until `study` has `tuning.trials` finished ones (0 if it has);
     `progress` is called after each. Returns the number this process ran. Ctrl-C
-    (KeyboardInterrupt) marks the running trial failed and propagates."""
+    (KeyboardInterrupt) marks the running trial failed and propagates; one that comes
+    while Optuna writes a trial to storage waits until the write is done
+    (`_interrupts_in_runs`), so that no trial is left running in the study."""
     todo = tuning.trials - len(finished(study))
     if todo <= 0:
         return 0
     before = len(study.trials)
-    callbacks = [optuna.study.MaxTrialsCallback(tuning.trials, states=_FINISHED)]
-    if progress is not None:
-        callbacks.append(lambda study, trial: progress(trial))
-    study.optimize(objective(tuning), n_trials=todo, callbacks=callbacks)
+    with _interrupts_in_runs(objective(tuning)) as (score, check):
+        callbacks = [optuna.study.MaxTrialsCallback(tuning.trials, states=_FINISHED)]
+        if progress is not None:
+            callbacks.append(lambda study, trial: progress(trial))
+        callbacks.append(lambda study, trial: check())
+        study.optimize(score, n_trials=todo, callbacks=callbacks)
+        check()
     return len(study.trials) - before
+
+
+@contextlib.contextmanager
+def _interrupts_in_runs(score):
+    """(`score` interruptible only while it runs, a check that raises a held interrupt).
+
+    Optuna marks a trial failed when its objective raises KeyboardInterrupt, but not when
+    the interrupt lands in its own bookkeeping around it (creating the trial, writing its
+    result). While this holds, SIGINT raises KeyboardInterrupt inside the objective only,
+    and is held elsewhere until the next objective starts or a trial has been written.
+    Outside the main thread, or where SIGINT is not Python's default handler, nothing
+    changes."""
+    state = {"running": False, "held": False}
+
+    def check():
+        if state["held"]:
+            state["held"] = False
+            raise KeyboardInterrupt
+
+    def guarded(trial):
+        check()
+        state["running"] = True
+        try:
+            return score(trial)
+        finally:
+            state["running"] = False
+
+    def handler(signum, frame):
+        if state["running"]:
+            raise KeyboardInterrupt
+        state["held"] = True
+
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield score, lambda: None
+        return
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield guarded, check
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def best_trial(study):

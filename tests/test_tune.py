@@ -154,6 +154,29 @@ def test_the_example_toml_is_a_valid_tuning():
 # -- the study --------------------------------------------------------------------------
 
 
+class _InterruptingSampler(optuna.samplers.TPESampler):
+    """Sends this process SIGINT as Optuna prepares its second trial: in its own
+    bookkeeping, after the trial is stored as running and before the objective starts."""
+
+    def before_trial(self, study, trial):
+        super().before_trial(study, trial)
+        if trial.number == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+
+
+def test_an_interrupt_in_optunas_bookkeeping_leaves_no_trial_running(tmp_path):
+    tuning = tiny(trials=3)
+    url = tune.storage_url(tmp_path)
+    study = tune.open_study(tuning, url)
+    study.sampler = _InterruptingSampler(seed=0)
+    with pytest.raises(KeyboardInterrupt):
+        tune.optimize(tuning, study)
+    assert states(url, "svic-learning") == ["COMPLETE", "FAIL"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert tune.optimize(tuning, tune.open_study(tuning, url)) == 2
+    assert states(url, "svic-learning") == ["COMPLETE", "FAIL", "COMPLETE", "COMPLETE"]
+
+
 def test_a_study_resumes_and_reports_on_the_report_seeds(tmp_path):
     out = tmp_path / "run"
     ran, results = tune.run(tiny(trials=3), out, write_report=False)
