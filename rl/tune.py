@@ -4,8 +4,9 @@ A tuning searches ranges of fields of a config dataclass (`rl.svic.SVICConfig`,
 `rl.ase_ace.ASEACEConfig`, ...) with Optuna's seeded TPE sampler. Each trial runs the
 learner on the tuning seeds and scores it by the censored median of the failures before
 balance under one judgement (a seed that never balanced counts as its trial budget,
-`censored_median`), minimised; the share of seeds balanced is kept with the trial and
-breaks ties between equal medians (`best_trial`). A judgement may measure something
+`censored_quantile`; `Tuning.quantile` takes another quantile, such as 0.9 for settings
+that balance 9 seeds in 10), minimised; the share of seeds balanced is kept with the
+trial and breaks ties between equal scores (`best_trial`). A judgement may measure something
 else than failures (simulated seconds, trials to learn): the experiment names it, and
 what an unbalanced seed counts as (`Experiment.censored_at`). TPE draws its first 10 trials at random,
 then models the good and the bad trials' settings. The study ends by re-running the best
@@ -56,17 +57,22 @@ _FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
 # -- the objective, as a pure function --------------------------------------------------
 
 
-def censored_median(failures, budget):
-    """The median of failures before balance, a seed that never balanced (None) counting
-    as `budget`: the lower middle order statistic (numpy's "inverted_cdf", as
+def censored_quantile(failures, budget, quantile=0.5):
+    """The `quantile` of failures before balance, a seed that never balanced (None)
+    counting as `budget`: an order statistic (numpy's "inverted_cdf", as
     `rl.experiments.common.censored_quantiles`), so it is a measured count, or the budget
-    where fewer than half the seeds balanced."""
+    where fewer than that share of the seeds balanced. At 0.5, the lower median."""
     values = [budget if f is None else f for f in failures]
     if not values:
-        raise ValueError("censored_median needs at least one seed")
+        raise ValueError("censored_quantile needs at least one seed")
     if not all(is_real(v) and v >= 0 for v in values):
         raise ValueError(f"failures must be counts >= 0 or None, got {list(failures)}")
-    return float(np.quantile(np.asarray(values, dtype=float), 0.5, method="inverted_cdf"))
+    return float(np.quantile(np.asarray(values, dtype=float), quantile, method="inverted_cdf"))
+
+
+def censored_median(failures, budget):
+    """`censored_quantile` at 0.5: the lower middle order statistic."""
+    return censored_quantile(failures, budget, 0.5)
 
 
 def share_balanced(failures):
@@ -105,6 +111,8 @@ class Tuning:
       trials: finished trials the study should hold.
       seed: the TPE sampler's seed.
       study: the study's name in its storage ("" names it experiment-judgement).
+      quantile: q of the objective, the censored q-quantile of failures on the tuning
+        seeds (0.5, the median; 0.9 asks that 9 seeds in 10 balance, and soon).
     """
 
     experiment: Experiment
@@ -116,9 +124,13 @@ class Tuning:
     trials: int = 20
     seed: int = 0
     study: str = ""
+    quantile: float = 0.5
 
     def __post_init__(self):
         experiment = self.experiment
+        if not is_real(self.quantile) or not 0 < self.quantile < 1:
+            raise ValueError(f"quantile must be a number in (0, 1), got {self.quantile!r}")
+        object.__setattr__(self, "quantile", float(self.quantile))
         if not isinstance(experiment, Experiment):
             raise TypeError(f"experiment must be an rl.experiment.Experiment, got {experiment!r}")
         if not experiment.judgements:
@@ -174,30 +186,34 @@ class Tuning:
 
     def fingerprint(self):
         """What a study must agree on to share trials: the experiment, the judgement,
-        the tuning seeds, the base and the space."""
+        the tuning seeds, the base, the space, and the quantile where it is not the
+        median (so that a median study's record stays what it was)."""
         return {"experiment": self.experiment.name, "judgement": self.judgement,
                 "seeds": list(self.seeds),
                 "base": {k: plain(v) for k, v in self.base.items()},   # as the storage keeps it
-                "params": {p.name: p.to_dict() for p in self.params}}
+                "params": {p.name: p.to_dict() for p in self.params},
+                **({} if self.quantile == 0.5 else {"quantile": self.quantile})}
 
     def to_dict(self):
         return {**self.fingerprint(), "report_seeds": list(self.report_seeds),
-                "trials": self.trials, "seed": self.seed, "study": self.study}
+                "trials": self.trials, "seed": self.seed, "study": self.study,
+                "quantile": self.quantile}
 
     @classmethod
     def from_dict(cls, data, experiments):
         """A tuning from a TOML document: experiment (a key of `experiments`), seeds and
         report_seeds (lists or {first, count}), [params] (a table per field), and
-        optionally judgement, [base], trials, seed, study."""
+        optionally judgement, [base], trials, seed, study, quantile."""
         if not isinstance(data, dict):
             raise ValueError(f"a tuning must be a table, got {type(data).__name__}")
         keys = {"experiment", "judgement", "seeds", "report_seeds", "base", "params",
-                "trials", "seed", "study"}
+                "trials", "seed", "study", "quantile"}
         unknown = sorted(set(data) - keys)
         missing = sorted({"experiment", "seeds", "report_seeds", "params"} - set(data))
         if unknown or missing:
             raise ValueError(f"a tuning needs experiment, seeds, report_seeds and [params], "
-                             f"and may have judgement, [base], trials, seed, study; "
+                             f"and may have judgement, [base], trials, seed, study, "
+                             f"quantile; "
                              f"missing {missing}, unknown {unknown}")
         if data["experiment"] not in experiments:
             raise ValueError(f"experiment must be one of {sorted(experiments)}, "
@@ -205,7 +221,8 @@ class Tuning:
         if not isinstance(data["params"], dict):
             raise ValueError("params must be a table of parameters")
         params = tuple(Param.from_dict(n, d) for n, d in data["params"].items())
-        rest = {k: data[k] for k in ("judgement", "base", "trials", "seed", "study") if k in data}
+        rest = {k: data[k] for k in ("judgement", "base", "trials", "seed", "study", "quantile")
+                if k in data}
         return cls(experiments[data["experiment"]], params, data["seeds"],
                    data["report_seeds"], **rest)
 
@@ -301,8 +318,8 @@ def finished(study):
 
 
 def objective(tuning):
-    """Optuna's objective for `tuning`: the censored median of failures before balance
-    on the tuning seeds. A trial's user attributes: "worker" (host:pid), "balanced"
+    """Optuna's objective for `tuning`: the censored median (`Tuning.quantile`) of
+    failures before balance on the tuning seeds. A trial's user attributes: "worker" (host:pid), "balanced"
     (the share of seeds), "outcome" (each seed's failures, None if it did not balance,
     and the run's seconds). A combination of values the config refuses is pruned (its
     reason in "refused")."""
@@ -324,7 +341,8 @@ def objective(tuning):
         trial.set_user_attr("outcome", {"failures": failures,
                                         "seconds": time.perf_counter() - start})
         trial.set_user_attr("balanced", share_balanced(failures))
-        return censored_median(failures, experiment.censored_at(config, tuning.judgement))
+        return censored_quantile(failures, experiment.censored_at(config, tuning.judgement),
+                                 tuning.quantile)
 
     return score
 
@@ -434,7 +452,11 @@ def report(tuning, study, url):
                 "study": tuning.study, "storage": shown_url(url),
                 "experiment": tuning.experiment.name, "judgement": tuning.judgement,
                 "tuning_seeds": list(tuning.seeds), "trials": len(finished(study)),
-                "best_trial": best.number, "tuning_median": best.value,
+                "best_trial": best.number, "objective": tune_report.objective_name(tuning.quantile),
+                "tuning_score": best.value,
+                "tuning_median": censored_median(
+                    best.user_attrs["outcome"]["failures"],
+                    tuning.experiment.censored_at(tuning.config(searched), tuning.judgement)),
                 "tuning_balanced": best.user_attrs["balanced"],
                 "sampler": f"TPESampler, seed {tuning.seed}", "optuna": optuna.__version__,
                 "date": datetime.datetime.now(datetime.timezone.utc).isoformat(

@@ -13,6 +13,11 @@ BEST = "best.json"
 FIGURE = "study.png"
 
 
+def objective_name(quantile):
+    """"median", or "0.9-quantile": what a study at `quantile` scores."""
+    return "median" if quantile == 0.5 else f"{quantile:g}-quantile"
+
+
 def _seed_text(seeds):
     """Seeds as "a–b" where they run consecutively, else listed."""
     seeds = list(seeds)
@@ -82,7 +87,7 @@ def plot(results, path):
                  label=f"budget ({budget:g} {experiment.unit(tuning.judgement)})")
     left.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     left.set_xlabel("trial")
-    left.set_ylabel(f"median {_measure(tuning)}", fontsize=8)
+    left.set_ylabel(f"{objective_name(tuning.quantile)} {_measure(tuning)}", fontsize=8)
     left.legend(fontsize=8)
     importances = results["importances"]
     if importances:
@@ -119,20 +124,21 @@ def markdown(results):
                  if "RUNNING" in states else "") + ")")
     title = f"Tuning {tuning.experiment.name}: {_measure(tuning)}, {tuning.judgement} judgement"
     unit = tuning.experiment.unit(tuning.judgement)
+    score = objective_name(tuning.quantile)
     return f"""# {title}
 
 Study `{tuning.study}` in `{provenance['storage']}`: Optuna {provenance['optuna']}'s
 {provenance['sampler']}, {counts}, each on the tuning seeds {_seed_text(tuning.seeds)}.
-A trial's score is the median of {_measure(tuning)} (the {tuning.judgement}
+A trial's score is the {score} of {_measure(tuning)} (the {tuning.judgement}
 judgement), a seed that never balanced counting as its budget of {budget:g} {unit},
-minimised; among equal medians the larger share of seeds balanced wins.
+minimised; among equal scores the larger share of seeds balanced wins.
 Fixed settings: {fixed}.
 
 | parameter | searched | best |
 |---|---|---|
 {rows}
 
-Best: trial {provenance['best_trial']}, median {_count(provenance['tuning_median'], budget)} on
+Best: trial {provenance['best_trial']}, {score} {_count(provenance['tuning_score'], budget)} on
 the tuning seeds ({provenance['tuning_balanced']:.0%} balanced).
 
 On the report seeds {_seed_text(best['seeds'])}, never tuned on (— : beyond the budget):

@@ -8,10 +8,10 @@
     tune.py spec.toml --storage postgresql://host/optuna --study a --out runs/a  # one of many
 
 The search comes from a TOML file (experiment, judgement, seeds, report_seeds, trials,
-[base], [params]) or from the flags; --trials, --seed, --study and --storage apply to
-either. Each trial runs the learner on the tuning seeds and scores the censored median of
-failures before balance (an unbalanced seed counts as its budget, max_trials); ties go to
-the larger share balanced. The study is kept in --storage (default: study.db in the run
+[base], [params], quantile) or from the flags; --trials, --seed, --study, --quantile and
+--storage apply to either. Each trial runs the learner on the tuning seeds and scores the
+censored median (or --quantile) of failures before balance (an unbalanced seed counts as
+its budget, max_trials); ties go to the larger share balanced. The study is kept in --storage (default: study.db in the run
 directory), so the same command resumes a killed run, and processes on several machines
 given one --storage URL and --study share its trials. At the end the best settings, and the
 base beside them, are re-run on the report seeds: config.json, trials.csv, best.json,
@@ -65,6 +65,9 @@ def parser():
     p.add_argument("--trials", type=int, help="finished trials the study should hold")
     p.add_argument("--seed", type=int, help="the TPE sampler's seed (default 0)")
     p.add_argument("--study", help="the study's name (default: experiment-judgement)")
+    p.add_argument("--quantile", type=float,
+                   help="score the censored Q-quantile of failures (default 0.5, the median; "
+                        "0.9 asks that 9 seeds in 10 balance)")
     p.add_argument("--storage", metavar="URL",
                    help="an Optuna storage URL (default: sqlite:///OUT/study.db)")
     p.add_argument("--no-report", action="store_true",
@@ -97,7 +100,7 @@ def parse(argv=None):
             tuning = tune.Tuning.from_toml(args.spec, EXPERIMENTS)
         else:
             tuning = _from_flags(args)
-        overrides = {k: getattr(args, k) for k in ("trials", "seed", "study")
+        overrides = {k: getattr(args, k) for k in ("trials", "seed", "study", "quantile")
                      if getattr(args, k) is not None}
         tuning = dataclasses.replace(tuning, **overrides)
         url = tune.storage_url(args.out, args.storage)

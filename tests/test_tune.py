@@ -61,6 +61,29 @@ def test_censored_median_counts_an_unbalanced_seed_as_the_budget():
         tune.censored_median([-1, 2], 10)
 
 
+def test_a_censored_quantile_counts_unbalanced_seeds_as_the_budget():
+    failures = [4, None, 2, 9, 1, 3, 6, 8, 5, 7]        # 9 of 10 balanced
+    assert tune.censored_quantile(failures, 30, 0.9) == 9   # the 9th smallest: all balanced
+    assert tune.censored_quantile(failures, 30, 0.95) == 30   # the 10th: beyond the budget
+    assert tune.censored_quantile(failures, 30, 0.5) == tune.censored_median(failures, 30) == 5
+
+
+def test_a_study_at_a_quantile_scores_it_and_records_it(tmp_path):
+    out = tmp_path / "run"
+    _, results = tune.run(tiny(trials=2, quantile=0.9), out)
+    study = optuna.load_study(study_name="svic-learning", storage=tune.storage_url(out))
+    for trial in study.trials:
+        assert trial.value == tune.censored_quantile(trial.user_attrs["outcome"]["failures"],
+                                                     3, 0.9)
+    provenance = results["provenance"]
+    assert provenance["objective"] == "0.9-quantile"
+    assert provenance["tuning_score"] == tune.best_trial(study).value
+    assert "0.9-quantile" in (out / "report.md").read_text()
+    with pytest.raises(ValueError, match="differs in quantile"):
+        tune.open_study(tiny(trials=2), tune.storage_url(out))
+    assert "quantile" not in tiny().fingerprint()       # a median study's record as before
+
+
 def test_censored_median_agrees_with_the_experiments_quartiles():
     rng = np.random.default_rng(0)
     for _ in range(50):
@@ -121,6 +144,8 @@ def test_a_bad_parameter_is_one_value_error_naming_it(param, message):
     ({"params": ()}, "at least one parameter"),
     ({"seeds": (0, 0)}, "seeds: seeds must be distinct"),
     ({"trials": 0}, "trials must be an integer >= 1"),
+    ({"quantile": 1.0}, "quantile must be a number in \\(0, 1\\), got 1.0"),
+    ({"quantile": "0.9"}, "quantile must be a number in \\(0, 1\\), got '0.9'"),
 ])
 def test_a_bad_tuning_is_refused(change, message):
     with pytest.raises(ValueError, match=message):
