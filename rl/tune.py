@@ -28,15 +28,12 @@ The runner takes what it runs as a value, an `Experiment`, and never imports
 `rl.experiments` (where the lab's experiments are listed for `scripts/tune.py`).
 """
 
-import contextlib
 import dataclasses
 import datetime
 import os
 import pathlib
-import signal
 import socket
 import tempfile
-import threading
 import time
 import tomllib
 import warnings
@@ -45,7 +42,7 @@ import numpy as np
 import optuna
 import sqlalchemy
 
-from rl import io, tune_report
+from rl import interrupts, io, tune_report
 from rl.experiment import Experiment
 from rl.tune_space import Param, plain, tuples
 from tasks.checks import check_count, check_seeds, is_real
@@ -352,12 +349,12 @@ def optimize(tuning, study, progress=None):
     `progress` is called after each. Returns the number this process ran. Ctrl-C
     (KeyboardInterrupt) marks the running trial failed and propagates; one that comes
     while Optuna writes a trial to storage waits until the write is done
-    (`_interrupts_in_runs`), so that no trial is left running in the study."""
+    (`rl.interrupts.only_inside`), so that no trial is left running in the study."""
     todo = tuning.trials - len(finished(study))
     if todo <= 0:
         return 0
     before = len(study.trials)
-    with _interrupts_in_runs(objective(tuning)) as (score, check):
+    with interrupts.only_inside(objective(tuning)) as (score, check):
         callbacks = [optuna.study.MaxTrialsCallback(tuning.trials, states=_FINISHED)]
         if progress is not None:
             callbacks.append(lambda study, trial: progress(trial))
@@ -365,47 +362,6 @@ def optimize(tuning, study, progress=None):
         study.optimize(score, n_trials=todo, callbacks=callbacks)
         check()
     return len(study.trials) - before
-
-
-@contextlib.contextmanager
-def _interrupts_in_runs(score):
-    """(`score` interruptible only while it runs, a check that raises a held interrupt).
-
-    Optuna marks a trial failed when its objective raises KeyboardInterrupt, but not when
-    the interrupt lands in its own bookkeeping around it (creating the trial, writing its
-    result). While this holds, SIGINT raises KeyboardInterrupt inside the objective only,
-    and is held elsewhere until the next objective starts or a trial has been written.
-    Outside the main thread, or where SIGINT is not Python's default handler, nothing
-    changes."""
-    state = {"running": False, "held": False}
-
-    def check():
-        if state["held"]:
-            state["held"] = False
-            raise KeyboardInterrupt
-
-    def guarded(trial):
-        check()
-        state["running"] = True
-        try:
-            return score(trial)
-        finally:
-            state["running"] = False
-
-    def handler(signum, frame):
-        if state["running"]:
-            raise KeyboardInterrupt
-        state["held"] = True
-
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
-        yield score, lambda: None
-        return
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield guarded, check
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def best_trial(study):

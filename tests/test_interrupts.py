@@ -1,0 +1,62 @@
+"""rl.interrupts: SIGINT raised inside the guarded call, held outside it."""
+
+import os
+import signal
+import threading
+
+import pytest
+
+from rl import interrupts
+
+
+def interrupt():
+    os.kill(os.getpid(), signal.SIGINT)
+
+
+def test_an_interrupt_outside_the_call_is_held_until_the_check_or_the_next_call():
+    ran = []
+    with interrupts.only_inside(ran.append) as (call, check):
+        interrupt()                         # held: nothing raised here
+        with pytest.raises(KeyboardInterrupt):
+            check()
+        check()                             # raised once, then gone
+        call(1)
+        interrupt()
+        with pytest.raises(KeyboardInterrupt):
+            call(2)                         # raised before the call runs
+    assert ran == [1]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_an_interrupt_inside_the_call_raises_there():
+    def run():
+        interrupt()
+        raise AssertionError("the interrupt did not stop the call")
+
+    with interrupts.only_inside(run) as (call, check):
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        check()                             # nothing held
+
+
+def test_another_handler_or_thread_is_left_alone():
+    def run():
+        return "ran"
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with interrupts.only_inside(run) as (call, check):
+            assert call is run and signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            check()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    seen = []
+
+    def in_a_thread():
+        with interrupts.only_inside(run) as (call, _):
+            seen.append(call is run)
+
+    thread = threading.Thread(target=in_a_thread)
+    thread.start()
+    thread.join()
+    assert seen == [True]
