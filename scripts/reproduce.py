@@ -60,8 +60,8 @@ SVIC_SIZES = {
     # 4 of the study's 33 variants (the defaults, exploration off and decayed, and the
     # best combination), 8 seeds of 32, 20 trials of 40: `scripts/svic_study.py` runs all
     svic_study: svic_study.StudyConfig(seeds=8, max_trials=20, variants=STUDY_VARIANTS),
-    # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200 (the
-    # goal preset was reported at 100)
+    # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200 (the goal
+    # preset's seeds learned after a median of 83 trials, 74-106 the quartiles)
     reinforcement: reinforcement.ReinforcementConfig(seeds=16, continuous_trials=60,
                                                      goal_trials=100),
     # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
