@@ -2,7 +2,6 @@
 
 import json
 import pathlib
-import subprocess
 import sys
 
 import pytest
@@ -10,6 +9,10 @@ import pytest
 from rl.svic import SVICConfig, presets
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import train_svic  # noqa: E402
+from script_helpers import run_main  # noqa: E402
 # The presets the lab ships: the chapter's task under judgement (a) with exploration decay
 # and at the chapter's constant ξ, a ±2.4 m track with x in the state under (b), continuous
 # reinforcement under (b) and the goal task with x in the state.
@@ -57,9 +60,8 @@ def test_a_preset_file_must_carry_its_provenance(tmp_path):
 
 
 def test_train_svic_refuses_an_unknown_preset_in_one_line(tmp_path):
-    result = subprocess.run([sys.executable, "scripts/train_svic.py", "--preset", "nope",
-                             "--out", str(tmp_path / "run")], cwd=ROOT, capture_output=True,
-                            text=True)
+    result = run_main(train_svic.main, ["--preset", "nope", "--out", str(tmp_path / "run")],
+                      falsy_fails=True)
     assert result.returncode == 2
     assert result.stderr.strip().splitlines()[-1].endswith(
         "argument --preset: unknown SVIC preset 'nope'; known: " +
@@ -70,10 +72,9 @@ def test_train_svic_refuses_an_unknown_preset_in_one_line(tmp_path):
 @pytest.mark.parametrize("name", SHIPPED)
 def test_train_svic_runs_a_preset_with_a_flag_on_top(name, tmp_path):
     out = tmp_path / "run"
-    result = subprocess.run([sys.executable, "scripts/train_svic.py", "--preset", name,
-                             "--seeds", "0", "--trials", "2", "--time-limit", "0.5",
-                             "--learning-rate", "0.123", "--out", str(out)], cwd=ROOT,
-                            capture_output=True, text=True, timeout=300)
+    result = run_main(train_svic.main, ["--preset", name, "--seeds", "0", "--trials", "2",
+                                        "--time-limit", "0.5", "--learning-rate", "0.123",
+                                        "--out", str(out)], falsy_fails=True)
     assert result.returncode == 0, result.stderr
     saved = json.loads((out / "config.json").read_text())
     assert saved["seeds"] == [0]

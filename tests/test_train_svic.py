@@ -30,10 +30,7 @@ def train(*args, timeout=180):
 def train_here(*args):
     """train_svic.py's command line in this process (its `__main__`: status 1 when
     `main` returns a falsy value)."""
-    def main(argv):
-        if not train_svic.main(argv):
-            raise SystemExit(1)
-    return run_main(main, args)
+    return run_main(train_svic.main, args, falsy_fails=True)
 
 
 def rows(path):
