@@ -293,7 +293,7 @@ from rl.io import write_json_atomic
 from rl.svic import SVIC, SVICConfig
 
 directory = pathlib.Path(sys.argv[1])
-config = SVICConfig(time_limit=3.0, max_trials=30, stop_when_balanced=False)
+config = SVICConfig(time_limit=3.0, max_trials=15, stop_when_balanced=False)
 checkpoint = directory / "ckpt"
 if (directory / "ckpt.json").exists():
     learner = SVIC.load(checkpoint, config=config, seeds=range(4))
