@@ -28,7 +28,10 @@ prediction and the LMS step are compiled loops (numba, `rl.cmac_kernels`, with
 the table) over runs and inputs: the same step in numpy array operations
 reached about half their rate at B = 1024 (scripts/benchmarks/cmac.py) and was
 dominated by per-call overhead at the small batches SVIC uses. Arguments are
-checked in `rl.cmac_checks`, files read and checked in `rl.cmac_io`.
+checked in `rl.cmac_checks`, files read and checked in `rl.cmac_io`. What stays here,
+about 500 lines, is the idea itself, kept on one page on purpose: the config and its
+offsets, the hash keys, and the CMAC's addressing, prediction, LMS and TD steps with thin
+save and load over `rl.cmac_io`.
 
 Batching: a `CMAC` holds B runs (independent weight sets, one per seed) and
 optionally K outputs per run (one CMAC per action, each with its own storage

@@ -6,10 +6,10 @@ learner on the tuning seeds and scores it by the censored median of the failures
 balance under one judgement (a seed that never balanced counts as its trial budget,
 `censored_quantile`; `Tuning.quantile` takes another quantile, such as 0.9 for settings
 that balance 9 seeds in 10), minimised; the share of seeds balanced is kept with the
-trial and breaks ties between equal scores (`best_trial`). A judgement may measure something
-else than failures (simulated seconds, trials to learn): the experiment names it, and
-what an unbalanced seed counts as (`Experiment.censored_at`). TPE draws its first 10 trials at random,
-then models the good and the bad trials' settings. The study ends by re-running the best
+trial and breaks ties between equal scores (`best_trial`). A judgement may measure
+something else than failures (simulated seconds, trials to learn): the experiment names
+it, and what an unbalanced seed counts as (`Experiment.censored_at`). TPE draws its first
+10 trials at random, then models the good and the bad trials' settings. The study ends by re-running the best
 settings, and the base settings beside them, on report seeds disjoint from the tuning seeds.
 
     tuning = Tuning.from_toml("docs/tune/svic-chapter-a.toml", EXPERIMENTS)
@@ -49,6 +49,9 @@ from tasks.checks import check_count, check_seeds, is_real
 
 STUDY_DB = "study.db"
 _FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+# A tuning's TOML keys: those it needs, and those with a default (`Tuning`'s fields).
+_REQUIRED = ("experiment", "seeds", "report_seeds", "params")
+_OPTIONAL = ("judgement", "base", "trials", "seed", "study", "quantile")
 
 
 # -- the objective, as a pure function --------------------------------------------------
@@ -109,7 +112,7 @@ class Tuning:
       seed: the TPE sampler's seed.
       study: the study's name in its storage ("" names it experiment-judgement).
       quantile: q of the objective, the censored q-quantile of failures on the tuning
-        seeds (0.5, the median; 0.9 asks that 9 seeds in 10 balance, and soon).
+        seeds (0.5, the median; 0.9 asks that 9 seeds in 10 balance, and quickly).
     """
 
     experiment: Experiment
@@ -203,23 +206,18 @@ class Tuning:
         optionally judgement, [base], trials, seed, study, quantile."""
         if not isinstance(data, dict):
             raise ValueError(f"a tuning must be a table, got {type(data).__name__}")
-        keys = {"experiment", "judgement", "seeds", "report_seeds", "base", "params",
-                "trials", "seed", "study", "quantile"}
-        unknown = sorted(set(data) - keys)
-        missing = sorted({"experiment", "seeds", "report_seeds", "params"} - set(data))
+        unknown = sorted(set(data) - set(_REQUIRED) - set(_OPTIONAL))
+        missing = sorted(set(_REQUIRED) - set(data))
         if unknown or missing:
-            raise ValueError(f"a tuning needs experiment, seeds, report_seeds and [params], "
-                             f"and may have judgement, [base], trials, seed, study, "
-                             f"quantile; "
-                             f"missing {missing}, unknown {unknown}")
+            raise ValueError(f"a tuning needs {', '.join(_REQUIRED)}, and may have "
+                             f"{', '.join(_OPTIONAL)}; missing {missing}, unknown {unknown}")
         if data["experiment"] not in experiments:
             raise ValueError(f"experiment must be one of {sorted(experiments)}, "
                              f"got {data['experiment']!r}")
         if not isinstance(data["params"], dict):
             raise ValueError("params must be a table of parameters")
         params = tuple(Param.from_dict(n, d) for n, d in data["params"].items())
-        rest = {k: data[k] for k in ("judgement", "base", "trials", "seed", "study", "quantile")
-                if k in data}
+        rest = {k: data[k] for k in _OPTIONAL if k in data}
         return cls(experiments[data["experiment"]], params, data["seeds"],
                    data["report_seeds"], **rest)
 
@@ -316,9 +314,9 @@ def finished(study):
 
 def objective(tuning):
     """Optuna's objective for `tuning`: the censored median (`Tuning.quantile`) of
-    failures before balance on the tuning seeds. A trial's user attributes: "worker" (host:pid), "balanced"
-    (the share of seeds), "outcome" (each seed's failures, None if it did not balance,
-    and the run's seconds). A combination of values the config refuses is pruned (its
+    failures before balance on the tuning seeds. A trial's user attributes: "worker"
+    (host:pid), "balanced" (the share of seeds), "outcome" (each seed's failures, None
+    if it did not balance, and the run's seconds). A combination of values the config refuses is pruned (its
     reason in "refused")."""
     experiment = tuning.experiment
     key = experiment.judgements[tuning.judgement]

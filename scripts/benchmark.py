@@ -28,7 +28,8 @@ AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic,
 
 def main(argv=None):
     parser = cli.Parser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smaller sizes, about two minutes on 2 cores")
+    parser.add_argument("--quick", action="store_true",
+                        help="smaller sizes, about two minutes on 2 cores")
     parser.add_argument("--only", choices=sorted(AREAS), action="append",
                         help="run only these areas (repeatable)")
     cli.add_out(parser, "out", help="directory for benchmark.json")

@@ -11,9 +11,10 @@ The search comes from a TOML file (experiment, judgement, seeds, report_seeds, t
 [base], [params], quantile) or from the flags; --trials, --seed, --study, --quantile and
 --storage apply to either. Each trial runs the learner on the tuning seeds and scores the
 censored median (or --quantile) of failures before balance (an unbalanced seed counts as
-its budget, max_trials); ties go to the larger share balanced. The study is kept in --storage (default: study.db in the run
-directory), so the same command resumes a killed run, and processes on several machines
-given one --storage URL and --study share its trials. At the end the best settings, and the
+its budget, max_trials); ties go to the larger share balanced. The study is kept in
+--storage (default: study.db in the run directory), so the same command resumes a killed
+run, and processes on several machines given one --storage URL and --study share its
+trials. At the end the best settings, and the
 base beside them, are re-run on the report seeds: config.json, trials.csv, best.json,
 study.png, report.md. A bad range or field exits with status 2 before any work; Ctrl-C
 stops with one line and status 130.
