@@ -258,6 +258,8 @@ def test_the_benchmark_rows_time_every_peer(monkeypatch):
 
     monkeypatch.setattr(gym_vector, "NUM_ENVS", (4,))
     rows = gym_vector.compare(quick=True)
-    assert [row.target for row in rows] == [15.0, 8.0, 0.8, 0.0]
+    assert [row.target for row in rows] == [15.0, 15.0, 0.0, 8.0, 0.8, 0.0]
+    assert "nthread=2" in rows[1].name
+    assert "bound" in rows[2].name and "no target" in rows[2].name
     assert "orientation" in rows[-1].name and "no target" in rows[-1].name
     assert all(row.ours > 0 and row.peer > 0 for row in rows)

@@ -11,14 +11,21 @@
 (e) orientation only, target 0 (none): Gymnasium's own `CartPoleVectorEnv`
     (`CartPole-v1`), numpy's explicit Euler on a frictionless cart-pole: other
     physics, so its ratio is no goal.
+(f) the bound of (a) / (b), target 0 (none): `mujoco.mj_step` on one `MjData`,
+    one call per env step (the model's 0.02 s RK4 step), against (b). A vector
+    env on one thread steps every sub-environment's physics in full, so it can
+    be at most this many times (b); a 15x goal for (a) / (b) needs (f) well
+    above 15. (a) with `nthread=2` is timed as well, against (b).
 
 Each is timed once per round, for three rounds, and keeps its best.
 """
 
 import gymnasium
+import mujoco
 import numpy as np
 
 import tasks
+from tasks import cartpole
 from benchmarks.common import Comparison, interleaved_rates
 from tasks.cartpole_batch import CartPoleBatch
 
@@ -42,13 +49,33 @@ def _stepper(step, actions):
     return call
 
 
+def _raw_step():
+    """One `mujoco.mj_step` of the cart-pole's model, as a call: the physics of one
+    env step and nothing else."""
+    model = cartpole.compiled_model()
+    data = mujoco.MjData(model)
+    forces = iter(())
+
+    def call():
+        nonlocal forces
+        force = next(forces, None)
+        if force is None:
+            forces = iter(np.random.default_rng(0).choice([-20.0, 0.0, 20.0], 1000))
+            force = next(forces)
+        data.ctrl[0] = force
+        mujoco.mj_step(model, data)
+    return call
+
+
 def compare(quick):
     rng = np.random.default_rng(0)
     candidates, envs = {}, []
     for n in NUM_ENVS:
         actions = rng.integers(0, 3, (100, n))
-        for name, mode in (("ours", "vector_entry_point"), ("sync", "sync")):
-            env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode=mode)
+        for name, mode, kwargs in (("ours", "vector_entry_point", {}),
+                                   ("ours2", "vector_entry_point", {"nthread": 2}),
+                                   ("sync", "sync", {})):
+            env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode=mode, **kwargs)
             env.reset(seed=0)
             envs.append(env)
             candidates[name, n] = (n, _stepper(env.step, actions))
@@ -65,6 +92,7 @@ def compare(quick):
     envs.append(async_env)
     candidates["async"] = (ASYNC_WORKERS, _stepper(
         async_env.step, rng.integers(0, 3, (100, ASYNC_WORKERS))))
+    candidates["raw"] = (1, _raw_step())
     try:
         rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
     finally:
@@ -77,6 +105,11 @@ def compare(quick):
         rows += [
             Comparison(f"gym make_vec n={n} vs SyncVectorEnv of our envs", ours,
                        rates["sync", n], "env steps/s", TARGETS["sync"]),
+            Comparison(f"gym make_vec n={n}, nthread=2, vs SyncVectorEnv of our envs",
+                       rates["ours2", n], rates["sync", n], "env steps/s", TARGETS["sync"]),
+            Comparison(f"raw mj_step vs SyncVectorEnv n={n} (the bound of the sync row "
+                       "on one thread: physics alone, no target)", rates["raw"],
+                       rates["sync", n], "env steps/s", 0.0),
             Comparison(f"gym make_vec n={n} vs AsyncVectorEnv, {ASYNC_WORKERS} workers", ours,
                        rates["async"], "env steps/s", TARGETS["async"]),
             Comparison(f"gym make_vec n={n} vs CartPoleBatch.step (overhead)", ours,
