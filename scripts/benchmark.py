@@ -8,6 +8,7 @@ unit, ratio and target. Absolute rates vary from machine to machine and run to
 run; the ratios are what to compare.
 """
 
+import importlib
 import json
 import pathlib
 import sys
@@ -16,14 +17,12 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import tasks  # noqa: E402, F401  (first: it picks the GL backend before dm_control loads)
 import cli  # noqa: E402
-from benchmarks import (ase_ace, cartpole, cmac, gym_vector, rendering, svi, svic,  # noqa: E402
-                        sweep, tune, watch)
-
 from rl.io import write_json_atomic  # noqa: E402
 
-AREAS = {"svi": svi, "cartpole": cartpole, "cmac": cmac, "svic": svic,
-         "rendering": rendering, "sweep": sweep, "watch": watch, "ase_ace": ase_ace,
-         "tune": tune, "gym_vector": gym_vector}
+# the modules of `benchmarks`, each imported when its area runs: together they import
+# most of the lab (seconds), which a script that runs one area, or none, need not wait for
+AREAS = ("svi", "cartpole", "cmac", "svic", "rendering", "sweep", "watch", "ase_ace", "tune",
+         "gym_vector")
 
 
 def main(argv=None):
@@ -37,7 +36,7 @@ def main(argv=None):
 
     rows = []
     for name in args.only or AREAS:
-        rows.extend(AREAS[name].compare(quick=args.quick))
+        rows.extend(importlib.import_module(f"benchmarks.{name}").compare(quick=args.quick))
 
     header = f"{'name':58} {'ours':>12} {'peer':>12} {'unit':>14} {'ratio':>8} {'target':>7}"
     print(header)

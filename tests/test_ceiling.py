@@ -93,6 +93,15 @@ def test_wilson_interval():
     assert low + high == pytest.approx(1.0) and low == pytest.approx(0.381, abs=1e-3)
 
 
+@pytest.mark.parametrize("count", [0, 1, 3, 10, 57])
+def test_poisson_interval_is_garwoods_chi_square_interval(count):
+    import scipy.stats
+    low = 0.0 if count == 0 else scipy.stats.chi2.ppf(0.025, 2 * count) / 2
+    high = scipy.stats.chi2.ppf(0.975, 2 * count + 2) / 2
+    assert ceiling.poisson_interval(count, 4.0) == pytest.approx((low / 4, high / 4),
+                                                                 rel=1e-12)
+
+
 def test_run_and_write_at_a_tiny_size(tmp_path):
     config = ceiling.CeilingConfig(seeds=2, time_limit=0.39, expectimax_depth=2,
                                    survival_depth=1, table_angle_points=31,

@@ -31,7 +31,7 @@ import pathlib
 import time
 
 import numpy as np
-import scipy.stats
+import scipy.special
 
 from rl import io
 from rl.experiments import common
@@ -236,10 +236,13 @@ def wilson_interval(successes, n, z=WILSON_Z):
 
 
 def poisson_interval(count, exposure, level=0.95):
-    """The exact (Garwood) interval (low, high) of a rate: `count` events in `exposure`."""
+    """The exact (Garwood) interval (low, high) of a rate: `count` events in `exposure`.
+    Its ends are χ²_{2k}'s and χ²_{2k+2}'s quantiles halved, that is the inverse
+    regularized incomplete gamma of k and k + 1 (scipy.special, seconds cheaper to import
+    than scipy.stats)."""
     tail = (1 - level) / 2
-    low = 0.0 if count == 0 else scipy.stats.chi2.ppf(tail, 2 * count) / 2
-    high = scipy.stats.chi2.ppf(1 - tail, 2 * count + 2) / 2
+    low = 0.0 if count == 0 else scipy.special.gammaincinv(count, tail)
+    high = scipy.special.gammaincinv(count + 1, 1 - tail)
     return (low / exposure, high / exposure)
 
 
