@@ -11,22 +11,23 @@
 (e) orientation only, target 0 (none): Gymnasium's own `CartPoleVectorEnv`
     (`CartPole-v1`), numpy's explicit Euler on a frictionless cart-pole: other
     physics, so its ratio is no goal.
-(f) the bound of (a) / (b), target 0 (none): `mujoco.mj_step` on one `MjData`,
-    one call per env step (the model's 0.02 s RK4 step), against (b). A vector
-    env on one thread steps every sub-environment's physics in full, so it can
-    be at most this many times (b); a 15x goal for (a) / (b) needs (f) well
-    above 15. (a) with `nthread=2` is timed as well, against (b).
-
+(f) the bound of (a) / (b), target 0 (none): the physics alone, `mujoco.batch.Batch`
+    of the cart-pole's model stepped at n, one thread (its C loop over the model's
+    0.02 s RK4 step, no task logic), against (b). A vector env on one thread steps
+    every sub-environment's physics in full, so (a) / (b) stays below (f); a 15x goal
+    needs (f) well above 15. (a) with `nthread=2` is timed as well, against (b).
 Each is timed once per round, for three rounds, and keeps its best.
 """
 
 import gymnasium
 import mujoco
+import mujoco.batch
 import numpy as np
 
 import tasks
-from tasks import cartpole
 from benchmarks.common import Comparison, interleaved_rates
+from tasks import cartpole
+from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import CartPoleBatch
 
 ENV_ID = tasks.gym.IDS["cartpole", "balance"]
@@ -49,22 +50,18 @@ def _stepper(step, actions):
     return call
 
 
-def _raw_step():
-    """One `mujoco.mj_step` of the cart-pole's model, as a call: the physics of one
-    env step and nothing else."""
-    model = cartpole.compiled_model()
-    data = mujoco.MjData(model)
-    forces = iter(())
+def _physics(n, actions):
+    """`mujoco.batch.Batch.step` of n cart-poles, the forces of the next row of `actions`
+    each time, as a call: the physics of n env steps and nothing else."""
+    batch = mujoco.batch.Batch(cartpole.compiled_model(), n, 1)
+    batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+    ctrl = batch.bind("ctrl")
+    forces = logic.forces(actions, logic.FORCE, actions.shape)
 
-    def call():
-        nonlocal forces
-        force = next(forces, None)
-        if force is None:
-            forces = iter(np.random.default_rng(0).choice([-20.0, 0.0, 20.0], 1000))
-            force = next(forces)
-        data.ctrl[0] = force
-        mujoco.mj_step(model, data)
-    return call
+    def step(row):
+        ctrl[:, 0] = row
+        batch.step()
+    return _stepper(step, forces)
 
 
 def compare(quick):
@@ -82,6 +79,7 @@ def compare(quick):
         batch = CartPoleBatch("balance", n, random=0)
         batch.reset()
         candidates["batch", n] = (n, _stepper(batch.step, actions))
+        candidates["physics", n] = (n, _physics(n, actions))
         gym_env = gymnasium.make_vec("CartPole-v1", num_envs=n,
                                      vectorization_mode="vector_entry_point")
         gym_env.reset(seed=0)
@@ -92,7 +90,6 @@ def compare(quick):
     envs.append(async_env)
     candidates["async"] = (ASYNC_WORKERS, _stepper(
         async_env.step, rng.integers(0, 3, (100, ASYNC_WORKERS))))
-    candidates["raw"] = (1, _raw_step())
     try:
         rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
     finally:
@@ -107,8 +104,8 @@ def compare(quick):
                        rates["sync", n], "env steps/s", TARGETS["sync"]),
             Comparison(f"gym make_vec n={n}, nthread=2, vs SyncVectorEnv of our envs",
                        rates["ours2", n], rates["sync", n], "env steps/s", TARGETS["sync"]),
-            Comparison(f"raw mj_step vs SyncVectorEnv n={n} (the bound of the sync row "
-                       "on one thread: physics alone, no target)", rates["raw"],
+            Comparison(f"mujoco.batch physics n={n} vs SyncVectorEnv (the sync row's "
+                       "bound on one thread, no target)", rates["physics", n],
                        rates["sync", n], "env steps/s", 0.0),
             Comparison(f"gym make_vec n={n} vs AsyncVectorEnv, {ASYNC_WORKERS} workers", ours,
                        rates["async"], "env steps/s", TARGETS["async"]),
