@@ -9,8 +9,9 @@ that balance 9 seeds in 10), minimised; the share of seeds balanced is kept with
 trial and breaks ties between equal scores (`best_trial`). A judgement may measure
 something else than failures (simulated seconds, trials to learn): the experiment names
 it, and what an unbalanced seed counts as (`Experiment.censored_at`). TPE draws its first
-10 trials at random, then models the good and the bad trials' settings. The study ends by re-running the best
-settings, and the base settings beside them, on report seeds disjoint from the tuning seeds.
+10 trials at random, then models the good and the bad trials' settings. The study ends by
+re-running the best settings, and the base settings beside them, on report seeds disjoint
+from the tuning seeds.
 
     tuning = Tuning.from_toml("docs/tune/svic-chapter-a.toml", EXPERIMENTS)
     ran, results = run(tuning, "runs/tune")   # study.db, config.json, trials.csv, best.json,
@@ -313,11 +314,11 @@ def finished(study):
 
 
 def objective(tuning):
-    """Optuna's objective for `tuning`: the censored median (`Tuning.quantile`) of
-    failures before balance on the tuning seeds. A trial's user attributes: "worker"
-    (host:pid), "balanced" (the share of seeds), "outcome" (each seed's failures, None
-    if it did not balance, and the run's seconds). A combination of values the config refuses is pruned (its
-    reason in "refused")."""
+    """Optuna's objective for `tuning`: the censored `Tuning.quantile` (the median by
+    default) of failures before balance on the tuning seeds. A trial's user attributes:
+    "worker" (host:pid), "balanced" (the share of seeds), "outcome" (each seed's
+    failures, None if it did not balance, and the run's seconds). A combination of
+    values the config refuses is pruned (its reason in "refused")."""
     experiment = tuning.experiment
     key = experiment.judgements[tuning.judgement]
     worker = f"{socket.gethostname()}:{os.getpid()}"
