@@ -12,7 +12,7 @@ import tasks
 from rl.io import save_bundle
 from rl.svic import (SVIC, SVICConfig, expected_sarsa_td_error, greedy_probability,
                      policy_probabilities, sarsa_td_error, seed_streams, select_actions,
-                     svic_td_error, td_target)
+                     svic_td_error, td_target, trace_step)
 from rl.svic.memory import ReturnQueue
 from rl.svic.streams import BLOCK
 
@@ -94,6 +94,24 @@ def test_policy_probabilities_are_the_distribution_select_actions_draws_from(num
         np.testing.assert_array_equal(greedy, q[actions] == q.max())
 
 
+def test_trace_step_by_hand_accumulating_and_replacing():
+    # one run, K = 2 actions, M = 4 elements, P = 2 partitions; at x both partitions of
+    # action 1 address element 2 (a hash collision), action 0's address elements 0, 3
+    addresses = np.array([[[0, 3], [2, 2]]])
+    start = np.array([[[0.5, 0.0, 0.0, 1.0], [0.0, 0.0, 0.8, 0.4]]])
+    accumulating = start.copy()
+    trace_step(accumulating, np.array([0.5]), addresses, np.array([1]))
+    np.testing.assert_array_equal(accumulating, [[[0.25, 0.0, 0.0, 0.5],
+                                                  [0.0, 0.0, 2.4, 0.2]]])
+    replacing = start.copy()
+    trace_step(replacing, np.array([0.5]), addresses, np.array([1]), replacing=True)
+    # the other action's elements at x are cleared, the action taken's set to 1
+    np.testing.assert_array_equal(replacing, [[[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.2]]])
+    cut = start.copy()
+    trace_step(cut, np.array([0.0]), addresses, np.array([0]), replacing=True)
+    np.testing.assert_array_equal(cut, [[[1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]]])
+
+
 # -- the config ------------------------------------------------------------------
 
 
@@ -102,6 +120,7 @@ def test_policy_probabilities_are_the_distribution_select_actions_draws_from(num
     ({"target": "expected_sarsa", "trace": 0.5}, "trace"),
     ({"target": "sarsa", "replay_size": 10}, "replay"),
     ({"target": "sarsa", "replay_size": 10, "planning_updates": 1}, "Dyna"),
+    ({"replacing_traces": True}, "replacing_traces needs traces"),
 ])
 def test_config_refuses_what_does_not_fit(change, match):
     with pytest.raises(ValueError, match=match):
@@ -115,6 +134,11 @@ def test_config_writes_the_target_only_off_figure_1_3s():
                               return_steps=3, multiresolution="parallel")):
         data = json.loads(json.dumps(config.to_dict()))
         assert data["target"] == config.target and SVICConfig.from_dict(data) == config
+    assert "replacing_traces" not in SVICConfig(trace=0.8).to_dict()
+    replacing = SVICConfig(trace=0.8, replacing_traces=True)
+    assert SVICConfig.from_dict(json.loads(json.dumps(replacing.to_dict()))) == replacing
+    with pytest.raises(TypeError, match="replacing_traces must be a bool"):
+        SVICConfig(trace=0.8, replacing_traces=1)
 
 
 def test_n_step_returns_of_on_policy_targets_are_not_cut():
@@ -149,10 +173,10 @@ def _reference(config, seed, ticks):
         return greedy_probability(config.greedy_probability, config.exploration_decay, t)
 
     def choose(x, t):
-        return select_actions(cmac.predict(x), xi(t), draws[t:t + 1])[0]
+        return select_actions(cmac.predict(x), xi(t), draws[t:t + 1])
 
     x = env.reset().observation["state"][None]
-    k = choose(x, 0)
+    k, greedy = choose(x, 0)
     out = []
     for t in range(ticks):
         step = env.step(int(k[0]))
@@ -160,28 +184,38 @@ def _reference(config, seed, ticks):
         reward, discount = np.array([step.reward]), gamma * np.array([step.discount])
         q_next = cmac.predict(x_next)
         target = expected_sarsa_td_error(0.0, reward, discount, q_next, xi(t + 1))
+        if config.target == "max":
+            target = svic_td_error(0.0, reward, discount, q_next)
         if config.target == "sarsa" and not step.last():
-            k_next = choose(x_next, t + 1)
+            k_next, greedy_next = choose(x_next, t + 1)
             target = sarsa_td_error(0.0, reward, discount, q_next, k_next)
         if config.trace:
             error = target - cmac.predict(x)[0, k]
-            traces *= gamma * config.trace
-            np.add.at(traces[0, k[0]], cmac.addresses(x)[0, k[0]], 1.0)
+            # Watkins' cut after an exploratory action of Figure 1-3's max
+            traces *= gamma * config.trace if greedy[0] or config.target != "max" else 0.0
+            if config.replacing_traces:
+                for i in range(config.num_actions):
+                    traces[0, i, cmac.addresses(x)[0, i]] = 0.0
+                traces[0, k[0], cmac.addresses(x)[0, k[0]]] = 1.0
+            else:
+                np.add.at(traces[0, k[0]], cmac.addresses(x)[0, k[0]], 1.0)
             cmac.weights = cmac.weights + beta * error[:, None, None] * traces
         else:
             cmac.update(x, target, beta, output=k)
         if step.last():
             x, traces[...] = env.reset().observation["state"][None], 0.0
-            k = choose(x, t + 1)
+            k, greedy = choose(x, t + 1)
         else:
             x = x_next
-            k = k_next if config.target == "sarsa" else choose(x, t + 1)
+            k, greedy = (k_next, greedy_next) if config.target == "sarsa" else choose(x, t + 1)
         out.append(cmac.weights[0].copy())
     return out
 
 
 @pytest.mark.parametrize("change", [
     {"target": "sarsa"}, {"target": "sarsa", "trace": 0.8},
+    {"target": "sarsa", "trace": 0.8, "replacing_traces": True},
+    {"target": "max", "trace": 0.8, "replacing_traces": True},
     {"target": "expected_sarsa"}, {"target": "expected_sarsa", "exploration_decay": 30.0}])
 def test_the_learner_steps_as_the_rules_say(change):
     # 1 s trials: some fail, some are cut at the time limit (SARSA's expectation there)
@@ -212,6 +246,7 @@ def test_without_learning_every_target_takes_the_same_actions():
 
 @pytest.mark.parametrize("change", [
     {"target": "sarsa", "trace": 0.8},
+    {"target": "max", "trace": 0.8, "replacing_traces": True},
     {"target": "expected_sarsa", "return_steps": 4},
     {"target": "sarsa", "return_steps": 3, "exploration_decay": 3.0, "decay_unit": "trials"},
 ])
@@ -224,13 +259,15 @@ def test_a_seed_gives_the_same_trials_alone_in_a_batch_and_on_dm_control(change)
         assert _own(learner.records, 7) == alone.records
         np.testing.assert_array_equal(learner.cmac.weights[learner.seeds.index(7)],
                                       alone.cmac.weights[0])
-    figure_1_3 = SVIC(dataclasses.replace(config, target="max", trace=0.0), [7])
+    figure_1_3 = SVIC(dataclasses.replace(config, target="max", trace=0.0,
+                                          replacing_traces=False), [7])
     figure_1_3.run()
     assert figure_1_3.records != alone.records and any(r.failed for r in alone.records)
 
 
 @pytest.mark.parametrize("change", [
     {"target": "sarsa"}, {"target": "sarsa", "trace": 0.5},
+    {"target": "sarsa", "trace": 0.5, "replacing_traces": True},
     {"target": "sarsa", "return_steps": 4},
     {"target": "expected_sarsa", "replay_size": 30, "replay_updates": 2},
     {"target": "expected_sarsa", "replay_size": 30, "planning_updates": 1},

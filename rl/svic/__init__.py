@@ -16,7 +16,7 @@ The modules, in reading order:
               rlax's `q_learning`; `select_actions`, `n_step_return`, ξ_t), and the
               on-policy targets (`sarsa_td_error`, `expected_sarsa_td_error` under
               `policy_probabilities`, π of the ξ-greedy choice; `td_target` of
-              `SVICConfig.target`);
+              `SVICConfig.target`; `trace_step`, accumulating or replacing traces);
   config      `SVICConfig`, the chapter's settings as defaults;
   presets     named tuned settings per task and judgement, with their provenance
               (`SVICConfig.preset(name)`, files in rl/svic/presets/);
@@ -46,11 +46,11 @@ from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import (expected_sarsa_td_error, greedy_probability, n_step_return,
                            policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
-                           td_target)
+                           td_target, trace_step)
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
            "GreedyPolicy", "LiveState", "SVICConfig", "TrialRecord", "cmac_weights",
            "expected_sarsa_td_error", "greedy_probability", "n_step_return",
            "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
-           "set_cmac_weights", "summarize", "svic_td_error", "td_target"]
+           "set_cmac_weights", "summarize", "svic_td_error", "td_target", "trace_step"]

@@ -69,6 +69,11 @@ class SVICConfig:
       decay_unit: what t counts: "steps" (learning steps) or "trials".
       trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
         action; SARSA(λ) with target "sarsa"); 0 is Figure 1-3's one-step rule.
+      replacing_traces: the traces of Q(λ) or SARSA(λ) replace instead of
+        accumulating (Singh and Sutton 1996): after k at x, e_i[φ_i(x)] = 0 for
+        every action i and e_k[φ_k(x)] = 1 (`rl.svic.rules.trace_step`), so a
+        state visited over and over cannot build a trace past 1 and overshoot
+        with a large β. Needs trace > 0.
       return_steps: n of Section 4's n-step return with Watkins' cut (1 is
         Figure 1-3's rule): the update of (x_t, k_t) waits n steps and moves
         CMAC_k(x_t) toward G = r_t + γ B_{t+1}, B_j = r_j + γ B_{j+1} after a
@@ -145,6 +150,7 @@ class SVICConfig:
     exploration_decay: float | None = None
     decay_unit: str = "steps"
     trace: float = 0.0
+    replacing_traces: bool = False
     return_steps: int = 1
     target: str = "max"
     multiresolution: str | None = None
@@ -165,13 +171,15 @@ class SVICConfig:
                 raise ValueError(f"{name} must lie in [{low}, {high}], got {value!r}")
             object.__setattr__(self, name, float(value))
         for name in ("collision_free", "include_cart_position", "stop_when_balanced",
-                     "greedy_trials"):
+                     "greedy_trials", "replacing_traces"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
             object.__setattr__(self, name, bool(getattr(self, name)))
         object.__setattr__(self, "max_trials", check_count("max_trials", self.max_trials))
         object.__setattr__(self, "return_steps",
                            check_count("return_steps", self.return_steps, 1, 1000))
+        if self.replacing_traces and not self.trace > 0:
+            raise ValueError("replacing_traces needs traces (trace λ > 0)")
         if self.return_steps > 1 and self.trace > 0:
             raise ValueError("n-step returns (return_steps > 1) and Q(λ) traces (trace > 0) "
                              "are the forward and backward views of one idea: choose one")
@@ -297,14 +305,16 @@ class SVICConfig:
                                    num_outputs=self.num_actions)
 
     def to_dict(self) -> dict:
-        """The fields as JSON values, but `target` at its default, Figure 1-3's "max": the
-        JSON of a config of Figure 1-3's rule (and its checkpoints' metadata) names only
-        the fields that rule uses."""
+        """The fields as JSON values, but `target` and `replacing_traces` at their
+        defaults (Figure 1-3's "max", accumulating traces): the JSON of a config of
+        Figure 1-3's rule (and its checkpoints' metadata) names only the fields that
+        rule uses."""
         data = dataclasses.asdict(self)
         for name in ("resolution", "lower", "upper", "cart_bounds"):
             data[name] = list(data[name])
-        if data["target"] == "max":
-            del data["target"]
+        for name, default in (("target", "max"), ("replacing_traces", False)):
+            if data[name] == default:
+                del data[name]
         return data
 
     @classmethod

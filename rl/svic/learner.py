@@ -11,7 +11,7 @@ from rl.svic.config import SVICConfig
 from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
 from rl.svic.policy import GreedyPolicy, cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import greedy_probability, select_actions, td_target
+from rl.svic.rules import greedy_probability, select_actions, td_target, trace_step
 from rl.svic.streams import Draws, seed_streams
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
@@ -232,7 +232,8 @@ class SVIC:
         returns (q', x' clipped). `next_actions`: SARSA's k' (-1 where none);
         `q_next`: CMAC_i(x') before the update where it is known."""
         config = self.config
-        if config.target == "max" and config.multiresolution is None:
+        if (config.target == "max" and config.multiresolution is None
+                and not config.replacing_traces):
             _, q_next, clipped = self.cmac.td_update(
                 x, actions, reward, discount, x_next, config.learning_rate,
                 active=active, **traces)
@@ -250,16 +251,20 @@ class SVIC:
         return self.cmac.predict(x_next), self._clipped(x_next)
 
     def _trace_step(self, x, actions, target, active, traces, trace_decay):
-        """SARSA(λ)'s step of the seeds `active` (`CMAC.td_update`'s traces, toward
-        `target`): e ← trace_decay·e, e_k[φ_k(x)] += 1, w += β [target − CMAC_k(x)] e."""
+        """Q(λ)'s or SARSA(λ)'s step of the seeds `active` toward `target`: the traces'
+        `trace_step` (accumulating as `CMAC.td_update`'s, or replacing), then
+        w += β [target − CMAC_k(x)] e."""
         runs = np.flatnonzero(active)
         k = actions[runs]
-        elements = (runs[:, None], k[:, None], self.cmac.addresses(x)[runs, k])   # φ_k(x)
+        addresses = self.cmac.addresses(x)[runs]            # φ_i(x), (B', K, P)
+        taken = addresses[np.arange(runs.size), k]          # φ_k(x)
         weights = self.cmac.weights
-        error = target[runs] - weights[elements].sum(axis=1) * (1.0 / elements[2].shape[1])
-        traces[runs] *= trace_decay[runs, None, None]
-        np.add.at(traces, elements, 1.0)
-        weights[runs] += (self.config.learning_rate * error)[:, None, None] * traces[runs]
+        error = (target[runs]
+                 - weights[runs[:, None], k[:, None], taken].sum(axis=1) * (1.0 / taken.shape[1]))
+        stepped = traces[runs]
+        trace_step(stepped, trace_decay[runs], addresses, k, self.config.replacing_traces)
+        traces[runs] = stepped
+        weights[runs] += (self.config.learning_rate * error)[:, None, None] * stepped
 
     def _move_toward(self, x, actions, target, active):
         """w_k += β [target − CMAC_k(x)] φ_k(x) for the seeds `active` (by level,

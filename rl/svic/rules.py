@@ -7,8 +7,9 @@
       x = x'
 
 `select_actions` is the first line, `svic_td_error` the bracket of the third,
-`greedy_probability` the ξ_t of a decaying exploration and `n_step_return`
-Section 4's n-step target. Beside Figure 1-3's max, two on-policy brackets
+`greedy_probability` the ξ_t of a decaying exploration, `n_step_return`
+Section 4's n-step target and `trace_step` the eligibility traces of Q(λ) and
+SARSA(λ), accumulating or replacing. Beside Figure 1-3's max, two on-policy brackets
 bootstrap from the ξ-greedy policy π the learner follows: `sarsa_td_error`
 (the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
 `policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
@@ -117,6 +118,29 @@ def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
         through = rewards[:, j] + discounts[:, j] * backup
         backup = np.where(j < count, np.where(greedy[:, j], through, values[:, j]), backup)
     return rewards[:, 0] + discounts[:, 0] * backup
+
+
+def trace_step(traces, decay, addresses, k, replacing=False):
+    """Eligibility traces after an action k at x, in place, for each run:
+    e ← decay · e, then e_k[φ_k(x)] += 1 (accumulating traces), or, replacing
+    (Singh and Sutton 1996), e_i[φ_i(x)] = 0 for every action i and e_k[φ_k(x)] = 1.
+
+    Args:
+      traces: e, float64 (B, K, M), changed in place.
+      decay: γλ, or 0 at a trial's start or after Watkins' cut, (B,).
+      addresses: φ_i(x), each action's storage elements at x, int (B, K, P).
+      k: the action taken, int (B,).
+      replacing: replacing traces instead of accumulating ones.
+    """
+    runs = np.arange(len(k))[:, None]
+    traces *= np.asarray(decay, dtype=float)[:, None, None]
+    taken = (runs, np.asarray(k)[:, None], addresses[runs[:, 0], k])
+    if replacing:
+        for i in range(traces.shape[1]):
+            traces[runs, i, addresses[:, i]] = 0.0
+        traces[taken] = 1.0
+    else:
+        np.add.at(traces, taken, 1.0)
 
 
 def greedy_probability(xi, decay, t):
