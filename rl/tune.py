@@ -81,6 +81,17 @@ def share_balanced(failures):
     return sum(f is not None for f in failures) / len(failures)
 
 
+def shortfall_score(failures, budget, quantile=0.5):
+    """A trial's score: the `censored_quantile`, plus `budget` times the shortfall
+    max(0, quantile − share balanced). The quantile alone is the budget wherever fewer
+    than `quantile` of the seeds balance, and such trials tie, which leaves TPE nothing
+    to follow; the shortfall orders them by the share balanced, as `best_trial` breaks
+    ties. A measured quantile (below the budget) is the score unchanged: its share
+    balanced is at least `quantile`, so its shortfall is 0."""
+    shortfall = max(0.0, quantile - share_balanced(failures))
+    return censored_quantile(failures, budget, quantile) + budget * shortfall
+
+
 # -- the tuning -------------------------------------------------------------------------
 
 
@@ -113,7 +124,8 @@ class Tuning:
       seed: the TPE sampler's seed.
       study: the study's name in its storage ("" names it experiment-judgement).
       quantile: q of the objective, the censored q-quantile of failures on the tuning
-        seeds (0.5, the median; 0.9 asks that 9 seeds in 10 balance, and quickly).
+        seeds (0.5, the median; 0.9 asks that 9 seeds in 10 balance, and quickly), plus
+        the shortfall of the share balanced below q (`shortfall_score`).
     """
 
     experiment: Experiment
@@ -187,13 +199,15 @@ class Tuning:
 
     def fingerprint(self):
         """What a study must agree on to share trials: the experiment, the judgement,
-        the tuning seeds, the base, the space, and the quantile where it is not the
-        median (so that a median study's record stays what it was)."""
+        the tuning seeds, the base, the space, the quantile where it is not the median,
+        and the score (`shortfall_score`; a study scored by the quantile alone, from
+        before the shortfall, lacks the key and is refused)."""
         return {"experiment": self.experiment.name, "judgement": self.judgement,
                 "seeds": list(self.seeds),
                 "base": {k: plain(v) for k, v in self.base.items()},   # as the storage keeps it
                 "params": {p.name: p.to_dict() for p in self.params},
-                **({} if self.quantile == 0.5 else {"quantile": self.quantile})}
+                **({} if self.quantile == 0.5 else {"quantile": self.quantile}),
+                "score": "quantile + budget * shortfall"}
 
     def to_dict(self):
         return {**self.fingerprint(), "report_seeds": list(self.report_seeds),
@@ -295,11 +309,11 @@ def open_study(tuning, url):
     storage = _storage(url)
     study = optuna.create_study(storage=storage, study_name=tuning.study,
                                 direction="minimize", load_if_exists=True)
-    recorded = study.user_attrs.get("tuning")
+    recorded, wanted = study.user_attrs.get("tuning"), tuning.fingerprint()
     if recorded is None:
-        study.set_user_attr("tuning", tuning.fingerprint())
-    elif recorded != tuning.fingerprint():
-        changed = sorted(k for k in recorded if recorded[k] != tuning.fingerprint().get(k))
+        study.set_user_attr("tuning", wanted)
+    elif recorded != wanted:
+        changed = sorted(k for k in {*recorded, *wanted} if recorded.get(k) != wanted.get(k))
         raise ValueError(f"study {tuning.study!r} in {shown_url(url)} searches another "
                          f"tuning (it differs in {', '.join(changed)}); give another --study "
                          f"or the same search")
@@ -314,8 +328,9 @@ def finished(study):
 
 
 def objective(tuning):
-    """Optuna's objective for `tuning`: the censored `Tuning.quantile` (the median by
-    default) of failures before balance on the tuning seeds. A trial's user attributes:
+    """Optuna's objective for `tuning`: the `shortfall_score` at `Tuning.quantile` (the
+    median by default) of failures before balance on the tuning seeds. A trial's user
+    attributes:
     "worker" (host:pid), "balanced" (the share of seeds), "outcome" (each seed's
     failures, None if it did not balance, and the run's seconds). A combination of
     values the config refuses is pruned (its reason in "refused")."""
@@ -337,8 +352,8 @@ def objective(tuning):
         trial.set_user_attr("outcome", {"failures": failures,
                                         "seconds": time.perf_counter() - start})
         trial.set_user_attr("balanced", share_balanced(failures))
-        return censored_quantile(failures, experiment.censored_at(config, tuning.judgement),
-                                 tuning.quantile)
+        return shortfall_score(failures, experiment.censored_at(config, tuning.judgement),
+                               tuning.quantile)
 
     return score
 
@@ -407,7 +422,7 @@ def report(tuning, study, url):
                 "study": tuning.study, "storage": shown_url(url),
                 "experiment": tuning.experiment.name, "judgement": tuning.judgement,
                 "tuning_seeds": list(tuning.seeds), "trials": len(finished(study)),
-                "best_trial": best.number, "objective": tune_report.objective_name(tuning.quantile),
+                "best_trial": best.number, "objective": tune_report.objective_name(tuning.quantile) + " + shortfall",
                 "tuning_score": best.value,
                 "tuning_median": censored_median(
                     best.user_attrs["outcome"]["failures"],

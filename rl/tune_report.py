@@ -1,6 +1,6 @@
 """What a finished study (`rl.tune`) writes into its run directory: trials.csv (every
 trial), best.json (the best settings as config fields, with their provenance and their
-results on the report seeds), study.png (the censored median against trial, and the
+results on the report seeds), study.png (each trial's score against trial, and the
 parameters' importances) and report.md."""
 
 import math
@@ -42,7 +42,7 @@ def _shown(value):
 
 
 def trial_rows(tuning, trials):
-    """The trials as CSV rows: number, state, the censored median, the share balanced,
+    """The trials as CSV rows: number, state, the score, the share balanced,
     each parameter (a tuple choice as its label), seconds, worker, why a combination
     was refused, start and end."""
     header = ["number", "state", "value", "balanced", *(p.name for p in tuning.params),
@@ -87,7 +87,8 @@ def plot(results, path):
                  label=f"budget ({budget:g} {experiment.unit(tuning.judgement)})")
     left.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     left.set_xlabel("trial")
-    left.set_ylabel(f"{objective_name(tuning.quantile)} {_measure(tuning)}", fontsize=8)
+    left.set_ylabel(f"{objective_name(tuning.quantile)} {_measure(tuning)} + shortfall",
+                    fontsize=8)
     left.legend(fontsize=8)
     importances = results["importances"]
     if importances:
@@ -131,7 +132,8 @@ Study `{tuning.study}` in `{provenance['storage']}`: Optuna {provenance['optuna'
 {provenance['sampler']}, {counts}, each on the tuning seeds {_seed_text(tuning.seeds)}.
 A trial's score is the {score} of {_measure(tuning)} (the {tuning.judgement}
 judgement), a seed that never balanced counting as its budget of {budget:g} {unit},
-minimised; among equal scores the larger share of seeds balanced wins.
+plus the budget times the share of seeds short of {tuning.quantile:g} balanced (a score
+past the budget), minimised; among equal scores the larger share of seeds balanced wins.
 Fixed settings: {fixed}.
 
 | parameter | searched | best |

@@ -73,15 +73,47 @@ def test_a_study_at_a_quantile_scores_it_and_records_it(tmp_path):
     _, results = tune.run(tiny(trials=2, quantile=0.9), out)
     study = optuna.load_study(study_name="svic-learning", storage=tune.storage_url(out))
     for trial in study.trials:
-        assert trial.value == tune.censored_quantile(trial.user_attrs["outcome"]["failures"],
-                                                     3, 0.9)
+        assert trial.value == tune.shortfall_score(trial.user_attrs["outcome"]["failures"],
+                                                   3, 0.9)
     provenance = results["provenance"]
-    assert provenance["objective"] == "0.9-quantile"
+    assert provenance["objective"] == "0.9-quantile + shortfall"
     assert provenance["tuning_score"] == tune.best_trial(study).value
     assert "0.9-quantile" in (out / "report.md").read_text()
     with pytest.raises(ValueError, match="differs in quantile"):
         tune.open_study(tiny(trials=2), tune.storage_url(out))
     assert "quantile" not in tiny().fingerprint()       # a median study's record as before
+
+
+def test_the_shortfall_orders_the_trials_a_censored_quantile_ties():
+    failures = [4, None, 2, 9, 1, 3, 6, 8, 5, 7]        # 9 of 10 balanced
+    assert tune.shortfall_score(failures, 30, 0.9) == 9        # measured: no shortfall
+    assert tune.shortfall_score(failures, 30, 0.95) == pytest.approx(30 + 30 * 0.05)
+    assert tune.shortfall_score([None] * 10, 30, 0.9) == pytest.approx(30 + 30 * 0.9)
+    half, most = [1] * 5 + [None] * 5, [1] * 7 + [None] * 3
+    assert tune.censored_quantile(half, 30, 0.9) == tune.censored_quantile(most, 30, 0.9) == 30
+    assert tune.shortfall_score(half, 30, 0.9) == pytest.approx(42)
+    assert tune.shortfall_score(most, 30, 0.9) == pytest.approx(36)
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        quantile, budget = rng.uniform(0.05, 0.95), int(rng.integers(5, 50))
+        count = rng.integers(0, budget, size=rng.integers(1, 20))
+        failures = [int(c) if b else None for c, b in
+                    zip(count, rng.random(count.size) < rng.random())]
+        measured = tune.censored_quantile(failures, budget, quantile)
+        score = tune.shortfall_score(failures, budget, quantile)
+        if measured < budget:           # a measured quantile is the score, unchanged
+            assert score == measured
+        else:                           # past the budget, lower as more seeds balance
+            assert score >= budget and score == pytest.approx(
+                budget * (1 + quantile - tune.share_balanced(failures)))
+
+
+def test_a_study_scored_by_the_quantile_alone_is_refused(tmp_path):
+    url = tune.storage_url(tmp_path)
+    old = optuna.create_study(storage=url, study_name="svic-learning")
+    old.set_user_attr("tuning", {k: v for k, v in tiny().fingerprint().items() if k != "score"})
+    with pytest.raises(ValueError, match="searches another tuning \\(it differs in score\\)"):
+        tune.open_study(tiny(), url)
 
 
 def test_censored_median_agrees_with_the_experiments_quartiles():
@@ -225,7 +257,7 @@ def test_a_study_resumes_and_reports_on_the_report_seeds(tmp_path):
     rerun = common.run_seeds(tiny().config(best["searched"]), [10, 11])
     assert best["report"]["failures"] == [r["learning_failures_to_balance"] for r in rerun]
     failures = chosen.user_attrs["outcome"]["failures"]
-    assert chosen.value == tune.censored_median(failures, 3)
+    assert chosen.value == tune.shortfall_score(failures, 3)
     assert chosen.user_attrs["balanced"] == tune.share_balanced(failures)
 
     lines = (out / "trials.csv").read_text().splitlines()
