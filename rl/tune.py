@@ -5,8 +5,10 @@ A tuning searches ranges of fields of a config dataclass (`rl.svic.SVICConfig`,
 learner on the tuning seeds and scores it by the censored median of the failures before
 balance under one judgement (a seed that never balanced counts as its trial budget,
 `censored_quantile`; `Tuning.quantile` takes another quantile, such as 0.9 for settings
-that balance 9 seeds in 10), minimised; the share of seeds balanced is kept with the
-trial and breaks ties between equal scores (`best_trial`). A judgement may measure
+that balance 9 seeds in 10), plus the budget times the shortfall of the share balanced
+below the quantile (`shortfall_score`, which orders the trials the quantile alone ties at
+the budget), minimised; the share of seeds balanced is kept with the trial and breaks ties
+between equal scores (`best_trial`). A judgement may measure
 something else than failures (simulated seconds, trials to learn): the experiment names
 it, and what an unbalanced seed counts as (`Experiment.censored_at`). TPE draws its first
 10 trials at random, then models the good and the bad trials' settings. The study ends by
@@ -379,7 +381,7 @@ def optimize(tuning, study, progress=None):
 
 
 def best_trial(study):
-    """The complete trial of the lowest censored median; among equal medians the one
+    """The complete trial of the lowest score; among equal scores the one
     that balanced the larger share of seeds, then the earliest."""
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     if not complete:

@@ -66,7 +66,7 @@ def write_trials(tuning, trials, out):
 
 
 def plot(results, path):
-    """The censored median of each complete trial and the best so far against trial
+    """The score of each complete trial and the best so far against trial
     number; beside it, the parameters' importances."""
     import matplotlib
     matplotlib.use("Agg")

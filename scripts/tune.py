@@ -11,7 +11,8 @@ The search comes from a TOML file (experiment, judgement, seeds, report_seeds, t
 [base], [params], quantile) or from the flags; --trials, --seed, --study, --quantile and
 --storage apply to either. Each trial runs the learner on the tuning seeds and scores the
 censored median (or --quantile) of failures before balance (an unbalanced seed counts as
-its budget, max_trials); ties go to the larger share balanced. The study is kept in
+its budget, max_trials), plus the budget times the share of seeds short of the quantile's
+(rl.tune.shortfall_score); ties go to the larger share balanced. The study is kept in
 --storage (default: study.db in the run directory), so the same command resumes a killed
 run, and processes on several machines given one --storage URL and --study share its
 trials. At the end the best settings, and the
