@@ -424,7 +424,7 @@ def report(tuning, study, url):
                 "study": tuning.study, "storage": shown_url(url),
                 "experiment": tuning.experiment.name, "judgement": tuning.judgement,
                 "tuning_seeds": list(tuning.seeds), "trials": len(finished(study)),
-                "best_trial": best.number, "objective": tune_report.objective_name(tuning.quantile) + " + shortfall",
+                "best_trial": best.number, "objective": tune_report.score_name(tuning.quantile),
                 "tuning_score": best.value,
                 "tuning_median": censored_median(
                     best.user_attrs["outcome"]["failures"],

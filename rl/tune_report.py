@@ -14,8 +14,13 @@ FIGURE = "study.png"
 
 
 def objective_name(quantile):
-    """"median", or "0.9-quantile": what a study at `quantile` scores."""
+    """"median", or "0.9-quantile": the quantile a study at `quantile` scores."""
     return "median" if quantile == 0.5 else f"{quantile:g}-quantile"
+
+
+def score_name(quantile):
+    """"median + shortfall", ...: a trial's score (`rl.tune.shortfall_score`)."""
+    return f"{objective_name(quantile)} + shortfall"
 
 
 def _seed_text(seeds):
@@ -87,8 +92,7 @@ def plot(results, path):
                  label=f"budget ({budget:g} {experiment.unit(tuning.judgement)})")
     left.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     left.set_xlabel("trial")
-    left.set_ylabel(f"{objective_name(tuning.quantile)} {_measure(tuning)} + shortfall",
-                    fontsize=8)
+    left.set_ylabel(f"{score_name(tuning.quantile)}, {_measure(tuning)}", fontsize=8)
     left.legend(fontsize=8)
     importances = results["importances"]
     if importances:

@@ -122,6 +122,10 @@ class SVICConfig:
         linear fit of x' − x on (x, 1) over its real transitions, `SVIC.model`)
         and r, discount from the balance task's failure rule at x'. Needs
         replay_size > 0 and the balance task; replay_updates may then be 0.
+
+    The class is past 300 lines for its fields' documentation above, one entry per
+    field with its symbol and source; its checks (`__post_init__`) and the builders of
+    the task and the CMAC are short, and belong with the fields they read.
     """
 
     greedy_probability: float = 0.85
