@@ -34,7 +34,8 @@ def _atomic(path, write, mode):
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        os.unlink(tmp)
+        # An interrupt can land just after the rename: then tmp is gone and path whole.
+        pathlib.Path(tmp).unlink(missing_ok=True)
         raise
     return path
 
@@ -102,12 +103,12 @@ def save_bundle(path, metadata, arrays):
     _atomic(npz_path, lambda f: f.write(content), "wb")
     try:
         write_text_atomic(json_path, text)
-    except BaseException:
-        if npz_path != previous:
-            npz_path.unlink(missing_ok=True)
-        raise
-    if previous is not None and previous != npz_path:
-        previous.unlink(missing_ok=True)
+    finally:
+        # The arrays file the JSON on disk names stays and the other goes. The disk
+        # decides, not the path taken: an interrupt can land just after the JSON's rename.
+        kept = _bundle_arrays_file(json_path)
+        for stale in {previous, npz_path} - {kept, None}:
+            stale.unlink(missing_ok=True)
     return json_path, npz_path
 
 

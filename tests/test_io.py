@@ -72,6 +72,40 @@ def test_a_failed_first_save_leaves_nothing(tmp_path, monkeypatch):
     assert leftovers(tmp_path) == []
 
 
+def _interrupt_after_replace_into(suffix):
+    """A Ctrl-C that lands just after the rename has happened."""
+    real = os.replace
+
+    def replace(source, target, *args, **kwargs):
+        real(source, target, *args, **kwargs)
+        if str(target).endswith(suffix):
+            raise KeyboardInterrupt
+    return replace
+
+
+@pytest.mark.parametrize("first", [False, True])
+def test_an_interrupt_after_the_json_is_renamed_keeps_the_new_save(tmp_path, monkeypatch,
+                                                                   first):
+    if not first:
+        save(tmp_path, 1)
+    monkeypatch.setattr("os.replace", _interrupt_after_replace_into(".json"))
+    with pytest.raises(KeyboardInterrupt):
+        save(tmp_path, 2)
+    monkeypatch.undo()
+    assert_loads(tmp_path, 2)
+    second = save(tmp_path, 2)
+    assert leftovers(tmp_path) == sorted(p.name for p in second)
+
+
+def test_an_interrupt_after_a_rename_is_the_interrupt(tmp_path, monkeypatch):
+    monkeypatch.setattr("os.replace", _interrupt_after_replace_into(".json"))
+    with pytest.raises(KeyboardInterrupt):
+        io.write_json_atomic(tmp_path / "r.json", {"a": 1})
+    monkeypatch.undo()
+    assert json.loads((tmp_path / "r.json").read_text()) == {"a": 1}
+    assert leftovers(tmp_path) == ["r.json"]
+
+
 @pytest.mark.parametrize("metadata, arrays, error", [
     ({"arrays": 1}, {}, ValueError), ([1], {}, ValueError),
     ({"x": object()}, {}, TypeError), ({"x": float("nan")}, {}, ValueError),
