@@ -26,7 +26,7 @@ import typing
 import numpy as np
 
 from rl.policies import weights_shape
-from rl.svic import SVICConfig, set_cmac_weights
+from rl.svic import SVICConfig, fold, set_cmac_weights, unfold_actions
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, check_real_array, is_integer, positive_number
@@ -120,8 +120,9 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
     running = np.ones(start_seeds.size, bool)
     timestep = sim.reset()
     while running.any():
-        x = _inputs(config, timestep.observation).reshape(*start_seeds.shape, -1)
-        actions = np.argmax(cmac.predict(x), axis=-1).reshape(-1)
+        x, flipped = fold(_inputs(config, timestep.observation), config.mirror)
+        actions = np.argmax(cmac.predict(x.reshape(*start_seeds.shape, -1)), axis=-1)
+        actions = unfold_actions(actions.reshape(-1), flipped)
         timestep = sim.step(actions)
         ended = running & timestep.last()
         if ended.any():

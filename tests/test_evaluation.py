@@ -40,11 +40,13 @@ def random_policies(config, count, seed=0):
     return PolicySet(config, tuple(range(count)), weights)
 
 
-@pytest.mark.parametrize("kind", ["trained", "cart position", "multiresolution"])
+@pytest.mark.parametrize("kind", ["trained", "cart position", "mirror", "multiresolution"])
 def test_batched_runs_equal_greedy_policies_on_their_own_environments(trained, kind):
     policies = {"trained": trained,
                 "cart position": random_policies(SVICConfig(include_cart_position=True,
                                                             resolution=(3, 3, 3, 2)), 2),
+                "mirror": random_policies(SVICConfig(include_cart_position=True, mirror=True,
+                                                     resolution=(3, 3, 3, 2)), 2),
                 "multiresolution": random_policies(SVICConfig(multiresolution="parallel",
                                                               num_levels=2), 2)}[kind]
     result = evaluation.evaluate(*policies, starts=4, time_limit=LIMIT)

@@ -121,3 +121,5 @@ def test_records_of_another_learner_are_refused():
         montage.run(CONFIG, trained=(other, []))
     with pytest.raises(TypeError, match="trained"):
         montage.run(CONFIG, trained=({}, []))
+    with pytest.raises(ValueError, match="greedy_starts must be 1"):
+        dataclasses.replace(CONFIG, learner='{"greedy_starts": 3}')

@@ -15,8 +15,9 @@ import pytest
 
 import tasks
 from rl.io import save_bundle
-from rl.svic import (SVIC, SVICConfig, TrialRecord, greedy_probability, n_step_return,
-                     seed_streams, select_actions, svic_td_error)
+from rl.svic import (SVIC, SVICConfig, TrialRecord, fold, greedy_probability, n_step_return,
+                     seed_streams, select_actions, svic_td_error, unfold_actions)
+from tasks import rendering
 
 # a layout under which greedy trials keep failing within the budget, so every trial has one
 SMALL = SVICConfig(time_limit=2.0, max_trials=8, offsets="asymmetric")
@@ -96,6 +97,10 @@ def test_config_defaults_are_the_chapters_and_round_trip_as_json():
     ({"replay_size": -1}, ValueError), ({"replay_size": 10, "trace": 0.5}, ValueError),
     ({"return_steps": 0}, ValueError), ({"return_steps": 2.0}, TypeError),
     ({"return_steps": 3, "trace": 0.5}, ValueError),
+    ({"greedy_starts": 0}, ValueError), ({"greedy_starts": 2.0}, TypeError),
+    ({"greedy_starts": 2, "greedy_trials": False}, ValueError),
+    ({"mirror": 1}, TypeError), ({"mirror": True, "task": "goal"}, ValueError),
+    ({"mirror": True, "replay_size": 10, "planning_updates": 1}, ValueError),
 ])
 def test_config_validates(change, error):
     with pytest.raises(error):
@@ -186,9 +191,10 @@ def test_inputs_outside_the_box_clip_to_its_edge():
     assert learner.clipped[0] == learner.records[-1].clipped
 
 
-def test_the_greedy_policy_drives_a_dm_control_environment():
+@pytest.mark.parametrize("mirror", [False, True])
+def test_the_greedy_policy_drives_a_dm_control_environment(mirror):
     # a layout whose greedy trials all fail within 20 s: the last one ran on the final weights
-    config = SVICConfig(time_limit=20.0, max_trials=5, resolution=(4, 4, 4))
+    config = SVICConfig(time_limit=20.0, max_trials=5, resolution=(4, 4, 4), mirror=mirror)
     learner = SVIC(config, [9])
     learner.run()
     last = learner.records[-1]
@@ -208,7 +214,8 @@ def test_the_greedy_policy_drives_a_dm_control_environment():
     assert policy(timestep) in (0, 1, 2)
 
 
-@pytest.mark.parametrize("change", [{"trace": 0.5}, {"return_steps": 4},
+@pytest.mark.parametrize("change", [{"trace": 0.5}, {"return_steps": 4}, {"greedy_starts": 3},
+                                    {"mirror": True},
                                     {"replay_size": 30, "replay_updates": 2},
                                     {"replay_size": 30, "planning_updates": 1}])
 def test_checkpoint_resumes_exactly(tmp_path, change):
@@ -347,6 +354,101 @@ def test_greedy_trials_leave_the_learning_trials_unchanged():
         assert greedy or all(r.greedy_steps == -1 for r in learner.records)
     assert runs[True][0] == runs[False][0]
     np.testing.assert_array_equal(runs[True][1], runs[False][1])
+
+
+def test_judgement_b_needs_greedy_starts_trials_in_a_row_that_last():
+    config = SVICConfig(time_limit=2.0, max_trials=15, greedy_starts=3, stop_when_balanced=False)
+    episodes = {}
+
+    def load(domain, task, task_kwargs):
+        env = tasks.load(domain, task, task_kwargs)
+        for seed in (0, 2):
+            if task_kwargs["random"] == seed_streams(seed)[1]:
+                env = episodes[seed] = rendering.Recording(env)
+        return env
+
+    learner = SVIC(config, [0, 2], backend="environments", load=load)
+    learner.run()
+    one = SVIC(dataclasses.replace(config, greedy_starts=1), [0, 2])
+    one.run()
+    # greedy trials judge and change nothing: the learning trials are the same
+    for seed in (0, 2):
+        assert ([r[:7] for r in _own(learner.records, seed)]
+                == [r[:7] for r in _own(one.records, seed)])
+    batch = SVIC(config, [0, 2])
+    batch.run()
+    assert batch.records == learner.records
+    lasted = 100                                    # 2 s of 0.02 s steps
+    for seed in (0, 2):
+        lengths = [len(states) - 1 for states in episodes[seed].trials]
+        judged = [r for r in _own(learner.records, seed) if r.greedy_steps >= 0]
+        for record in judged:       # each judgement: greedy trials until one fails or 3 last
+            run = 0
+            while True:
+                steps = lengths.pop(0)
+                run = run + 1 if steps == lasted else 0
+                if run in (0, 3):
+                    break
+            assert (record.greedy_steps, record.greedy_balanced) == (steps, run == 3)
+        assert lengths == [] and judged[-1].greedy_balanced
+    # seed 0's greedy policy lasted from two starts and failed from the third
+    assert [r.greedy_steps for r in _own(learner.records, 0)][4:6] == [67, lasted]
+    assert _own(one.records, 0)[4].greedy_balanced
+
+
+def test_the_mirror_is_a_symmetry_of_the_cart_pole_in_mujoco():
+    # the premise of `mirror`: from −(θ, θ̇, ẋ, x) the other push gives the mirrored states
+    kwargs = {"random": 0, "track_limit": 2.4}
+    right, left = tasks.load("cartpole", "balance", kwargs), tasks.load("cartpole", "balance", kwargs)
+    for env, sign in ((right, 1.0), (left, -1.0)):
+        env.reset()
+        with env.physics.reset_context():
+            env.physics.data.qpos[:] = sign * np.array([0.7, 0.05])     # x, θ
+            env.physics.data.qvel[:] = sign * np.array([-0.4, 0.3])     # ẋ, θ̇
+    for k in (0, 0, 1, 2, 1, 0, 2, 2):
+        a, b = right.step(k), left.step(int(unfold_actions(k, True)))
+        np.testing.assert_allclose(b.observation["state"], -a.observation["state"], atol=1e-12)
+        np.testing.assert_allclose(b.observation["cart_position"], -a.observation["cart_position"],
+                                   atol=1e-12)
+        assert a.reward == b.reward
+
+
+def test_fold_maps_the_half_with_theta_below_zero_onto_the_other():
+    x = np.array([[0.1, 1.0, -2.0, 0.5], [-0.1, 1.0, -2.0, 0.5], [0.0, -1.0, 1.0, 1.0]])
+    folded, flipped = fold(x, True)
+    assert flipped.tolist() == [False, True, False]
+    np.testing.assert_array_equal(folded, [x[0], -x[1], x[2]])
+    np.testing.assert_array_equal(fold(folded[1:2] * -1, True)[0], folded[1:2])
+    unchanged, none = fold(x, False)
+    np.testing.assert_array_equal(unchanged, x)
+    assert not none.any()
+    np.testing.assert_array_equal(unfold_actions([0, 1, 2], True), [1, 0, 2])  # +F, −F, none
+    np.testing.assert_array_equal(unfold_actions([0, 1, 2], [False, True, False]), [0, 0, 2])
+
+
+def test_a_mirrored_learner_acts_alike_from_either_side():
+    config = SVICConfig(time_limit=2.0, max_trials=6, mirror=True, include_cart_position=True,
+                        track_limit=2.4, resolution=(3, 3, 3, 3), offsets="asymmetric")
+    alone = SVIC(config, [5])
+    alone.run()
+    batch = SVIC(config, [2, 5])
+    batch.run()
+    on_dm_control = SVIC(config, [5], backend="environments")
+    on_dm_control.run()
+    assert _own(batch.records, 5) == alone.records == on_dm_control.records
+    np.testing.assert_array_equal(batch.cmac.weights[1], alone.cmac.weights[0])
+    unfolded = SVIC(dataclasses.replace(config, mirror=False), [5])
+    unfolded.run()
+    assert unfolded.records != alone.records
+    policy = alone.policy(0)
+    states = np.random.default_rng(0).uniform(-1, 1, (200, 4)) * [0.2, 2.0, 3.0, 2.4]
+    acted = set()
+    for state in states:
+        right = policy({"state": state[:3], "cart_position": state[3]})
+        left = policy({"state": -state[:3], "cart_position": -state[3]})
+        assert left == unfold_actions(right, True)
+        acted.add(right)
+    assert len(acted) > 1
 
 
 def test_initial_weights_and_offsets_reach_the_cmacs():

@@ -87,8 +87,12 @@ class MontageConfig:
 
     def svic_config(self) -> SVICConfig:
         overrides = common.svic_overrides(self.learner)
-        return SVICConfig(**{"max_trials": self.max_trials, "time_limit": self.time_limit,
+        svic = SVICConfig(**{"max_trials": self.max_trials, "time_limit": self.time_limit,
                              **overrides})
+        if svic.greedy_starts != 1:
+            raise ValueError("the montage shows one greedy trial after a learning trial: "
+                             f"learner's greedy_starts must be 1, got {svic.greedy_starts}")
+        return svic
 
 
 def run(config, progress=None, trained=None):

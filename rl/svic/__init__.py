@@ -44,13 +44,14 @@ from rl.svic.config import DECAY_UNITS, MULTIRESOLUTION, NUM_ACTIONS, TARGETS, S
 from rl.svic.learner import BACKENDS, SVIC
 from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import (expected_sarsa_td_error, greedy_probability, n_step_return,
+from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_step_return,
                            policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
-                           td_target, trace_step)
+                           td_target, trace_step, unfold_actions)
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
            "GreedyPolicy", "LiveState", "SVICConfig", "TrialRecord", "cmac_weights",
-           "expected_sarsa_td_error", "greedy_probability", "n_step_return",
+           "expected_sarsa_td_error", "fold", "greedy_probability", "n_step_return",
            "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
-           "set_cmac_weights", "summarize", "svic_td_error", "td_target", "trace_step"]
+           "set_cmac_weights", "summarize", "svic_td_error", "td_target", "trace_step",
+           "unfold_actions"]

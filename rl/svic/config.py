@@ -17,6 +17,7 @@ NUM_ACTIONS = logic.NUM_ACTIONS
 DECAY_UNITS = ("steps", "trials")
 MULTIRESOLUTION = (None, "staged", "parallel")
 TARGETS = ("max", "sarsa", "expected_sarsa")
+SYMMETRIC_TASKS = ("balance", "balance_continuous")     # the goal at x = +1 m is not
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,6 +56,14 @@ class SVICConfig:
       collision_free: give every region its own storage element (M becomes
         the number of regions) instead of hashing onto num_storage.
       include_cart_position: the state is (θ, θ̇, ẋ, x) instead of the chapter's.
+      mirror: fold the cart-pole's mirror symmetry into the CMACs' input
+        (`rl.svic.rules.fold`): a state with θ < 0 is learned and acted on as
+        −(θ, θ̇, ẋ, x) with +F ↔ −F, so the policy acts alike from either side.
+        A greedy policy learned without it may hold from the starts that lean one
+        way only (on the ±2.4 m track, the success of the track preset's kept
+        policies from unseen starts follows the sign of θ). Needs a symmetric
+        task (balance or balance_continuous) and no Dyna (its model is of
+        unfolded transitions).
       task: the cart-pole task; time_limit: s per trial (the chapter's 600);
         track_limit: None (the chapter's unbounded track) or |x| that fails;
         force: F [N]; num_actions: 3 (+F, -F, none) or 2 (Barto et al.'s ±F),
@@ -65,6 +74,11 @@ class SVICConfig:
         judgement in use (learning; greedy too with greedy_trials).
       greedy_trials: after each learning trial, a greedy trial (ξ = 1, β = 0),
         until the first that lasts the time limit.
+      greedy_starts: n, the greedy trials in a row, each from its own start,
+        that must last the time limit for judgement (b) to pass (1: one). A
+        greedy policy that holds from one start may fail from the next (on the
+        ±2.4 m track, from half of them), so n > 1 keeps learning until the
+        greedy policy holds from n starts. Needs greedy_trials.
       exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
       decay_unit: what t counts: "steps" (learning steps) or "trials".
       trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
@@ -142,6 +156,7 @@ class SVICConfig:
     initial_value: float = 0.0
     collision_free: bool = False
     include_cart_position: bool = False
+    mirror: bool = False
     task: str = "balance"
     time_limit: float = logic.TIME_LIMIT
     track_limit: float | None = None
@@ -151,6 +166,7 @@ class SVICConfig:
     max_trials: int = 100
     stop_when_balanced: bool = True
     greedy_trials: bool = True
+    greedy_starts: int = 1
     exploration_decay: float | None = None
     decay_unit: str = "steps"
     trace: float = 0.0
@@ -175,11 +191,15 @@ class SVICConfig:
                 raise ValueError(f"{name} must lie in [{low}, {high}], got {value!r}")
             object.__setattr__(self, name, float(value))
         for name in ("collision_free", "include_cart_position", "stop_when_balanced",
-                     "greedy_trials", "replacing_traces"):
+                     "greedy_trials", "replacing_traces", "mirror"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
             object.__setattr__(self, name, bool(getattr(self, name)))
         object.__setattr__(self, "max_trials", check_count("max_trials", self.max_trials))
+        object.__setattr__(self, "greedy_starts",
+                           check_count("greedy_starts", self.greedy_starts, 1, 1000))
+        if self.greedy_starts > 1 and not self.greedy_trials:
+            raise ValueError("greedy_starts > 1 counts greedy trials: it needs greedy_trials")
         object.__setattr__(self, "return_steps",
                            check_count("return_steps", self.return_steps, 1, 1000))
         if self.replacing_traces and not self.trace > 0:
@@ -219,6 +239,10 @@ class SVICConfig:
         if self.planning_updates and not (self.replay_size and self.task == "balance"):
             raise ValueError("planning_updates (Dyna) needs replay_size > 0 (its memory of "
                              "states) and the balance task (its failure rule)")
+        if self.mirror and (self.task not in SYMMETRIC_TASKS or self.planning_updates):
+            raise ValueError(f"mirror needs a task unchanged by the mirror, one of "
+                             f"{SYMMETRIC_TASKS} (got {self.task!r}), and no Dyna "
+                             "(planning_updates 0)")
         if self.replay_size and self.trace > 0:
             raise ValueError("replay (replay_size > 0) needs the one-step rule (trace = 0)")
         if self.target not in TARGETS:
@@ -309,14 +333,15 @@ class SVICConfig:
                                    num_outputs=self.num_actions)
 
     def to_dict(self) -> dict:
-        """The fields as JSON values, but `target` and `replacing_traces` at their
-        defaults (Figure 1-3's "max", accumulating traces): the JSON of a config of
-        Figure 1-3's rule (and its checkpoints' metadata) names only the fields that
-        rule uses."""
+        """The fields as JSON values, but `target`, `replacing_traces` and
+        `greedy_starts` and `mirror` at their defaults (Figure 1-3's "max",
+        accumulating traces, one greedy trial, no fold): the JSON of a config of Figure 1-3's rule (and its
+        checkpoints' metadata) names only the fields that rule uses."""
         data = dataclasses.asdict(self)
         for name in ("resolution", "lower", "upper", "cart_bounds"):
             data[name] = list(data[name])
-        for name, default in (("target", "max"), ("replacing_traces", False)):
+        for name, default in (("target", "max"), ("replacing_traces", False),
+                              ("greedy_starts", 1), ("mirror", False)):
             if data[name] == default:
                 del data[name]
         return data

@@ -11,7 +11,8 @@ from rl.svic.config import SVICConfig
 from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
 from rl.svic.policy import GreedyPolicy, cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import greedy_probability, select_actions, td_target, trace_step
+from rl.svic.rules import (fold, greedy_probability, select_actions, td_target, trace_step,
+                           unfold_actions)
 from rl.svic.streams import Draws, seed_streams
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
@@ -86,14 +87,16 @@ class SVIC:
         self._pending = np.zeros((size, 5))   # steps, failed, truncated, peak, final
         self._balanced = np.zeros(size, bool)
         self._greedy_balanced = np.zeros(size, bool)
+        self._greedy_passes = np.zeros(size, np.int64)   # greedy trials in a row that lasted
         self.clipped = np.zeros(size, np.int64)
         self.records = []
         self.ticks = 0
         first = self._sim.reset()
         self._greedy_sim.freeze(np.arange(size))
-        self._x = self._state(first.observation)
+        self._x, self._flipped = self._state(first.observation)
         self._q = self.cmac.predict(self._x)
         self._greedy_x = np.zeros_like(self._x)
+        self._greedy_flipped = np.zeros(size, bool)
 
     @property
     def num_runs(self):
@@ -105,10 +108,12 @@ class SVIC:
         return bool((self._phase == _DONE).all())
 
     def _state(self, observation):
+        """The CMACs' inputs x, folded with mirror, and where the fold flipped them."""
         state = observation["state"]
         if self.config.include_cart_position:
             state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
-        return np.ascontiguousarray(state)
+        x, flipped = fold(state, self.config.mirror)
+        return np.ascontiguousarray(x), flipped
 
     def greedy_probabilities(self):
         """ξ_t of each seed now, float64 (B,)."""
@@ -133,11 +138,12 @@ class SVIC:
             greedy_actions = np.argmax(self.cmac.predict(self._greedy_x), axis=1)
         records = []
         if any_learning:
-            learned = self._sim.step(actions)
+            learned = self._sim.step(unfold_actions(actions, self._flipped))
             self._learn(learned, actions, was_greedy, learning)
         if any_greedy:
-            step = self._greedy_sim.step(greedy_actions)
-            self._greedy_x[greedy] = self._state(step.observation)[greedy]
+            step = self._greedy_sim.step(unfold_actions(greedy_actions, self._greedy_flipped))
+            x, flipped = self._state(step.observation)
+            self._greedy_x[greedy], self._greedy_flipped[greedy] = x[greedy], flipped[greedy]
             speed = np.abs(step.observation["state"][:, 2])
             self._greedy_peak = np.where(greedy, np.maximum(self._greedy_peak, speed),
                                          self._greedy_peak)
@@ -182,7 +188,7 @@ class SVIC:
         traces), or the n-step return's, then replay's and Dyna's, each toward the
         config's target."""
         config = self.config
-        x_next = self._state(step.observation)
+        x_next, flipped = self._state(step.observation)
         discount = config.discount * step.discount
         next_actions = q_next = None
         if config.target == "sarsa":
@@ -220,6 +226,7 @@ class SVIC:
             q_next = self.cmac.predict(x_next)
         self._q[learning] = q_next[learning]
         self._x[learning] = x_next[learning]
+        self._flipped[learning] = flipped[learning]
         self.clipped += clipped & learning
         self._learn_steps += learning
         self._trial_start &= ~learning
@@ -296,16 +303,29 @@ class SVIC:
         judged = self.config.greedy_trials & ~self._greedy_balanced[ids]
         greedy = ids[judged]
         if greedy.size:
-            first = self._greedy_sim.reset(greedy)
-            self._greedy_x[greedy] = self._state(first.observation)
+            self._greedy_passes[greedy] = 0
             self._greedy_peak[greedy] = 0.0
-            self._phase[greedy] = _GREEDY
+            self._start_greedy(greedy)
         return self._finish(ids[~judged], None) if (~judged).any() else []
 
+    def _start_greedy(self, ids):
+        first = self._greedy_sim.reset(ids)
+        self._greedy_x[ids], self._greedy_flipped[ids] = self._state(first.observation)
+        self._phase[ids] = _GREEDY
+
     def _end_greedy(self, ids, step):
+        """Greedy trials `ids` ended: the next from a new start while they last and
+        fewer than greedy_starts have, else the judgement's record (the last
+        trial's steps and x, the peak speed over all of them)."""
         self._greedy_sim.freeze(ids)
-        self._greedy_balanced[ids] |= step.truncated[ids]
-        return self._finish(ids, step)
+        lasted = step.truncated[ids]
+        self._greedy_passes[ids] = np.where(lasted, self._greedy_passes[ids] + 1, 0)
+        again = lasted & (self._greedy_passes[ids] < self.config.greedy_starts)
+        if again.any():
+            self._start_greedy(ids[again])
+        ids = ids[~again]
+        self._greedy_balanced[ids] |= self._greedy_passes[ids] >= self.config.greedy_starts
+        return self._finish(ids, step) if ids.size else []
 
     def _finish(self, ids, greedy_step):
         """Emits the records of trials `ids`; starts their next trial or stops them."""
@@ -332,7 +352,7 @@ class SVIC:
         self._phase[going] = _LEARN
         if going.size:
             first = self._sim.reset(going)
-            self._x[going] = self._state(first.observation)
+            self._x[going], self._flipped[going] = self._state(first.observation)
             self._q[going] = self.cmac.predict(self._x)[going]
             self._peak[going] = 0.0
             self._trial_start[going] = True

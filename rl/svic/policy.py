@@ -6,6 +6,7 @@ import numpy as np
 
 from rl.cmac import CMAC
 from rl.svic.config import SVICConfig
+from rl.svic.rules import MIRRORED_ACTIONS, fold, unfold_actions
 
 
 class GreedyPolicy:
@@ -27,16 +28,23 @@ class GreedyPolicy:
         set_cmac_weights(self._cmac, np.asarray(weights)[..., None, :, :])
 
     def action_values(self, observation):
-        """CMAC_i(x) for each action, float64 (num_actions,)."""
+        """CMAC_i(x) for each action i, float64 (num_actions,) (with mirror, of the
+        folded input, CMAC_{m(i)}(m(x)) where θ < 0)."""
+        values, flipped = self._folded_values(observation)
+        return values[MIRRORED_ACTIONS[:values.size]] if flipped else values
+
+    def __call__(self, observation):
+        values, flipped = self._folded_values(observation)
+        return int(unfold_actions(np.argmax(values), flipped))
+
+    def _folded_values(self, observation):
         if isinstance(observation, dm_env.TimeStep):
             observation = observation.observation
         state = np.asarray(observation["state"], dtype=float).reshape(3)
         if self.config.include_cart_position:
             state = np.append(state, float(observation["cart_position"]))
-        return self._cmac.predict(state[None])[0]
-
-    def __call__(self, observation):
-        return int(np.argmax(self.action_values(observation)))
+        x, flipped = fold(state, self.config.mirror)
+        return self._cmac.predict(x[None])[0], bool(flipped)
 
 
 def cmac_weights(approximator):

@@ -15,8 +15,10 @@ class TrialRecord(typing.NamedTuple):
       failed: it ended in failure; balanced: it lasted the time limit (judgement a).
       peak_speed: max |ẋ| over the trial [m/s]; final_position: |x| at its end [m].
       greedy_steps, greedy_balanced, greedy_peak_speed, greedy_final_position:
-        the same of the greedy trial after it (judgement b); -1, False, NaN, NaN
-        without one (greedy_trials off, or a greedy trial already balanced).
+        the same of the greedy trial after it (judgement b; with greedy_starts
+        n > 1, of the last of the greedy trials in a row, balanced when n
+        lasted, the peak over all of them); -1, False, NaN, NaN without one
+        (greedy_trials off, or a greedy trial already balanced).
       clipped: the seed's learning states so far that lay outside the CMAC's box.
     """
 

@@ -9,7 +9,8 @@
 `select_actions` is the first line, `svic_td_error` the bracket of the third,
 `greedy_probability` the ξ_t of a decaying exploration, `n_step_return`
 Section 4's n-step target and `trace_step` the eligibility traces of Q(λ) and
-SARSA(λ), accumulating or replacing. Beside Figure 1-3's max, two on-policy brackets
+SARSA(λ), accumulating or replacing; `fold` and `unfold_actions` the cart-pole's mirror
+symmetry, one set of weights for both halves of the state space. Beside Figure 1-3's max, two on-policy brackets
 bootstrap from the ξ-greedy policy π the learner follows: `sarsa_td_error`
 (the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
 `policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
@@ -19,6 +20,13 @@ seed per run); `rl.svic.SVIC` holds the arrays.
 """
 
 import numpy as np
+
+from tasks.cartpole_logic import ACTION_DIRECTIONS
+
+# the action that pushes the other way: +F <-> -F, "no force" itself
+MIRRORED_ACTIONS = np.array([int(np.flatnonzero(ACTION_DIRECTIONS == -d)[0])
+                             for d in ACTION_DIRECTIONS])
+MIRRORED_ACTIONS.flags.writeable = False
 
 
 def svic_td_error(q_tm1_k, r_t, discount_t, q_t):
@@ -141,6 +149,29 @@ def trace_step(traces, decay, addresses, k, replacing=False):
         traces[taken] = 1.0
     else:
         np.add.at(traces, taken, 1.0)
+
+
+def fold(x, mirror):
+    """The cart-pole's mirror symmetry folded into the CMACs' input: the dynamics, the
+    track and the balance rewards are unchanged by m(θ, θ̇, ẋ, x) = −(θ, θ̇, ẋ, x) with
+    +F ↔ −F, so Q(x, k) = Q(m(x), m(k)); inputs with θ < 0 become m(x), and one set of
+    weights serves both halves (a greedy policy then acts alike from either side).
+
+    Args:
+      x: inputs (θ, θ̇, ẋ[, x]), (..., d); mirror: whether to fold (bool).
+    Returns:
+      (x folded, flipped): float64 (..., d) and bool (...), where m was applied.
+    """
+    x = np.asarray(x, dtype=float)
+    flipped = np.asarray(mirror, bool) & (x[..., 0] < 0)
+    return np.where(flipped[..., None], -x, x), flipped
+
+
+def unfold_actions(actions, flipped):
+    """The cart-pole's action for actions chosen on folded inputs (`fold`): m(k)
+    (+F ↔ −F) where `flipped`, int64 (...)."""
+    actions = np.asarray(actions)
+    return np.where(flipped, MIRRORED_ACTIONS[actions], actions)
 
 
 def greedy_probability(xi, decay, t):
