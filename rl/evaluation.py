@@ -26,7 +26,7 @@ import typing
 import numpy as np
 
 from rl.policies import weights_shape
-from rl.svic import SVICConfig, fold, set_cmac_weights, unfold_actions
+from rl.svic import SVICConfig, cmac_inputs, set_cmac_weights, unfold_actions
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, check_real_array, is_integer, positive_number
@@ -120,7 +120,7 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
     running = np.ones(start_seeds.size, bool)
     timestep = sim.reset()
     while running.any():
-        x, flipped = fold(_inputs(config, timestep.observation), config.mirror)
+        x, flipped = cmac_inputs(config, timestep.observation)
         actions = np.argmax(cmac.predict(x.reshape(*start_seeds.shape, -1)), axis=-1)
         actions = unfold_actions(actions.reshape(-1), flipped)
         timestep = sim.step(actions)
@@ -134,15 +134,6 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
             progress(1)
     return Evaluation(seeds, start_seeds, steps.reshape(start_seeds.shape),
                       balanced.reshape(start_seeds.shape), time_limit)
-
-
-def _inputs(config, observation):
-    """The CMACs' inputs x: (θ, θ̇, ẋ), with the cart position x appended if the config
-    has it, float64 (B, d)."""
-    state = observation["state"]
-    if config.include_cart_position:
-        state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
-    return np.ascontiguousarray(state, dtype=float)
 
 
 def _check_seeds(seeds):

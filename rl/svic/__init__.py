@@ -16,7 +16,8 @@ The modules, in reading order:
               rlax's `q_learning`; `select_actions`, `n_step_return`, ξ_t), and the
               on-policy targets (`sarsa_td_error`, `expected_sarsa_td_error` under
               `policy_probabilities`, π of the ξ-greedy choice; `td_target` of
-              `SVICConfig.target`; `trace_step`, accumulating or replacing traces);
+              `SVICConfig.target`; `trace_step`, accumulating or replacing traces;
+              `fold` and `unfold_actions`, the cart-pole's mirror symmetry);
   config      `SVICConfig`, the chapter's settings as defaults;
   presets     named tuned settings per task and judgement, with their provenance
               (`SVICConfig.preset(name)`, files in rl/svic/presets/);
@@ -27,7 +28,8 @@ The modules, in reading order:
   memory      the options that remember: replay, Dyna's model, n-step queues;
   streams     each seed's random streams (`seed_streams`);
   records     `TrialRecord`, `summarize`, `LiveState`;
-  policy      `GreedyPolicy`, and `cmac_weights` of a learner's CMACs;
+  policy      `GreedyPolicy`, the CMACs' inputs from observations (`cmac_inputs`),
+              and `cmac_weights` of a learner's CMACs;
   checkpoint  `SVIC.save` / `SVIC.load` as an `rl.io` bundle (no pickle).
 
 Each seed has its own simulator members and its own exploration stream, so its
@@ -42,7 +44,7 @@ simulator members, lasts it (`SVICConfig.greedy_trials`).
 
 from rl.svic.config import DECAY_UNITS, MULTIRESOLUTION, NUM_ACTIONS, TARGETS, SVICConfig
 from rl.svic.learner import BACKENDS, SVIC
-from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
+from rl.svic.policy import GreedyPolicy, cmac_inputs, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_step_return,
                            policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
@@ -50,7 +52,7 @@ from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
-           "GreedyPolicy", "LiveState", "SVICConfig", "TrialRecord", "cmac_weights",
+           "GreedyPolicy", "LiveState", "SVICConfig", "TrialRecord", "cmac_inputs", "cmac_weights",
            "expected_sarsa_td_error", "fold", "greedy_probability", "n_step_return",
            "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
            "set_cmac_weights", "summarize", "svic_td_error", "td_target", "trace_step",

@@ -333,9 +333,9 @@ class SVICConfig:
                                    num_outputs=self.num_actions)
 
     def to_dict(self) -> dict:
-        """The fields as JSON values, but `target`, `replacing_traces` and
-        `greedy_starts` and `mirror` at their defaults (Figure 1-3's "max",
-        accumulating traces, one greedy trial, no fold): the JSON of a config of Figure 1-3's rule (and its
+        """The fields as JSON values, but `target`, `replacing_traces`, `greedy_starts`
+        and `mirror` at their defaults (Figure 1-3's "max", accumulating traces, one
+        greedy trial, no fold): the JSON of a config of Figure 1-3's rule (and its
         checkpoints' metadata) names only the fields that rule uses."""
         data = dataclasses.asdict(self)
         for name in ("resolution", "lower", "upper", "cart_bounds"):

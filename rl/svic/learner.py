@@ -9,10 +9,9 @@ import tasks
 from rl.svic.checkpoint import load_checkpoint, save_checkpoint
 from rl.svic.config import SVICConfig
 from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
-from rl.svic.policy import GreedyPolicy, cmac_weights
+from rl.svic.policy import GreedyPolicy, cmac_inputs, cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import (fold, greedy_probability, select_actions, td_target, trace_step,
-                           unfold_actions)
+from rl.svic.rules import greedy_probability, select_actions, td_target, trace_step, unfold_actions
 from rl.svic.streams import Draws, seed_streams
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
@@ -109,11 +108,7 @@ class SVIC:
 
     def _state(self, observation):
         """The CMACs' inputs x, folded with mirror, and where the fold flipped them."""
-        state = observation["state"]
-        if self.config.include_cart_position:
-            state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
-        x, flipped = fold(state, self.config.mirror)
-        return np.ascontiguousarray(x), flipped
+        return cmac_inputs(self.config, observation)
 
     def greedy_probabilities(self):
         """ξ_t of each seed now, float64 (B,)."""

@@ -1,5 +1,6 @@
-"""SVIC's greedy policy η(x) = argmax_i CMAC_i(x) as a value (`GreedyPolicy`), and the
-storage of a learner's CMACs read and written as one array (`cmac_weights`)."""
+"""SVIC's greedy policy η(x) = argmax_i CMAC_i(x) as a value (`GreedyPolicy`), the CMACs'
+inputs from cart-pole observations (`cmac_inputs`), and the storage of a learner's CMACs
+read and written as one array (`cmac_weights`)."""
 
 import dm_env
 import numpy as np
@@ -40,11 +41,22 @@ class GreedyPolicy:
     def _folded_values(self, observation):
         if isinstance(observation, dm_env.TimeStep):
             observation = observation.observation
-        state = np.asarray(observation["state"], dtype=float).reshape(3)
+        batch = {"state": np.asarray(observation["state"], dtype=float).reshape(1, 3)}
         if self.config.include_cart_position:
-            state = np.append(state, float(observation["cart_position"]))
-        x, flipped = fold(state, self.config.mirror)
-        return self._cmac.predict(x[None])[0], bool(flipped)
+            batch["cart_position"] = np.asarray(observation["cart_position"], float).reshape(1)
+        x, flipped = cmac_inputs(self.config, batch)
+        return self._cmac.predict(x)[0], bool(flipped[0])
+
+
+def cmac_inputs(config, observation):
+    """The CMACs' inputs of a batch of cart-pole observations: x = (θ, θ̇, ẋ), with the
+    cart position appended if `config` has it, folded with its mirror (`fold`).
+    Returns (x, flipped): float64 (B, d), C-contiguous, and bool (B,)."""
+    state = observation["state"]
+    if config.include_cart_position:
+        state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
+    x, flipped = fold(state, config.mirror)
+    return np.ascontiguousarray(x, dtype=float), flipped
 
 
 def cmac_weights(approximator):

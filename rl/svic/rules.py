@@ -10,9 +10,9 @@
 `greedy_probability` the ξ_t of a decaying exploration, `n_step_return`
 Section 4's n-step target and `trace_step` the eligibility traces of Q(λ) and
 SARSA(λ), accumulating or replacing; `fold` and `unfold_actions` the cart-pole's mirror
-symmetry, one set of weights for both halves of the state space. Beside Figure 1-3's max, two on-policy brackets
-bootstrap from the ξ-greedy policy π the learner follows: `sarsa_td_error`
-(the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
+symmetry, one set of weights for both halves of the state space. Beside Figure 1-3's max,
+two on-policy brackets bootstrap from the ξ-greedy policy π the learner follows:
+`sarsa_td_error` (the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
 `policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
 A failure (discount 0) bootstraps nothing; a trial cut at the time limit
 (discount 1) bootstraps as usual. Every argument has a leading run axis B (one
@@ -163,7 +163,9 @@ def fold(x, mirror):
       (x folded, flipped): float64 (..., d) and bool (...), where m was applied.
     """
     x = np.asarray(x, dtype=float)
-    flipped = np.asarray(mirror, bool) & (x[..., 0] < 0)
+    if not mirror:
+        return x, np.zeros(x.shape[:-1], bool)
+    flipped = x[..., 0] < 0
     return np.where(flipped[..., None], -x, x), flipped
 
 
