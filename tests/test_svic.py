@@ -8,7 +8,6 @@ import pathlib
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -269,25 +268,25 @@ def test_a_killed_run_resumes_to_the_same_results(tmp_path):
     script.write_text(_KILLED_RUN)
     env = {**os.environ, "PYTHONHASHSEED": "0"}
 
-    def run(directory, kill_after=None):
-        process = subprocess.Popen([sys.executable, str(script), str(directory)], env=env)
-        if kill_after is None:
-            assert process.wait(timeout=300) == 0
+    def run(directory, kill_at=None):
+        """The script to its end, or SIGKILLed once it has emitted `kill_at` records
+        (it waits there, so the kill lands before its end on any machine)."""
+        command = [sys.executable, str(script), str(directory)]
+        if kill_at is None:
+            assert subprocess.run(command, env=env, timeout=300).returncode == 0
             return
-        checkpoint = directory / "ckpt.json"
-        deadline = time.monotonic() + 120
-        while not checkpoint.exists() and process.poll() is None:
-            assert time.monotonic() < deadline
-            time.sleep(0.01)
-        time.sleep(kill_after)
-        os.kill(process.pid, signal.SIGKILL)
-        process.wait()
+        with subprocess.Popen(command + [str(kill_at)], env=env, stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True) as process:
+            assert process.stdout.readline() == "waiting\n"
+            os.kill(process.pid, signal.SIGKILL)
+            assert process.wait(timeout=60) == -signal.SIGKILL
 
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     run(whole)
-    run(killed, kill_after=np.random.default_rng().uniform(0.0, 0.3))
-    assert not (killed / "results.json").exists(), "the run ended before it was killed"
+    run(killed, kill_at=37)     # of 60 records, past a few checkpoints
+    assert not (killed / "results.json").exists()
     completed = json.loads((killed / "ckpt.json").read_text())["records"]
+    assert 0 < len(completed) < 37
     run(killed)
     results = json.loads((killed / "results.json").read_text())
     assert results == json.loads((whole / "results.json").read_text())
@@ -300,14 +299,17 @@ from rl.io import write_json_atomic
 from rl.svic import SVIC, SVICConfig
 
 directory = pathlib.Path(sys.argv[1])
+kill_at = int(sys.argv[2]) if len(sys.argv) > 2 else None
 config = SVICConfig(time_limit=3.0, max_trials=15, stop_when_balanced=False)
 checkpoint = directory / "ckpt"
 if (directory / "ckpt.json").exists():
     learner = SVIC.load(checkpoint, config=config, seeds=range(4))
 else:
     learner = SVIC(config, range(4))
-for record in learner.train(checkpoint=checkpoint, checkpoint_every=100):
-    pass
+for count, record in enumerate(learner.train(checkpoint=checkpoint, checkpoint_every=100), 1):
+    if count == kill_at:
+        print("waiting", flush=True)
+        sys.stdin.read()        # until the test kills this process
 write_json_atomic(directory / "results.json",
                   {"records": [r.as_dict() for r in learner.records],
                    "weights": learner.cmac.weights.tolist()})
