@@ -6,7 +6,8 @@ would give it (0o666 & ~umask, `tasks.files`). A bundle (JSON metadata beside
 an .npz of arrays) is atomic as a pair: its arrays go to a new file named by their
 digest, and the JSON that names that file is the one commit point. A JSON Lines log
 grows by whole lines, each carrying its own digest, so a line cut short by a killed
-writer is recognised and dropped, never read as a record.
+writer is recognised and dropped, never read as a record. Ctrl-C waits for a write
+to end (`rl.interrupts.held`).
 """
 
 import csv
@@ -20,9 +21,11 @@ from io import BytesIO
 
 import numpy as np
 
+from rl import interrupts
 from tasks.files import temporary_sibling
 
 
+@interrupts.held()
 def _atomic(path, write, mode):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -59,6 +62,7 @@ def _npz_bytes(arrays):
     return buffer.getvalue()
 
 
+@interrupts.held()
 def save_npz_atomic(path, **arrays):
     """Saves `arrays` to an .npz at `path` atomically (no object arrays, no pickle)."""
     content = _npz_bytes(arrays)
@@ -82,6 +86,7 @@ def _bundle_json(path):
     return path if path.suffix == ".json" else path.with_name(path.name + ".json")
 
 
+@interrupts.held()
 def save_bundle(path, metadata, arrays):
     """Saves `metadata` (a JSON-able dict) and `arrays` as one bundle; returns the paths
     of its JSON and its arrays file.
@@ -225,6 +230,7 @@ def read_jsonl(path):
     return records, start
 
 
+@interrupts.held()
 def open_jsonl(path):
     """Opens the log at `path` for `append_jsonl`, first cutting off a torn last line;
     returns the file descriptor (close it with os.close)."""
@@ -242,6 +248,7 @@ def open_jsonl(path):
     return fd
 
 
+@interrupts.held()
 def append_jsonl(fd, record):
     """Appends `record` (a JSON-able dict, no NaN) as one line with its digest to the log
     `fd` (from `open_jsonl`) and syncs it to disk before returning."""

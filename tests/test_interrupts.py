@@ -60,3 +60,40 @@ def test_another_handler_or_thread_is_left_alone():
     thread.start()
     thread.join()
     assert seen == [True]
+
+
+def test_held_delivers_an_interrupt_when_the_block_ends():
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts.held():
+            interrupt()
+            done.append("after the signal")
+    assert done == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with interrupts.held():                 # nothing came: nothing raised
+        pass
+
+
+def test_held_blocks_nest_and_deliver_once_at_the_outermost():
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts.held():
+            with interrupts.held():
+                interrupt()
+            done.append("the inner block ended")
+    assert done == ["the inner block ended"]
+
+
+def test_held_gives_the_signal_to_the_handler_it_replaced():
+    ran = []
+    with interrupts.only_inside(ran.append) as (call, check):
+        with interrupts.held():             # outside `call`: only_inside holds it
+            interrupt()
+        with pytest.raises(KeyboardInterrupt):
+            check()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with interrupts.held():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 
 import numpy as np
 import pytest
@@ -104,6 +105,24 @@ def test_an_interrupt_after_a_rename_is_the_interrupt(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert json.loads((tmp_path / "r.json").read_text()) == {"a": 1}
     assert leftovers(tmp_path) == ["r.json"]
+
+
+def test_ctrl_c_inside_the_zip_writer_waits_for_the_save_to_end(tmp_path, monkeypatch):
+    # SIGINT inside numpy's zip writer used to surface as zipfile's ValueError ("Can't
+    # close the ZIP file while there is an open writing handle"), not as the interrupt.
+    real = np.lib.format.write_array
+
+    def write_array(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        return real(*args, **kwargs)
+
+    save(tmp_path, 1)
+    monkeypatch.setattr("numpy.lib.format.write_array", write_array)
+    with pytest.raises(KeyboardInterrupt):
+        save(tmp_path, 2)
+    monkeypatch.undo()
+    assert_loads(tmp_path, 2)
+    assert leftovers(tmp_path) == sorted(p.name for p in save(tmp_path, 2))
 
 
 @pytest.mark.parametrize("metadata, arrays, error", [
