@@ -64,7 +64,7 @@ def parser():
                         f"provenance ({', '.join(presets.presets()) or 'none yet'}); the "
                         f"flags given change them (default: the chapter's settings)")
     live.add_flags(p)
-    cli.add_config_flags(p, SVICConfig, skip=("max_trials",))
+    cli.add_config_flags(p, SVICConfig, skip=("max_trials",), describe=cli.SVIC_FLAGS)
     return p
 
 

@@ -40,13 +40,16 @@ def random_policies(config, count, seed=0):
     return PolicySet(config, tuple(range(count)), weights)
 
 
-@pytest.mark.parametrize("kind", ["trained", "cart position", "mirror", "multiresolution"])
+@pytest.mark.parametrize("kind", ["trained", "cart position", "mirror", "angle edges",
+                                  "multiresolution"])
 def test_batched_runs_equal_greedy_policies_on_their_own_environments(trained, kind):
     policies = {"trained": trained,
                 "cart position": random_policies(SVICConfig(include_cart_position=True,
                                                             resolution=(3, 3, 3, 2)), 2),
                 "mirror": random_policies(SVICConfig(include_cart_position=True, mirror=True,
                                                      resolution=(3, 3, 3, 2)), 2),
+                "angle edges": random_policies(SVICConfig(
+                    resolution=(4, 3, 3), mirror=True, angle_edges=(-0.02, 0.0, 0.02)), 2),
                 "multiresolution": random_policies(SVICConfig(multiresolution="parallel",
                                                               num_levels=2), 2)}[kind]
     result = evaluation.evaluate(*policies, starts=4, time_limit=LIMIT)

@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 import tasks
+from rl.ase_ace import observation_boxes
 from rl.io import save_bundle
-from rl.svic import (SVIC, SVICConfig, TrialRecord, fold, greedy_probability, n_step_return,
-                     seed_streams, select_actions, svic_td_error, unfold_actions)
+from rl.svic import (SVIC, SVICConfig, TrialRecord, cmac_inputs, fold, greedy_probability,
+                     n_step_return, seed_streams, select_actions, svic_td_error, unfold_actions,
+                     warp_angle)
 from tasks import rendering
 
 # a layout under which greedy trials keep failing within the budget, so every trial has one
@@ -451,6 +453,66 @@ def test_a_mirrored_learner_acts_alike_from_either_side():
         assert left == unfold_actions(right, True)
         acted.add(right)
     assert len(acted) > 1
+
+
+# pole.c's boxes (rl.ase_ace): θ at 0, ±1°, ±6° of ±12°, θ̇ at ±50°/s, ẋ at ±0.5 m/s, x at ±0.8 m
+POLE_C_BOXES = SVICConfig(include_cart_position=True, resolution=(6, 3, 3, 3), num_partitions=1,
+                          collision_free=True, track_limit=2.4, num_actions=2, force=10.0,
+                          lower=(-math.radians(12), -math.radians(150), -1.5),
+                          upper=(math.radians(12), math.radians(150), 1.5),
+                          angle_edges=tuple(math.radians(d) for d in (-6, -1, 0, 1, 6)))
+
+
+def test_angle_edges_give_the_tabular_cmac_pole_c_s_boxes():
+    states = np.random.default_rng(0).uniform(-1, 1, (20_000, 4)) * [
+        math.radians(12), math.radians(150), 1.5, 2.4]
+    observation = {"state": states[:, :3], "cart_position": states[:, 3]}
+    x, _ = cmac_inputs(POLE_C_BOXES, observation)
+    boxes = observation_boxes(observation).tolist()
+
+    def pairs(x):
+        elements = POLE_C_BOXES.approximator(1).addresses(x[None])[0, :, 0, 0]   # action 0
+        return set(zip(elements.tolist(), boxes))
+
+    # one storage element per box and one box per element: the same partition of states
+    assert len(pairs(x)) == len({e for e, _ in pairs(x)}) == len(set(boxes)) == 162
+    even = cmac_inputs(dataclasses.replace(POLE_C_BOXES, angle_edges=()), observation)[0]
+    assert len(pairs(even)) > 162                      # even regions are not pole.c's
+
+
+def test_warp_angle_maps_the_edges_onto_even_boundaries():
+    x = np.array([[-1.0, 5.0], [-0.2, 5.0], [0.0, 5.0], [0.1, 5.0], [0.6, 5.0], [3.0, 5.0]])
+    warped = warp_angle(x, (-0.2, 0.1), -1.0, 2.0)       # regions [-1, 0), [0, 1), [1, 2]
+    np.testing.assert_allclose(warped[:, 0], [-1.0, 0.0, 2 / 3, 1.0, 1 + 0.5 / 1.9, 2.0])
+    np.testing.assert_array_equal(warped[:, 1], x[:, 1])
+    assert warp_angle(x, (), -1.0, 2.0) is x
+    assert x[1, 0] == -0.2                               # the input is left as it was
+
+
+@pytest.mark.parametrize("edges, error, words", [
+    ((0.1,), ValueError, "resolution[0] - 1"), ((0.1, -0.1), ValueError, "increase"),
+    ((0.0, 0.3), ValueError, "increase"), (("a", "b"), TypeError, "real"),
+    (0.1, TypeError, "tuple")])
+def test_bad_angle_edges_are_refused(edges, error, words):
+    with pytest.raises(error, match=words.replace("[", r"\[").replace("]", r"\]")):
+        SVICConfig(angle_edges=edges)
+    with pytest.raises(ValueError, match="Dyna"):
+        SVICConfig(angle_edges=(-0.05, 0.05), replay_size=10, planning_updates=2)
+
+
+def test_angle_edges_reach_the_learner_its_policy_and_its_json():
+    config = dataclasses.replace(POLE_C_BOXES, time_limit=2.0, max_trials=4,
+                                 greedy_probability=1.0, trace=0.9, target="sarsa")
+    assert "angle_edges" not in SVICConfig().to_dict()
+    assert SVICConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    warped = SVIC(config, [1, 4])
+    warped.run()
+    even = SVIC(dataclasses.replace(config, angle_edges=()), [1, 4])
+    even.run()
+    assert warped.records != even.records
+    alone = SVIC(config, [4])
+    alone.run()
+    assert _own(warped.records, 4) == alone.records
 
 
 def test_initial_weights_and_offsets_reach_the_cmacs():

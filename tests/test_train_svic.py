@@ -128,7 +128,7 @@ def test_config_flags_parse_every_kind():
     from rl.svic import SVICConfig
 
     parser = argparse.ArgumentParser()
-    cli.add_config_flags(parser, SVICConfig)
+    cli.add_config_flags(parser, SVICConfig, describe=cli.SVIC_FLAGS)
     args = parser.parse_args(["--resolution", "3,5,7", "--collision-free", "true",
                               "--track-limit", "2.4", "--exploration-decay", "none",
                               "--learning-rate", "0.25", "--task", "goal"])

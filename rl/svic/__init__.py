@@ -17,7 +17,8 @@ The modules, in reading order:
               on-policy targets (`sarsa_td_error`, `expected_sarsa_td_error` under
               `policy_probabilities`, π of the ξ-greedy choice; `td_target` of
               `SVICConfig.target`; `trace_step`, accumulating or replacing traces;
-              `fold` and `unfold_actions`, the cart-pole's mirror symmetry);
+              `fold` and `unfold_actions`, the cart-pole's mirror symmetry;
+              `warp_angle`, θ's regions between given edges);
   config      `SVICConfig`, the chapter's settings as defaults;
   presets     named tuned settings per task and judgement, with their provenance
               (`SVICConfig.preset(name)`, files in rl/svic/presets/);
@@ -48,7 +49,7 @@ from rl.svic.policy import GreedyPolicy, cmac_inputs, cmac_weights, set_cmac_wei
 from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_step_return,
                            policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
-                           td_target, trace_step, unfold_actions)
+                           td_target, trace_step, unfold_actions, warp_angle)
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
@@ -56,4 +57,4 @@ __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", 
            "expected_sarsa_td_error", "fold", "greedy_probability", "n_step_return",
            "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
            "set_cmac_weights", "summarize", "svic_td_error", "td_target", "trace_step",
-           "unfold_actions"]
+           "unfold_actions", "warp_angle"]

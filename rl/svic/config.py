@@ -48,6 +48,13 @@ class SVICConfig:
       lower, upper: the CMAC's box over (θ [rad], θ̇ [rad/s], ẋ [m/s]); inputs
         outside clip to its edge.
       cart_bounds: the box's (lower, upper) for x [m] with include_cart_position.
+      angle_edges: () for resolution[0] regions of θ evenly spread over the box,
+        or their resolution[0] − 1 inner boundaries [rad], increasing, inside
+        (lower[0], upper[0]): θ is mapped piecewise-linearly so that the CMAC's
+        uniform regions fall between them (`rl.svic.rules.warp_angle`; the
+        other partitions are displaced in the mapped θ). Barto et al.'s boxes
+        split θ at 0, ±1° and ±6° of ±12°, finest near upright. Needs no Dyna
+        (its model and failure rule read θ itself).
       hash_seed: seed of the CMACs' hash functions (shared by all seeds).
       offsets: how the partitions are displaced, "uniform" (the default) or
         "asymmetric" (tiles3's; `rl.cmac.CMACConfig.offsets`).
@@ -151,6 +158,7 @@ class SVICConfig:
     lower: tuple = (-math.radians(12.0), -2.0, -3.0)
     upper: tuple = (math.radians(12.0), 2.0, 3.0)
     cart_bounds: tuple = (-2.4, 2.4)
+    angle_edges: tuple = ()
     hash_seed: int = 0
     offsets: str = "uniform"
     initial_value: float = 0.0
@@ -256,7 +264,7 @@ class SVICConfig:
                              "target='max' or 'expected_sarsa'")
         if self.decay_unit not in DECAY_UNITS:
             raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {self.decay_unit!r}")
-        for name in ("resolution", "lower", "upper", "cart_bounds"):
+        for name in ("resolution", "lower", "upper", "cart_bounds", "angle_edges"):
             value = getattr(self, name)
             if not isinstance(value, (tuple, list)):
                 raise TypeError(f"{name} must be a tuple, got {value!r}")
@@ -269,6 +277,27 @@ class SVICConfig:
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         self.cmac_config()              # validates the CMAC's layout
+        self._check_angle_edges()
+
+    def _check_angle_edges(self):
+        edges = self.angle_edges
+        if not edges:
+            return
+        if not all(is_real(e) for e in edges):
+            raise TypeError(f"angle_edges must be real numbers, got {edges!r}")
+        edges = tuple(float(e) for e in edges)
+        regions = self.resolution[0]
+        if len(edges) != regions - 1:
+            raise ValueError(f"angle_edges must hold resolution[0] - 1 = {regions} - 1 inner "
+                             f"boundaries of θ's regions, got {len(edges)}")
+        bounds = (self.lower[0], *edges, self.upper[0])
+        if not all(a < b for a, b in zip(bounds, bounds[1:])):
+            raise ValueError(f"angle_edges must increase strictly inside (lower[0], upper[0]) "
+                             f"= ({self.lower[0]!r}, {self.upper[0]!r}), got {edges!r}")
+        if self.planning_updates:
+            raise ValueError("angle_edges needs no Dyna (planning_updates 0): its model and "
+                             "failure rule read θ itself, not its mapped regions")
+        object.__setattr__(self, "angle_edges", edges)
 
     @property
     def num_dims(self):
@@ -333,15 +362,15 @@ class SVICConfig:
                                    num_outputs=self.num_actions)
 
     def to_dict(self) -> dict:
-        """The fields as JSON values, but `target`, `replacing_traces`, `greedy_starts`
-        and `mirror` at their defaults (Figure 1-3's "max", accumulating traces, one
-        greedy trial, no fold): the JSON of a config of Figure 1-3's rule (and its
+        """The fields as JSON values, but `target`, `replacing_traces`, `greedy_starts`,
+        `mirror` and `angle_edges` at their defaults (Figure 1-3's "max", accumulating
+        traces, one greedy trial, no fold, even regions): the JSON of a config of Figure 1-3's rule (and its
         checkpoints' metadata) names only the fields that rule uses."""
         data = dataclasses.asdict(self)
-        for name in ("resolution", "lower", "upper", "cart_bounds"):
+        for name in ("resolution", "lower", "upper", "cart_bounds", "angle_edges"):
             data[name] = list(data[name])
         for name, default in (("target", "max"), ("replacing_traces", False),
-                              ("greedy_starts", 1), ("mirror", False)):
+                              ("greedy_starts", 1), ("mirror", False), ("angle_edges", [])):
             if data[name] == default:
                 del data[name]
         return data

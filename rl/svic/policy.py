@@ -7,7 +7,7 @@ import numpy as np
 
 from rl.cmac import CMAC
 from rl.svic.config import SVICConfig
-from rl.svic.rules import MIRRORED_ACTIONS, fold, unfold_actions
+from rl.svic.rules import MIRRORED_ACTIONS, fold, unfold_actions, warp_angle
 
 
 class GreedyPolicy:
@@ -50,12 +50,14 @@ class GreedyPolicy:
 
 def cmac_inputs(config, observation):
     """The CMACs' inputs of a batch of cart-pole observations: x = (θ, θ̇, ẋ), with the
-    cart position appended if `config` has it, folded with its mirror (`fold`).
+    cart position appended if `config` has it, folded with its mirror (`fold`), θ's
+    regions between its angle_edges (`warp_angle`).
     Returns (x, flipped): float64 (B, d), C-contiguous, and bool (B,)."""
     state = observation["state"]
     if config.include_cart_position:
         state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
     x, flipped = fold(state, config.mirror)
+    x = warp_angle(x, config.angle_edges, config.lower[0], config.upper[0])
     return np.ascontiguousarray(x, dtype=float), flipped
 
 

@@ -10,7 +10,8 @@
 `greedy_probability` the ξ_t of a decaying exploration, `n_step_return`
 Section 4's n-step target and `trace_step` the eligibility traces of Q(λ) and
 SARSA(λ), accumulating or replacing; `fold` and `unfold_actions` the cart-pole's mirror
-symmetry, one set of weights for both halves of the state space. Beside Figure 1-3's max,
+symmetry, one set of weights for both halves of the state space; `warp_angle` the CMAC's
+θ regions between given edges (pole.c's boxes). Beside Figure 1-3's max,
 two on-policy brackets bootstrap from the ξ-greedy policy π the learner follows:
 `sarsa_td_error` (the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
 `policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
@@ -167,6 +168,25 @@ def fold(x, mirror):
         return x, np.zeros(x.shape[:-1], bool)
     flipped = x[..., 0] < 0
     return np.where(flipped[..., None], -x, x), flipped
+
+
+def warp_angle(x, edges, lower, upper):
+    """The CMACs' input with their θ regions between `edges`: θ = x[..., 0] mapped
+    piecewise-linearly from [lower, *edges, upper] onto the n + 1 evenly spaced
+    boundaries of [lower, upper] (n = len(edges) + 1 regions), so that a CMAC of n
+    uniform regions along θ splits it at the edges (pole.c's ±1°, ±6° and 0). θ outside
+    [lower, upper] goes to its end, where the CMAC would clip it. Without edges, x itself.
+
+    Args:
+      x: inputs (θ, ...), float64 (..., d); edges: θ's inner boundaries, increasing,
+        inside (lower, upper); lower, upper: the CMAC's box along θ.
+    """
+    if not len(edges):
+        return x
+    x = np.array(x, dtype=float)
+    x[..., 0] = np.interp(x[..., 0], (lower, *edges, upper),
+                          np.linspace(lower, upper, len(edges) + 2))
+    return x
 
 
 def unfold_actions(actions, flipped):
