@@ -16,7 +16,7 @@ from script_helpers import run_main  # noqa: E402
 # The presets the lab ships: the chapter's task under judgement (a) with exploration decay
 # and at the chapter's constant ξ, a ±2.4 m track with x in the state under (b), continuous
 # reinforcement under (b) and the goal task with x in the state.
-SHIPPED = ("chapter-a", "chapter-a-constant", "track", "continuous", "goal")
+SHIPPED = ("chapter-a", "chapter-a-constant", "track", "continuous", "goal", "barto")
 
 
 def test_the_lab_ships_its_presets_each_reported_on_64_seeds_or_more():
@@ -81,3 +81,12 @@ def test_train_svic_runs_a_preset_with_a_flag_on_top(name, tmp_path):
     config = SVICConfig.from_dict(saved["svic"])
     assert (config.learning_rate, config.max_trials, config.time_limit) == (0.123, 2, 0.5)
     assert config == SVICConfig.preset(name, learning_rate=0.123, max_trials=2, time_limit=0.5)
+
+
+def test_tuning_seeds_read_as_runs_in_the_order_listed(tmp_path):
+    path = tmp_path / "two.json"
+    path.write_text(json.dumps({
+        "description": "d", "settings": {}, "report": {},
+        "provenance": {"study": "s", "judgement": "greedy", "trials": 1, "date": "2026-01-01",
+                       "tuning_seeds": [3200, 3201, 3202, 116, 117, 9]}}))
+    assert presets.Preset.from_file(path).tuning_seeds() == "3200–3202, 116–117, 9"

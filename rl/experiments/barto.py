@@ -359,13 +359,14 @@ def _learner_notes(config):
         if tuned_svic():
             preset = presets.preset(SVIC_PRESET)
             provenance = preset.provenance
-            seeds = provenance["tuning_seeds"]
             changed = ", ".join(f"{k} {v}" for k, v in sorted(preset.settings.items())
                                 if k not in _BARTO_TASK and k != "max_trials")
             notes.append(
-                f" SVIC over (θ, θ̇, ẋ, x) runs the tuned preset `{SVIC_PRESET}` ({preset.description};"
-                f" study `{provenance['study']}`, {provenance['trials']} trials on seeds "
-                f"{seeds[0]}–{seeds[-1]}, {provenance['date'][:10]}): {changed}.")
+                f" SVIC over (θ, θ̇, ẋ, x) runs the tuned preset `{SVIC_PRESET}` "
+                f"({preset.description.rstrip('.')};"
+                f" study `{provenance['study']}`, {provenance['trials']} trials, tuning and "
+                f"selection seeds {preset.tuning_seeds()}, {provenance['date'][:10]}): "
+                f"{changed}.")
         else:
             notes.append(f" SVIC over (θ, θ̇, ẋ, x) runs the hand-chosen settings above, as "
                          f"no tuned preset `{SVIC_PRESET}` is in `rl/svic/presets/` yet.")

@@ -265,9 +265,8 @@ def tuned_note(runs):
     parts = []
     for name in (e["preset"] for e in runs if e["preset"] is not None):
         found = presets.preset(name)
-        seeds = found.provenance["tuning_seeds"]
         parts.append(f"`{name}` ({found.description.rstrip('.')}; tuned on seeds "
-                     f"{min(seeds)}–{max(seeds)}, {found.provenance['trials']} trials)")
+                     f"{found.tuning_seeds()}, {found.provenance['trials']} trials)")
     return ("\n\nThe tuned rows run `SVICConfig.preset(NAME)` on the same seeds, budget and "
             "time limit, under the judgement it was tuned for: " + "; ".join(parts) + "."
             if parts else "")

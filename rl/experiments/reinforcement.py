@@ -204,11 +204,10 @@ def run(config, progress=None):
 
 def _provenance(name):
     """A preset's origin for a report: its study, tuning seeds and trials."""
-    provenance = presets.preset(name).provenance
-    seeds = provenance["tuning_seeds"]
+    found = presets.preset(name)
     return (f"the preset `{name}` (`rl/svic/presets/{name}.json`: study "
-            f"`{provenance['study']}`, {provenance['trials']} trials on the tuning seeds "
-            f"{seeds[0]}–{seeds[-1]}, never these)")
+            f"`{found.provenance['study']}`, {found.provenance['trials']} trials on the tuning "
+            f"seeds {found.tuning_seeds()}, never these)")
 
 
 def _settings(config, keys):

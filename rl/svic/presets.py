@@ -48,6 +48,18 @@ class Preset:
                    data["report"])
 
 
+    def tuning_seeds(self):
+        """The tuning seeds as report text: runs of consecutive seeds as first–last,
+        in the order the provenance lists them ("3200–3215, 116–163")."""
+        runs = []
+        for seed in self.provenance["tuning_seeds"]:
+            if runs and seed == runs[-1][1] + 1:
+                runs[-1][1] = seed
+            else:
+                runs.append([seed, seed])
+        return ", ".join(f"{a}–{b}" if b > a else f"{a}" for a, b in runs)
+
+
 @functools.cache
 def presets():
     """{name: Preset} of every file in `FOLDER`, by name."""
