@@ -364,8 +364,8 @@ class SVICConfig:
     def to_dict(self) -> dict:
         """The fields as JSON values, but `target`, `replacing_traces`, `greedy_starts`,
         `mirror` and `angle_edges` at their defaults (Figure 1-3's "max", accumulating
-        traces, one greedy trial, no fold, even regions): the JSON of a config of Figure 1-3's rule (and its
-        checkpoints' metadata) names only the fields that rule uses."""
+        traces, one greedy trial, no fold, even regions): the JSON of a config of Figure
+        1-3's rule (and its checkpoints' metadata) names only the fields that rule uses."""
         data = dataclasses.asdict(self)
         for name in ("resolution", "lower", "upper", "cart_bounds", "angle_edges"):
             data[name] = list(data[name])
