@@ -203,16 +203,29 @@ def add_config_flags(parser, config_type, skip=(), describe=None):
                              "describe its flag and what that default means")
         parser.add_argument(f"--{field.name.replace('_', '-')}", dest=field.name,
                             type=_flag_type(field, default), default=default,
-                            metavar=field.name.upper(),
+                            action=_Given, metavar=field.name.upper(),
                             help=f"{text} (default: {shown})" if text else f"default: {shown}")
 
 
+class _Given(argparse.Action):
+    """Stores a config flag's value and notes that the command line gave it, so that a
+    flag set to the config's default still counts as set (`changed_config_flags`)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        setattr(namespace, _GIVEN, getattr(namespace, _GIVEN, frozenset()) | {self.dest})
+
+
+_GIVEN = "_given_config_flags"
+
+
 def changed_config_flags(args, config_type):
-    """The fields of `config_type` whose flags (`add_config_flags`) were set to other
-    values than the defaults."""
-    defaults = config_type()
-    return [f.name for f in dataclasses.fields(config_type)
-            if hasattr(args, f.name) and getattr(args, f.name) != getattr(defaults, f.name)]
+    """The fields of `config_type` whose flags (`add_config_flags`) the command line
+    gave, or that hold other values than the defaults: `--mirror false` on top of a
+    preset with the fold sets it, though False is SVICConfig's default."""
+    defaults, given = config_type(), getattr(args, _GIVEN, frozenset())
+    return [f.name for f in dataclasses.fields(config_type) if hasattr(args, f.name) and (
+        f.name in given or getattr(args, f.name) != getattr(defaults, f.name))]
 
 
 def config_from_args(parser, args, config_type, base=None, **overrides):

@@ -90,3 +90,16 @@ def test_tuning_seeds_read_as_runs_in_the_order_listed(tmp_path):
         "provenance": {"study": "s", "judgement": "greedy", "trials": 1, "date": "2026-01-01",
                        "tuning_seeds": [3200, 3201, 3202, 116, 117, 9]}}))
     assert presets.Preset.from_file(path).tuning_seeds() == "3200–3202, 116–117, 9"
+
+
+def test_a_flag_set_back_to_the_chapter_s_default_overrides_the_preset(tmp_path):
+    # --mirror false and --angle-edges "" are SVICConfig's defaults, but given, they win
+    out = tmp_path / "run"
+    result = run_main(train_svic.main, ["--preset", "track", "--mirror", "false",
+                                        "--resolution", "3,3,3,3", "--angle-edges", "",
+                                        "--seeds", "0", "--trials", "1", "--time-limit", "0.2",
+                                        "--out", str(out)], falsy_fails=True)
+    assert result.returncode == 0, result.stderr
+    config = SVICConfig.from_dict(json.loads((out / "config.json").read_text())["svic"])
+    assert config == SVICConfig.preset("track", mirror=False, resolution=(3, 3, 3, 3),
+                                       angle_edges=(), max_trials=1, time_limit=0.2)
