@@ -37,7 +37,7 @@ def _atomic(path, write, mode):
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        # An interrupt can land just after the rename: then tmp is gone and path whole.
+        # An error raised just after the rename finds tmp gone and path whole.
         pathlib.Path(tmp).unlink(missing_ok=True)
         raise
     return path

@@ -207,6 +207,9 @@ def add_config_flags(parser, config_type, skip=(), describe=None):
                             help=f"{text} (default: {shown})" if text else f"default: {shown}")
 
 
+_GIVEN = "_given_config_flags"     # the namespace's set of the config flags given
+
+
 class _Given(argparse.Action):
     """Stores a config flag's value and notes that the command line gave it, so that a
     flag set to the config's default still counts as set (`changed_config_flags`)."""
@@ -214,9 +217,6 @@ class _Given(argparse.Action):
     def __call__(self, parser, namespace, values, option_string=None):
         setattr(namespace, self.dest, values)
         setattr(namespace, _GIVEN, getattr(namespace, _GIVEN, frozenset()) | {self.dest})
-
-
-_GIVEN = "_given_config_flags"
 
 
 def changed_config_flags(args, config_type):

@@ -5,6 +5,7 @@ import json
 import math
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -494,7 +495,7 @@ def test_warp_angle_maps_the_edges_onto_even_boundaries():
     ((0.0, 0.3), ValueError, "increase"), (("a", "b"), TypeError, "real"),
     (0.1, TypeError, "tuple")])
 def test_bad_angle_edges_are_refused(edges, error, words):
-    with pytest.raises(error, match=words.replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(error, match=re.escape(words)):
         SVICConfig(angle_edges=edges)
     with pytest.raises(ValueError, match="Dyna"):
         SVICConfig(angle_edges=(-0.05, 0.05), replay_size=10, planning_updates=2)

@@ -354,13 +354,6 @@ ECDF above.
 """
 
 
-def _setting(value):
-    """A preset's setting for the report: numbers to 3 digits, lists as (a, b, ...)."""
-    if isinstance(value, list):
-        return "(" + ", ".join(_setting(v) for v in value) + ")"
-    return common.fmt(value) if isinstance(value, float) else str(value)
-
-
 def _learner_notes(config):
     """What the report says of the tuned SVIC and the model's LQR, where they run."""
     notes = []
@@ -368,7 +361,7 @@ def _learner_notes(config):
         if tuned_svic():
             preset = presets.preset(SVIC_PRESET)
             provenance = preset.provenance
-            changed = ", ".join(f"{k} {_setting(v)}" for k, v in sorted(preset.settings.items())
+            changed = ", ".join(f"{k} {common.setting(v)}" for k, v in sorted(preset.settings.items())
                                 if k not in _BARTO_TASK and k != "max_trials")
             notes.append(
                 f" SVIC over (θ, θ̇, ẋ, x) runs the tuned preset `{SVIC_PRESET}` "

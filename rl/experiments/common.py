@@ -140,6 +140,14 @@ def claim_verdict(quartiles, claim=CLAIM_FAILURES):
     return "does not hold"
 
 
+def setting(value):
+    """A learner's setting for a report: floats as `fmt` writes them, sequences as
+    (a, b, ...), the rest as they are."""
+    if isinstance(value, (list, tuple)):
+        return "(" + ", ".join(setting(v) for v in value) + ")"
+    return fmt(value) if isinstance(value, float) else str(value)
+
+
 def fmt(value, digits=3):
     """A number for a report: inf as "—" (not reached), ints plainly."""
     if value is None or (isinstance(value, float) and math.isnan(value)):

@@ -211,8 +211,7 @@ def _provenance(name):
 
 
 def _settings(config, keys):
-    return ", ".join(f"{k} = {common.fmt(v) if isinstance(v, float) else v}"
-                     for k, v in ((k, getattr(config, k)) for k in keys))
+    return ", ".join(f"{k} = {common.setting(getattr(config, k))}" for k in keys)
 
 
 _CONTINUOUS_KEYS = ("greedy_probability", "learning_rate", "discount", "initial_value",
