@@ -19,6 +19,15 @@ JUDGEMENT_NAMES = {"learning": "(a) the learning trial lasts the time limit",
 TRIAL_FIELDS = TrialRecord._fields
 
 
+def judgement_name(judgement, config):
+    """`JUDGEMENT_NAMES[judgement]`, naming judgement (b)'s n greedy trials in a row where the
+    `SVICConfig` asks for more than one (`greedy_starts`)."""
+    if judgement == "greedy" and config.greedy_starts > 1:
+        return (f"(b) {config.greedy_starts} greedy trials in a row after it, each from its own "
+                "start, last the time limit")
+    return JUDGEMENT_NAMES[judgement]
+
+
 def pyplot():
     """matplotlib.pyplot on the off-screen Agg backend, imported when a figure is drawn."""
     import matplotlib

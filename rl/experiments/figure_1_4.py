@@ -185,7 +185,7 @@ def report(results):
         stats = entry["stats"][judgement]
         within = stats["within_speed_bound"]
         lines.append(
-            f"| {entry['name']} | {common.JUDGEMENT_NAMES[judgement]} "
+            f"| {entry['name']} | {common.judgement_name(judgement, entry['svic'])} "
             f"| {stats['balanced']:.0%} | {common.fmt(stats['q1'])} "
             f"| {common.fmt(stats['median'])} | {common.fmt(stats['q3'])} "
             f"| **{stats['verdict']}** | {common.fmt(stats['median_peak_speed'])} "
@@ -194,10 +194,11 @@ def report(results):
     plain = []
     for entry, judgement in table_order(results["runs"]):
         stats = entry["stats"][judgement]
+        name = common.judgement_name(judgement, entry["svic"])
         median = ("beyond the budget (fewer than half the seeds balanced)"
                   if math.isinf(stats["median"]) else common.fmt(stats["median"]))
         plain.append(
-            f"- {entry['name']}, judgement {common.JUDGEMENT_NAMES[judgement]}: median "
+            f"- {entry['name']}, judgement {name}: median "
             f"failures before balance {median}, quartiles {common.fmt(stats['q1'])} and "
             f"{common.fmt(stats['q3'])} (— is beyond the budget); {stats['balanced']:.0%} "
             f"balance within {svic.max_trials} trials. \"Balances after 38 failures\" "
