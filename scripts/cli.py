@@ -221,11 +221,10 @@ class _Given(argparse.Action):
 
 def changed_config_flags(args, config_type):
     """The fields of `config_type` whose flags (`add_config_flags`) the command line
-    gave, or that hold other values than the defaults: `--mirror false` on top of a
-    preset with the fold sets it, though False is SVICConfig's default."""
-    defaults, given = config_type(), getattr(args, _GIVEN, frozenset())
-    return [f.name for f in dataclasses.fields(config_type) if hasattr(args, f.name) and (
-        f.name in given or getattr(args, f.name) != getattr(defaults, f.name))]
+    gave, at any value: `--mirror false` on top of a preset with the fold sets it,
+    though False is SVICConfig's default. (A flag not given holds the default.)"""
+    given = getattr(args, _GIVEN, frozenset())
+    return [f.name for f in dataclasses.fields(config_type) if f.name in given]
 
 
 def config_from_args(parser, args, config_type, base=None, **overrides):

@@ -361,7 +361,8 @@ def _learner_notes(config):
         if tuned_svic():
             preset = presets.preset(SVIC_PRESET)
             provenance = preset.provenance
-            changed = ", ".join(f"{k} {common.setting(v)}" for k, v in sorted(preset.settings.items())
+            changed = ", ".join(f"{k} {common.setting(v)}"
+                                for k, v in sorted(preset.settings.items())
                                 if k not in _BARTO_TASK and k != "max_trials")
             notes.append(
                 f" SVIC over (θ, θ̇, ẋ, x) runs the tuned preset `{SVIC_PRESET}` "

@@ -47,7 +47,6 @@ class Preset:
         return cls(path.stem, data["description"], data["settings"], data["provenance"],
                    data["report"])
 
-
     def tuning_seeds(self):
         """The tuning seeds as report text: runs of consecutive seeds as first–last,
         in the order the provenance lists them ("3200–3215, 116–163")."""
