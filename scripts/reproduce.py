@@ -100,7 +100,7 @@ EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
 # which they start, heaviest first.
 CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 60,
                "figure_1_4": 125, "svic_study": 80, "reinforcement": 75, "montage": 25,
-               "barto": 200, "ceiling": 35, "kept_controllers": 33}
+               "barto": 150, "ceiling": 35, "kept_controllers": 33}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
