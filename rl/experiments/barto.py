@@ -24,8 +24,8 @@ optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never th
 reported 0-63 (`SVIC_SETTINGS`). Over (θ, θ̇, ẋ, x) it runs the tuned preset "barto"
 (`rl.svic.presets`) instead where that exists (`tuned_svic`): greedy SARSA(λ) over
 two offset partitions of pole.c's boxes (θ̇ in 5 regions) with the mirror fold, which
-balanced 97% of seeds 0-63 within 100 trials, a median of 19 failures (quartiles 10-37). Beside them runs the
-model-using learner, "model + LQR" (`rl.model_control`, `controller="lqr"`): per-action
+balanced 97% of seeds 0-63 within 100 trials, a median of 19 failures (quartiles
+10-37). Beside them runs the model-using learner, "model + LQR" (`rl.model_control`, `controller="lqr"`): per-action
 affine least-squares fits of each seed's own transitions, controlled by LQR.
 
     results = run(BartoConfig(seeds=4, max_trials=10))
