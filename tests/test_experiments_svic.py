@@ -262,8 +262,10 @@ def test_figure_1_4_tuned_rows_follow_the_chapter_rows_of_their_track_and_judgem
     rows = [line.split(" | ")[:2] for line in figure_1_4.report(results).splitlines()
             if line.startswith(("| unbounded", "| track ±"))]
     (a, b) = (common.JUDGEMENT_NAMES[j] for j in ("learning", "greedy"))
-    starts = "(b) 40 greedy trials in a row after it, each from its own start, last the time limit"
-    assert results["runs"][3]["svic"].greedy_starts == 40
+    n = SVICConfig.preset("track").greedy_starts
+    assert n > 1 and results["runs"][3]["svic"].greedy_starts == n
+    starts = (f"(b) {n} greedy trials in a row after it, each from its own start, "
+              "last the time limit")
     assert rows == [["| unbounded", a], ["| unbounded, tuned chapter-a", a], ["| unbounded", b],
                     ["| track ±2.4 m", a], ["| track ±2.4 m", b],
                     ["| track ±2.4 m, tuned track", starts]]

@@ -25,8 +25,9 @@ reported 0-63 (`SVIC_SETTINGS`). Over (θ, θ̇, ẋ, x) it runs the tuned prese
 (`rl.svic.presets`) instead where that exists (`tuned_svic`): greedy SARSA(λ) over
 two offset partitions of pole.c's boxes (θ̇ in 5 regions) with the mirror fold, which
 balanced 97% of seeds 0-63 within 100 trials, a median of 19 failures (quartiles
-10-37). Beside them runs the model-using learner, "model + LQR" (`rl.model_control`, `controller="lqr"`): per-action
-affine least-squares fits of each seed's own transitions, controlled by LQR.
+10-37). Beside them runs the model-using learner, "model + LQR" (`rl.model_control`,
+`controller="lqr"`): per-action affine least-squares fits of each seed's own
+transitions, controlled by LQR.
 
     results = run(BartoConfig(seeds=4, max_trials=10))
     write(results, "out/barto")      # trials.csv, seeds.csv, ecdf.png, curve.png, report.md
