@@ -244,6 +244,10 @@ class CartPoleBatch:
         return MemberState(self._qpos[i].copy(), self._qvel[i].copy(),
                            float(self._ctrl[i, 0]), int(self._steps[i]))
 
+    def member_random(self, i):
+        """Member i's RandomState, the one its resets draw their starts from."""
+        return self._randoms[checks.check_count("i", i, 0, self.batch_size - 1)]
+
     def _ids(self, ids):
         """Checked member indices: distinct integers in [0, B), int64 (n,)."""
         array = np.asarray(ids)

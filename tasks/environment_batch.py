@@ -18,7 +18,8 @@ _FIRST = np.int8(dm_env.StepType.FIRST.value)
 
 class EnvironmentBatch:
     """dm_env environments behind `CartPoleBatch`'s interface (reset, step, freeze,
-    unfreeze, frozen, member_state, batch_size): one `tasks.load("cartpole", ...)` per member."""
+    unfreeze, frozen, member_state, member_random, batch_size): one
+    `tasks.load("cartpole", ...)` per member."""
 
     def __init__(self, environments):
         self._envs = list(environments)
@@ -74,6 +75,9 @@ class EnvironmentBatch:
         data = self._envs[i].physics.data
         return MemberState(data.qpos.copy(), data.qvel.copy(), float(data.ctrl[0]),
                            int(self._steps[i]))
+
+    def member_random(self, i):
+        return self._envs[i].task.random
 
     def step(self, actions):
         for i in range(self.batch_size):

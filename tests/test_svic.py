@@ -20,6 +20,7 @@ from rl.svic import (SVIC, SVICConfig, TrialRecord, cmac_inputs, fold, greedy_pr
                      n_step_return, seed_streams, select_actions, svic_td_error, unfold_actions,
                      warp_angle)
 from tasks import rendering
+from tasks.cartpole_logic import initial_angle
 
 # a layout under which greedy trials keep failing within the budget, so every trial has one
 SMALL = SVICConfig(time_limit=2.0, max_trials=8, offsets="asymmetric")
@@ -235,6 +236,24 @@ def test_checkpoint_resumes_exactly(tmp_path, change):
     np.testing.assert_array_equal(resumed.cmac.weights, whole.cmac.weights)
 
 
+def test_a_checkpoint_within_a_judgement_resumes_exactly(tmp_path):
+    # seed 0 is 115 ticks in with one of its 3 greedy trials over, the others going
+    config = SVICConfig(time_limit=2.0, max_trials=6, greedy_starts=3, mirror=True)
+    whole = SVIC(config, [0, 7])
+    whole.run()
+    part = SVIC(config, [0, 7])
+    for _ in range(115):
+        part.step()
+    ended = part._greedy_ended.reshape(2, 3)[0]
+    assert part.live_state(0).greedy and ended.any() and not ended.all()
+    resumed = SVIC.load(part.save(tmp_path / "ckpt"), config=config, seeds=[0, 7])
+    for got, expected in zip(resumed.live_state(0), part.live_state(0)):
+        np.testing.assert_array_equal(got, expected)
+    resumed.run()
+    assert resumed.records == whole.records
+    np.testing.assert_array_equal(resumed.cmac.weights, whole.cmac.weights)
+
+
 def test_mismatched_or_corrupted_checkpoints_are_refused(tmp_path):
     learner = SVIC(SMALL, [1, 2])
     for _ in range(20):
@@ -363,13 +382,14 @@ def test_greedy_trials_leave_the_learning_trials_unchanged():
 
 def test_judgement_b_needs_greedy_starts_trials_in_a_row_that_last():
     config = SVICConfig(time_limit=2.0, max_trials=15, greedy_starts=3, stop_when_balanced=False)
-    episodes = {}
+    members = {0: [], 2: []}        # each seed's greedy members, in order
 
     def load(domain, task, task_kwargs):
         env = tasks.load(domain, task, task_kwargs)
-        for seed in (0, 2):
+        for seed, recorded in members.items():
             if task_kwargs["random"] == seed_streams(seed)[1]:
-                env = episodes[seed] = rendering.Recording(env)
+                env = rendering.Recording(env)
+                recorded.append(env)
         return env
 
     learner = SVIC(config, [0, 2], backend="environments", load=load)
@@ -384,21 +404,29 @@ def test_judgement_b_needs_greedy_starts_trials_in_a_row_that_last():
     batch.run()
     assert batch.records == learner.records
     lasted = 100                                    # 2 s of 0.02 s steps
-    for seed in (0, 2):
-        lengths = [len(states) - 1 for states in episodes[seed].trials]
+    for seed, recorded in members.items():
+        assert len(recorded) == 3
+        # the starts of the seed's greedy stream, one after another
+        stream = np.random.RandomState(seed_streams(seed)[1])
         judged = [r for r in _own(learner.records, seed) if r.greedy_steps >= 0]
-        for record in judged:       # each judgement: greedy trials until one fails or 3 last
+        for k, record in enumerate(judged):
+            # judgement k: trial k of each member, run side by side from the next starts
+            trials = [member.trials[k] for member in recorded]
             run = 0
-            while True:
-                steps = lengths.pop(0)
+            for deciding, trial in enumerate(trials):   # in a row until one fails or 3 last
+                assert trial[0].qpos[1] == initial_angle(stream)
+                steps = len(trial) - 1
                 run = run + 1 if steps == lasted else 0
-                if run in (0, 3):
+                if run == 0:
                     break
             assert (record.greedy_steps, record.greedy_balanced) == (steps, run == 3)
-        assert lengths == [] and judged[-1].greedy_balanced
+            assert record.greedy_final_position == abs(trial[-1].qpos[0])
+            assert record.greedy_peak_speed == max(     # |ẋ| over the trials up to it
+                abs(state.qvel[0]) for trial in trials[:deciding + 1] for state in trial[1:])
+        assert all(len(member.trials) == len(judged) for member in recorded)
+        assert judged[-1].greedy_balanced
     # seed 0's greedy policy lasted from two starts and failed from the third
     assert [r.greedy_steps for r in _own(learner.records, 0)][4:6] == [67, lasted]
-    assert _own(one.records, 0)[4].greedy_balanced
 
 
 def test_the_mirror_is_a_symmetry_of_the_cart_pole_in_mujoco():

@@ -3,9 +3,9 @@
 The arrays: "weights" (`cmac_weights`), "hashes" (the CMACs' address tables, checked on
 load), "traces" (with Q(λ) or SARSA(λ)), "clipped", each seed's phase, counters, current
 state and running measures, its exploration draws ("draws", "cursor"), its next action
-with target "sarsa" ("next_action", "next_greedy"), its greedy trials in a row that lasted
-with greedy_starts > 1 ("greedy_passes"), where its inputs are folded with mirror
-("flipped", "greedy_flipped"), its replay memory ("replay_*"), Dyna's
+with target "sarsa" ("next_action", "next_greedy"), which of its greedy trials have ended
+and how, with greedy_starts > 1 ("greedy_ended", "greedy_outcome"), where its inputs are
+folded with mirror ("flipped", "greedy_flipped"), its replay memory ("replay_*"), Dyna's
 sums ("model_*"), its n-step queue ("queue_*"), and both simulators' states ("sim_*",
 "greedy_sim_*"). The metadata: "kind" ("SVIC"), "config", "seeds", "ticks", the
 Generators' states ("generators", "replay_generators") and "records"."""
@@ -25,7 +25,7 @@ from tasks.checks import is_integer
 _LEARNER = ("phase", "trial", "learn_steps", "trial_start", "peak", "greedy_peak", "pending",
             "balanced", "greedy_balanced", "x", "q", "greedy_x")
 _SARSA = ("next_action", "next_greedy")     # kept with target "sarsa" only
-_GREEDY_STARTS = ("greedy_passes",)         # kept with greedy_starts > 1 only
+_GREEDY_STARTS = ("greedy_ended", "greedy_outcome")    # kept with greedy_starts > 1 only
 _MIRROR = ("flipped", "greedy_flipped")     # kept with mirror only
 _METADATA = ("config", "seeds", "ticks", "generators", "replay_generators", "records")
 

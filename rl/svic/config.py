@@ -89,7 +89,10 @@ class SVICConfig:
         chaotic in the start: moving 20 starts by 1e-7 rad changed the outcome
         of 7 for a kept track policy that held from 62% of its unseen starts.
         Its share of starts is then a probability p, and n starts in a row pass
-        it with p^n. Needs greedy_trials.
+        it with p^n. The n trials run side by side in one batch, from the seed's
+        next n greedy starts, so a judgement takes one trial's ticks; it passes or
+        fails, and records, as n trials one after another until one fails would,
+        and the next judgement starts after that one's start. Needs greedy_trials.
       exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
       decay_unit: what t counts: "steps" (learning steps) or "trials".
       trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory

@@ -14,6 +14,7 @@ from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import greedy_probability, select_actions, td_target, trace_step, unfold_actions
 from rl.svic.streams import Draws, seed_streams
 from tasks.cartpole_batch import CartPoleBatch
+from tasks.cartpole_logic import initial_angle
 from tasks.checks import check_count, check_seeds
 from tasks.environment_batch import EnvironmentBatch
 
@@ -62,11 +63,12 @@ class SVIC:
         self.config = config
         self.seeds = check_seeds(seeds)
         self.backend = backend
-        size, d = len(self.seeds), config.num_dims
+        size, d, n = len(self.seeds), config.num_dims, config.greedy_starts
         streams = [seed_streams(s) for s in self.seeds]
-        simulator = _simulators(config, size, backend, nthread, load)
+        simulator = _simulators(config, backend, nthread, load)
         self._sim = simulator([s[0] for s in streams])
-        self._greedy_sim = simulator([s[1] for s in streams])
+        # judgement (b)'s n greedy trials of seed i run side by side, members i n ... i n + n - 1
+        self._greedy_sim = simulator([s[1] for s in streams for _ in range(n)])
         self.cmac = config.approximator(size)
         self._traces = np.zeros(self.cmac.weights.shape) if config.trace > 0 else None
         self._exploration = Draws([s[2] for s in streams], 2)
@@ -82,20 +84,23 @@ class SVIC:
         self._learn_steps = np.zeros(size, np.int64)    # learning steps so far
         self._trial_start = np.ones(size, bool)         # next step starts a trial
         self._peak = np.zeros(size)
-        self._greedy_peak = np.zeros(size)
         self._pending = np.zeros((size, 5))   # steps, failed, truncated, peak, final
         self._balanced = np.zeros(size, bool)
         self._greedy_balanced = np.zeros(size, bool)
-        self._greedy_passes = np.zeros(size, np.int64)   # greedy trials in a row that lasted
+        # per greedy member: its trial's peak speed, whether it ended (or was called
+        # off), and its steps, whether it lasted and its final |x|
+        self._greedy_peak = np.zeros(size * n)
+        self._greedy_ended = np.zeros(size * n, bool)
+        self._greedy_outcome = np.zeros((size * n, 3))
         self.clipped = np.zeros(size, np.int64)
         self.records = []
         self.ticks = 0
         first = self._sim.reset()
-        self._greedy_sim.freeze(np.arange(size))
+        self._greedy_sim.freeze(np.arange(size * n))
         self._x, self._flipped = self._state(first.observation)
         self._q = self.cmac.predict(self._x)
-        self._greedy_x = np.zeros_like(self._x)
-        self._greedy_flipped = np.zeros(size, bool)
+        self._greedy_x = np.zeros((size * n, d))
+        self._greedy_flipped = np.zeros(size * n, bool)
 
     @property
     def num_runs(self):
@@ -130,7 +135,10 @@ class SVIC:
         if any_learning:
             actions, was_greedy = self._actions(learning)
         if any_greedy:
-            greedy_actions = np.argmax(self.cmac.predict(self._greedy_x), axis=1)
+            n = self.config.greedy_starts
+            running = np.repeat(greedy, n) & ~self._greedy_ended
+            q = self.cmac.predict(self._greedy_x.reshape(self.num_runs, n, -1))
+            greedy_actions = np.argmax(q, axis=-1).reshape(-1)
         records = []
         if any_learning:
             learned = self._sim.step(unfold_actions(actions, self._flipped))
@@ -138,13 +146,13 @@ class SVIC:
         if any_greedy:
             step = self._greedy_sim.step(unfold_actions(greedy_actions, self._greedy_flipped))
             x, flipped = self._state(step.observation)
-            self._greedy_x[greedy], self._greedy_flipped[greedy] = x[greedy], flipped[greedy]
+            self._greedy_x[running], self._greedy_flipped[running] = x[running], flipped[running]
             speed = np.abs(step.observation["state"][:, 2])
-            self._greedy_peak = np.where(greedy, np.maximum(self._greedy_peak, speed),
+            self._greedy_peak = np.where(running, np.maximum(self._greedy_peak, speed),
                                          self._greedy_peak)
-            # (a seed whose trial ends starts its next one on the other simulator
+            # (a seed whose judgement ends starts its next trial on the other simulator
             # only now, after both have stepped, so that it waits for the next tick)
-            ended = greedy & step.last()
+            ended = running & step.last()
             if ended.any():
                 records += self._end_greedy(np.flatnonzero(ended), step)
         if any_learning:
@@ -296,43 +304,80 @@ class SVIC:
         self._sim.freeze(ids)
         # greedy trials until the first that balances: later ones judge nothing new
         judged = self.config.greedy_trials & ~self._greedy_balanced[ids]
-        greedy = ids[judged]
-        if greedy.size:
-            self._greedy_passes[greedy] = 0
-            self._greedy_peak[greedy] = 0.0
-            self._start_greedy(greedy)
-        return self._finish(ids[~judged], None) if (~judged).any() else []
+        if judged.any():
+            self._start_greedy(ids[judged])
+        return self._finish(ids[~judged]) if (~judged).any() else []
+
+    def _members(self, ids):
+        """The greedy members of seeds `ids`, int64 (len(ids), n)."""
+        n = self.config.greedy_starts
+        return ids[:, None] * n + np.arange(n)
 
     def _start_greedy(self, ids):
-        first = self._greedy_sim.reset(ids)
-        self._greedy_x[ids], self._greedy_flipped[ids] = self._state(first.observation)
+        """Judgement (b) of seeds `ids`: n greedy trials side by side, member j of
+        seed i from the (j + 1)th next start of its greedy stream (`_end_greedy`
+        goes on from after the deciding trial's, as n trials in a row would)."""
+        sim = self._greedy_sim
+        members = self._members(ids)
+        for row in members:
+            for previous, member in zip(row[:-1], row[1:]):
+                random = sim.member_random(member)
+                random.set_state(sim.member_random(previous).get_state())
+                initial_angle(random)       # one start on
+        members = members.reshape(-1)
+        self._greedy_peak[members] = 0.0
+        self._greedy_ended[members] = False
+        first = sim.reset(members)
+        self._greedy_x[members], self._greedy_flipped[members] = self._state(first.observation)
         self._phase[ids] = _GREEDY
 
-    def _end_greedy(self, ids, step):
-        """Greedy trials `ids` ended: the next from a new start while they last and
-        fewer than greedy_starts have, else the judgement's record (the last
-        trial's steps and x, the peak speed over all of them)."""
-        self._greedy_sim.freeze(ids)
-        lasted = step.truncated[ids]
-        self._greedy_passes[ids] = np.where(lasted, self._greedy_passes[ids] + 1, 0)
-        again = lasted & (self._greedy_passes[ids] < self.config.greedy_starts)
-        if again.any():
-            self._start_greedy(ids[again])
-        ids = ids[~again]
-        self._greedy_balanced[ids] |= self._greedy_passes[ids] >= self.config.greedy_starts
-        return self._finish(ids, step) if ids.size else []
+    def _end_greedy(self, members, step):
+        """Greedy members `members` ended. A seed's judgement is its trials in a row:
+        the first that failed decides it (the later ones are called off) once every
+        trial before it has lasted, else the last does. The decided seeds' records
+        hold the deciding trial's steps and x and the peak speed up to it."""
+        n = self.config.greedy_starts
+        self._greedy_sim.freeze(members)
+        self._greedy_ended[members] = True
+        self._greedy_outcome[members] = np.stack(
+            [step.steps[members], step.truncated[members],
+             np.abs(step.observation["cart_position"][members])], axis=1)
+        ids = np.unique(members // n)
+        rows = self._members(ids)
+        ended = self._greedy_ended[rows]
+        failed = ended & (self._greedy_outcome[rows, 1] == 0)
+        deciding = np.where(failed.any(axis=1), failed.argmax(axis=1), n - 1)
+        up_to = np.arange(n) <= deciding[:, None]
+        off = rows[~up_to & ~ended]
+        self._greedy_sim.freeze(off)
+        self._greedy_ended[off] = True
+        decided = (ended | ~up_to).all(axis=1)
+        if not decided.any():
+            return []
+        ids, rows, up_to = ids[decided], rows[decided], up_to[decided]
+        last = rows[np.arange(ids.size), deciding[decided]]
+        # the greedy stream goes on after the deciding trial's start
+        for row, member in zip(rows, last):
+            if member != row[0]:
+                self._greedy_sim.member_random(row[0]).set_state(
+                    self._greedy_sim.member_random(member).get_state())
+        steps, lasted, final = self._greedy_outcome[last].T
+        peak = np.where(up_to, self._greedy_peak[rows], 0.0).max(axis=1)
+        self._greedy_balanced[ids] |= lasted == 1
+        return self._finish(ids, np.stack([steps, lasted, peak, final], axis=1))
 
-    def _finish(self, ids, greedy_step):
-        """Emits the records of trials `ids`; starts their next trial or stops them."""
+    def _finish(self, ids, judged=None):
+        """Emits the records of trials `ids` (with judgement (b)'s steps, lasted,
+        peak speed and final |x| per seed, `judged`); starts their next trial or
+        stops them."""
         records = []
-        for i in ids:
+        for row, i in enumerate(ids):
             steps, failed, truncated, peak, final = self._pending[i]
-            if greedy_step is None:
+            if judged is None:
                 greedy = (-1, False, math.nan, math.nan)
             else:
-                greedy = (int(greedy_step.steps[i]), bool(greedy_step.truncated[i]),
-                          float(self._greedy_peak[i]),
-                          float(abs(greedy_step.observation["cart_position"][i])))
+                greedy = (int(judged[row, 0]), bool(judged[row, 1]), float(judged[row, 2]),
+                          float(judged[row, 3]))
             record = TrialRecord(self.seeds[i], int(self._trial[i]), int(steps), bool(failed),
                                  bool(truncated), float(peak), float(final), *greedy,
                                  int(self.clipped[i]))
@@ -390,9 +435,14 @@ class SVIC:
     def live_state(self, run):
         """What seed `seeds[run]` does now, to watch it learn: `LiveState`."""
         phase = self._phase[run]
-        sim = self._greedy_sim if phase == _GREEDY else self._sim
         trial = int(self._trial[run]) + int(phase == _LEARN)
-        return LiveState(trial, bool(phase == _GREEDY), *sim.member_state(run))
+        if phase != _GREEDY:
+            return LiveState(trial, False, *self._sim.member_state(run))
+        # the first of its greedy trials still going (or, once they ended, its first)
+        row = self._members(np.array([run]))[0]
+        going = row[~self._greedy_ended[row]]
+        return LiveState(trial, True, *self._greedy_sim.member_state(
+            int(going[0]) if going.size else int(row[0])))
 
     def policy(self, run=0):
         """The greedy policy η(x) = argmax_i CMAC_i(x) of seed `seeds[run]`, as a
@@ -414,12 +464,12 @@ class SVIC:
         return load_checkpoint(cls, path, config=config, seeds=seeds, nthread=nthread)
 
 
-def _simulators(config, size, backend, nthread, load):
-    """What builds a simulator of `size` members from their seeds, for `backend`."""
+def _simulators(config, backend, nthread, load):
+    """What builds a simulator of one member per seed given, for `backend`."""
     task_kwargs = config.task_kwargs()
     if backend == "batch":
         def simulator(members):
-            return CartPoleBatch(config.task, size, random=members, nthread=nthread,
+            return CartPoleBatch(config.task, len(members), random=members, nthread=nthread,
                                  integrator=config.integrator, **task_kwargs)
     elif config.integrator != "rk4":
         raise ValueError(f'backend="environments" integrates by RK4 only, got '
