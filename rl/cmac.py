@@ -272,13 +272,26 @@ class CMAC:
 
     # -- addressing -------------------------------------------------------
 
-    def _check(self, x):
-        return _check_inputs(x, self.num_runs, self.config.num_dims)
+    def _check(self, x, runs=None):
+        return _check_inputs(x, self.num_runs if runs is None else runs.size,
+                             self.config.num_dims)
 
-    def _rows(self, x):
-        """Checked x (B, ..., d) → rows (N, d) float64 and each row's run (N,)."""
+    def _rows(self, x, runs=None):
+        """Checked x (B, ..., d), or (R, ..., d) of runs `runs` (R,), → rows (N, d)
+        float64 and each row's run (N,)."""
+        runs = self._runs if runs is None else runs
         rows = np.ascontiguousarray(x.reshape(-1, self.config.num_dims), dtype=float)
-        return rows, np.repeat(self._runs, rows.shape[0] // self.num_runs)
+        return rows, np.repeat(runs, rows.shape[0] // runs.size)
+
+    def check_runs(self, runs):
+        """`runs` as distinct run indices, int64 (R,), R ≥ 1; a ValueError otherwise."""
+        array = np.asarray(runs)
+        if (array.ndim != 1 or array.size == 0 or array.dtype.kind not in "iu"
+                or array.min() < 0 or array.max() >= self.num_runs
+                or np.unique(array).size != array.size):
+            raise ValueError(f"runs must be distinct run indices in [0, {self.num_runs}), "
+                             f"got {runs!r}")
+        return array.astype(np.int64)
 
     def addresses(self, x) -> np.ndarray:
         """φ_k(x): the element each partition addresses, int64 (B, ..., P) or (B, ..., K, P).
@@ -298,17 +311,20 @@ class CMAC:
         out = out.reshape(x.shape[:-1] + out.shape[1:])
         return out if self.num_outputs else out[..., 0, :]
 
-    def predict(self, x) -> np.ndarray:
+    def predict(self, x, runs=None) -> np.ndarray:
         """The output for each input: the average of the P elements it addresses.
 
         Args:
-          x: inputs (B, ..., d); values outside the box clip to it.
+          x: inputs (B, ..., d), or (R, ..., d) with `runs`; values outside the box
+            clip to it.
+          runs: None for every run, or R distinct runs whose inputs x holds, in order.
 
         Returns:
-          float64 (B, ...), or (B, ..., K) with outputs.
+          float64 (B, ...), or (B, ..., K) with outputs (R in place of B with runs).
         """
-        x = self._check(x)
-        rows, runs = self._rows(x)
+        runs = None if runs is None else self.check_runs(runs)
+        x = self._check(x, runs)
+        rows, runs = self._rows(x, runs)
         out = np.empty((rows.shape[0], self._weights.shape[1]))
         _predict_kernel(rows, runs, *self._addressing, self._flat, self._base, out)
         out = out.reshape(x.shape[:-1] + out.shape[1:])

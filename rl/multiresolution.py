@@ -181,13 +181,14 @@ class MultiresolutionCMAC:
         self.num_runs = self.levels[0].num_runs
         self.num_outputs = self.levels[0].num_outputs
 
-    def predict(self, x) -> np.ndarray:
-        """Σ_l f_l(x): float64 (B, ...), or (B, ..., K) with outputs.
+    def predict(self, x, runs=None) -> np.ndarray:
+        """Σ_l f_l(x): float64 (B, ...), or (B, ..., K) with outputs (of runs `runs`
+        only, x (R, ..., d), as `CMAC.predict`).
 
         Raises:
           ValueError: if the levels' sum overflows the floats.
         """
-        total = sum(level.predict(x) for level in self.levels)
+        total = sum(level.predict(x, runs) for level in self.levels)
         if not np.isfinite(total).all():
             raise ValueError("the levels' predictions sum beyond the float range")
         return total

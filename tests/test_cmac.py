@@ -207,6 +207,20 @@ def test_predict_is_the_average_of_the_addressed_elements():
     np.testing.assert_allclose(cmac.predict(x), expected, rtol=0, atol=1e-15)
 
 
+def test_predict_of_some_runs_is_theirs_of_every_run():
+    config, outputs = CONFIGS["hashed per run, with outputs"]
+    cmac = CMAC(config, 5, num_outputs=outputs)
+    cmac.weights = np.random.default_rng(3).normal(size=cmac.weights.shape)
+    x = uniform_inputs(config, (5, 7), seed=4)
+    runs = [3, 0]
+    np.testing.assert_array_equal(cmac.predict(x[runs], runs=runs), cmac.predict(x)[runs])
+    for bad in ([], [0, 0], [5], [-1], [[1]], [0.0]):
+        with pytest.raises(ValueError, match="runs must be distinct run indices in"):
+            cmac.predict(x[:1], runs=bad)
+    with pytest.raises(ValueError, match=r"x must have shape \(B=2"):
+        cmac.predict(x, runs=runs)
+
+
 @pytest.mark.parametrize("name", CONFIGS)
 def test_update_is_sparse_lms_on_the_addresses(name):
     config, outputs = CONFIGS[name]

@@ -53,6 +53,7 @@ def test_prediction_is_the_sum_of_the_levels():
         level.weights = rng.normal(size=level.weights.shape)
     x = rng.random((3, 10, 1))
     np.testing.assert_allclose(model.predict(x), sum(level.predict(x) for level in model.levels))
+    np.testing.assert_array_equal(model.predict(x[[2]], runs=[2]), model.predict(x)[[2]])
 
 
 def test_each_level_learns_the_residual_of_the_coarser_ones():

@@ -135,10 +135,12 @@ class SVIC:
         if any_learning:
             actions, was_greedy = self._actions(learning)
         if any_greedy:
-            n = self.config.greedy_starts
-            running = np.repeat(greedy, n) & ~self._greedy_ended
-            q = self.cmac.predict(self._greedy_x.reshape(self.num_runs, n, -1))
-            greedy_actions = np.argmax(q, axis=-1).reshape(-1)
+            running = np.repeat(greedy, self.config.greedy_starts) & ~self._greedy_ended
+            judged = np.flatnonzero(greedy)
+            members = self._members(judged)
+            greedy_actions = np.zeros(running.size, np.int64)     # (frozen members': none)
+            greedy_actions[members] = np.argmax(
+                self.cmac.predict(self._greedy_x[members], runs=judged), axis=-1)
         records = []
         if any_learning:
             learned = self._sim.step(unfold_actions(actions, self._flipped))
