@@ -28,9 +28,10 @@ class SVIC:
     Args:
       config: an `SVICConfig`.
       seeds: the seeds, distinct non-negative integers (B of them).
-      backend: "batch" (a `CartPoleBatch` for learning trials and one for greedy
-        trials) or "environments" (two `tasks.load` environments per seed);
-        trials are bit-identical either way. Checkpoints need "batch".
+      backend: "batch" (a `CartPoleBatch` for learning trials and one of B n
+        members for judgement (b)'s n = greedy_starts greedy trials, side by side)
+        or "environments" (`tasks.load` environments, 1 + n per seed); trials
+        are bit-identical either way. Checkpoints need "batch".
       nthread: the batches' physics threads (0: one per CPU; see
         `CartPoleBatch` for the measured default, 1).
       load: with backend="environments", what builds each member's environment,
