@@ -54,8 +54,8 @@ import math
 import numpy as np
 
 from tasks.checks import is_integer, is_real
-from rl.cmac_checks import (_bool_array, _check_inputs, _check_output, _check_traces,
-                             _check_weights, _float_tuple, _unit_array)
+from rl.cmac_checks import (_bool_array, _check_inputs, _check_output, _check_runs,
+                             _check_traces, _check_weights, _float_tuple, _unit_array)
 from rl.cmac_io import (_blame, _bundle_path, _expect_names, _expect_shape, _known_fields, _read,
                         _weights_shape)
 from rl.cmac_kernels import (_address_kernel, _address_table, _lms_kernel, _mapping,
@@ -283,16 +283,6 @@ class CMAC:
         rows = np.ascontiguousarray(x.reshape(-1, self.config.num_dims), dtype=float)
         return rows, np.repeat(runs, rows.shape[0] // runs.size)
 
-    def check_runs(self, runs):
-        """`runs` as distinct run indices, int64 (R,), R ≥ 1; a ValueError otherwise."""
-        array = np.asarray(runs)
-        if (array.ndim != 1 or array.size == 0 or array.dtype.kind not in "iu"
-                or array.min() < 0 or array.max() >= self.num_runs
-                or np.unique(array).size != array.size):
-            raise ValueError(f"runs must be distinct run indices in [0, {self.num_runs}), "
-                             f"got {runs!r}")
-        return array.astype(np.int64)
-
     def addresses(self, x) -> np.ndarray:
         """φ_k(x): the element each partition addresses, int64 (B, ..., P) or (B, ..., K, P).
 
@@ -322,7 +312,7 @@ class CMAC:
         Returns:
           float64 (B, ...), or (B, ..., K) with outputs (R in place of B with runs).
         """
-        runs = None if runs is None else self.check_runs(runs)
+        runs = None if runs is None else _check_runs(runs, self.num_runs)
         x = self._check(x, runs)
         rows, runs = self._rows(x, runs)
         out = np.empty((rows.shape[0], self._weights.shape[1]))

@@ -3,7 +3,7 @@ a ValueError or TypeError that names it."""
 
 import numpy as np
 
-from tasks.checks import check_real_array
+from tasks.checks import check_indices, check_real_array
 
 
 def _float_tuple(name, values):
@@ -24,6 +24,14 @@ def _check_inputs(x, num_runs, num_dims):
     if not np.isfinite(x).all():
         raise ValueError("x holds NaN or infinite values")
     return x
+
+
+def _check_runs(runs, num_runs):
+    """`runs` as distinct run indices, int64 (R,), R >= 1."""
+    runs = check_indices("runs", runs, num_runs)
+    if runs.size == 0:
+        raise ValueError("runs must name at least one run")
+    return runs
 
 
 def _check_weights(value, shape, limit):

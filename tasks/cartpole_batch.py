@@ -250,15 +250,7 @@ class CartPoleBatch:
 
     def _ids(self, ids):
         """Checked member indices: distinct integers in [0, B), int64 (n,)."""
-        array = np.asarray(ids)
-        if array.ndim != 1 or array.dtype.kind not in "iu" and array.size:
-            raise TypeError(f"ids must be a 1-D sequence of member indices, got {ids!r}")
-        array = array.astype(np.int64)
-        if array.size and (array.min() < 0 or array.max() >= self.batch_size):
-            raise ValueError(f"ids must lie in [0, {self.batch_size}), got {ids!r}")
-        if np.unique(array).size != array.size:
-            raise ValueError(f"ids must be distinct, got {ids!r}")
-        return array
+        return checks.check_indices("ids", ids, self.batch_size)
 
     def step(self, actions):
         """Applies actions u (B,) in {0, 1, 2} for one control period.

@@ -77,6 +77,20 @@ def nonnegative_number(name, value):
     return positive_number(name, value)
 
 
+def check_indices(name, value, size):
+    """`value` as int64 (n,) after checking it is a 1-D sequence of distinct indices in
+    [0, size) (TypeError for another shape or type, ValueError for the values)."""
+    array = np.asarray(value)
+    if array.ndim != 1 or array.dtype.kind not in "iu" and array.size:
+        raise TypeError(f"{name} must be a 1-D sequence of indices, got {value!r}")
+    array = array.astype(np.int64)
+    if array.size and (array.min() < 0 or array.max() >= size):
+        raise ValueError(f"{name} must lie in [0, {size}), got {value!r}")
+    if np.unique(array).size != array.size:
+        raise ValueError(f"{name} must be distinct, got {value!r}")
+    return array
+
+
 def check_seeds(seeds):
     """`seeds` as a tuple of ints after checking it is a non-empty sequence of
     distinct integers >= 0, one learner each (ValueError otherwise)."""

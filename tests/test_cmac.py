@@ -214,8 +214,9 @@ def test_predict_of_some_runs_is_theirs_of_every_run():
     x = uniform_inputs(config, (5, 7), seed=4)
     runs = [3, 0]
     np.testing.assert_array_equal(cmac.predict(x[runs], runs=runs), cmac.predict(x)[runs])
-    for bad in ([], [0, 0], [5], [-1], [[1]], [0.0]):
-        with pytest.raises(ValueError, match="runs must be distinct run indices in"):
+    for bad, error in (([], ValueError), ([0, 0], ValueError), ([5], ValueError),
+                       ([-1], ValueError), ([[1]], TypeError), ([0.0], TypeError)):
+        with pytest.raises(error, match="runs must"):
             cmac.predict(x[:1], runs=bad)
     with pytest.raises(ValueError, match=r"x must have shape \(B=2"):
         cmac.predict(x, runs=runs)

@@ -28,7 +28,7 @@ class SVIC:
     Args:
       config: an `SVICConfig`.
       seeds: the seeds, distinct non-negative integers (B of them).
-      backend: "batch" (a `CartPoleBatch` for learning trials and one of B n
+      backend: "batch" (a `CartPoleBatch` for learning trials and one of B × n
         members for judgement (b)'s n = greedy_starts greedy trials, side by side)
         or "environments" (`tasks.load` environments, 1 + n per seed); trials
         are bit-identical either way. Checkpoints need "batch".
@@ -46,9 +46,10 @@ class SVIC:
       clipped: int64 (B,), learning states so far outside the CMAC's box.
       ticks: lockstep ticks so far; done: whether every seed has finished.
 
-    The class is past 300 lines as it holds the lockstep of both simulators with the
-    one-step update every option and target shares (`_td`); the options' own arrays
-    live in `rl.svic.memory`, the rules in `rl.svic.rules`.
+    The class is past 300 lines as it holds the lockstep of both simulators, judgement
+    (b)'s trials side by side among them, with the one-step update every option and
+    target shares (`_td`); the options' own arrays live in `rl.svic.memory`, the rules
+    in `rl.svic.rules`.
     """
 
     _PHASES = (_LEARN, _GREEDY, _DONE)     # those a checkpoint may hold
@@ -68,7 +69,7 @@ class SVIC:
         streams = [seed_streams(s) for s in self.seeds]
         simulator = _simulators(config, backend, nthread, load)
         self._sim = simulator([s[0] for s in streams])
-        # judgement (b)'s n greedy trials of seed i run side by side, members i n ... i n + n - 1
+        # judgement (b)'s n greedy trials of seed i run side by side: members i·n … i·n + n − 1
         self._greedy_sim = simulator([s[1] for s in streams for _ in range(n)])
         self.cmac = config.approximator(size)
         self._traces = np.zeros(self.cmac.weights.shape) if config.trace > 0 else None
