@@ -18,6 +18,8 @@ import typing
 # What a flag of a JSON object of SVICConfig fields takes, and what its default ("") means.
 LEARNER_FLAG = ("a JSON object of SVICConfig fields to change, e.g. "
                 '\'{"trace": 0.8, "exploration_decay": 1000}\'', "{}, the chapter's SVICConfig")
+TUNED_FLAG = ("comma-separated SVICConfig presets to run beside the chapter's settings, "
+              "e.g. chapter-a,track", "none")
 # What SVICConfig's flags with an empty default take, and what that default means.
 SVIC_FLAGS = {"angle_edges": ("the inner boundaries of θ's regions [rad], comma-separated",
                               "none, even regions")}

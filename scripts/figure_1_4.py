@@ -11,14 +11,10 @@ settings (`SVICConfig.preset`) on the same seeds, under the judgement each was t
 import cli
 from rl.experiments import figure_1_4
 
-TUNED_FLAG = ("comma-separated SVICConfig presets to run beside the chapter's settings, "
-              "e.g. chapter-a,track", "none")
-
-
 def main(argv=None):
     config, out = cli.parse_config(figure_1_4.Figure14Config, __doc__, "out/figure_1_4", argv,
                                    describe={"learner": cli.LEARNER_FLAG,
-                                             "tuned": TUNED_FLAG})
+                                             "tuned": cli.TUNED_FLAG})
     total = config.seeds * config.max_trials * len(config.runs())
     return cli.run_experiment(figure_1_4, config, out, total, "trial")
 

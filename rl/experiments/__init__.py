@@ -11,7 +11,8 @@ call them and write the run directory.
                     the cart's drift, a track-limited rerun, a value picture
     svic_study      SVIC's settings varied one at a time, on a separate seed range
     kept_controllers  how a seed's balanced greedy policy fares from unseen starts as
-                    learning goes on after its first balanced greedy trial
+                    learning goes on after its first balanced judgement, for the
+                    chapter's settings and tuned presets
     reinforcement   continuous reinforcement (time to the first 600 s trial) and
                     goal reinforcement (share of seeds that learn to reach the goal),
                     each from its tuned preset

@@ -61,6 +61,23 @@ def svic_overrides(text):
         raise ValueError(f"learner: {error}") from None
 
 
+def tuned_names(tuned):
+    """The preset names of an experiment's `tuned` option: comma-separated, "" for none."""
+    if not isinstance(tuned, str):
+        raise TypeError(f"tuned must be a comma-separated list of presets, got {tuned!r}")
+    return [name.strip() for name in tuned.split(",") if name.strip()]
+
+
+def chapter_preset(name, **changes):
+    """`SVICConfig.preset(name, **changes)`; ValueError unless it is of the chapter's task
+    (its force and actions; any track)."""
+    svic = SVICConfig.preset(name, **changes)
+    chapter = SVICConfig(time_limit=svic.time_limit, track_limit=svic.track_limit)
+    if svic.task_config() != chapter.task_config() or svic.integrator != chapter.integrator:
+        raise ValueError(f"tuned: preset {name!r} is not of the chapter's task")
+    return svic
+
+
 def train(config, seeds, progress=None):
     """Runs SVIC with `config` on `seeds` (one batch, one thread) to its end.
 

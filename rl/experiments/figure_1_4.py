@@ -69,8 +69,6 @@ class Figure14Config:
             raise ValueError(f"rerun_track_limit must be a real number >= 0, "
                              f"got {self.rerun_track_limit!r}")
         self.svic_config()              # validates time_limit and learner
-        if not isinstance(self.tuned, str):
-            raise TypeError(f"tuned must be a comma-separated list of presets, got {self.tuned!r}")
         for name in self.tuned_names:
             self.tuned_config(name)     # validates the preset's name and task
 
@@ -87,17 +85,12 @@ class Figure14Config:
 
     @property
     def tuned_names(self):
-        return [name.strip() for name in self.tuned.split(",") if name.strip()]
+        return common.tuned_names(self.tuned)
 
     def tuned_config(self, name) -> SVICConfig:
         """The preset `name` at this budget and time limit; ValueError unless it is of
         the chapter's task (its force and actions; any track)."""
-        svic = SVICConfig.preset(name, max_trials=self.max_trials, time_limit=self.time_limit)
-        chapter = SVICConfig(time_limit=self.time_limit, track_limit=svic.track_limit)
-        if (svic.task_config() != chapter.task_config()
-                or svic.integrator != chapter.integrator):
-            raise ValueError(f"tuned: preset {name!r} is not of the chapter's task")
-        return svic
+        return common.chapter_preset(name, max_trials=self.max_trials, time_limit=self.time_limit)
 
     def runs(self):
         """Each run as {name, track, svic (its SVICConfig), judgements (those reported),
