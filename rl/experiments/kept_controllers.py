@@ -183,10 +183,11 @@ def curve(snapshots, every):
 
 
 def pooled(snapshots, which):
-    """(share of all starts lasted, seeds) of the snapshots `which` picks."""
-    picked = [s for s in snapshots if which(s)]
-    return (float(np.mean([s["share"] for s in picked])) if picked else float("nan"),
-            len(picked))
+    """(share of all starts lasted, seeds, seeds at `TARGET_SHARE`) of the snapshots
+    `which` picks."""
+    shares = np.array([s["share"] for s in snapshots if which(s)])
+    return (float(shares.mean()) if shares.size else float("nan"), int(shares.size),
+            int((shares >= TARGET_SHARE).sum()))
 
 
 # -- the report -------------------------------------------------------------------------
@@ -205,11 +206,8 @@ def report(results):
     for entry in runs:
         sections.append(_run_report(entry, seeds))
         snapshots = entry["snapshots"]
-        kept_share, kept_n = pooled(snapshots, lambda s: s["trials_after_balance"] == 0)
-        final_share, final_n = pooled(snapshots, lambda s: s["final"])
-        kept_good = sum(s["share"] >= TARGET_SHARE for s in snapshots
-                        if s["trials_after_balance"] == 0)
-        final_good = sum(s["share"] >= TARGET_SHARE for s in snapshots if s["final"])
+        kept_share, kept_n, kept_good = pooled(snapshots, lambda s: s["trials_after_balance"] == 0)
+        final_share, final_n, final_good = pooled(snapshots, lambda s: s["final"])
         letter = JUDGEMENT_LETTERS[entry["judgement"]]
         summary += [f"| {entry['name']} | kept ({letter}, first balanced) | {kept_n} | "
                     f"{_percent(kept_share)} | {kept_good} |",
