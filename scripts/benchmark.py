@@ -17,7 +17,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import tasks  # noqa: E402, F401  (first: it picks the GL backend before dm_control loads)
 import cli  # noqa: E402
-from rl.io import write_json_atomic  # noqa: E402
+from rl.common.io import write_json_atomic  # noqa: E402
 
 # the modules of `benchmarks`, each imported when its area runs: together they import
 # most of the lab (seconds), which a script that runs one area, or none, need not wait for

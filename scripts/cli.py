@@ -99,7 +99,7 @@ def parse_config(config_type, doc, default_out, argv=None, describe=None):
     Returns:
       (config, run directory).
     """
-    from rl import io
+    from rl.common import io
 
     parser = Parser(description=doc.splitlines()[0])
     add_out(parser, default_out)

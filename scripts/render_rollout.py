@@ -14,7 +14,7 @@ the text the trial, time, pole angle and reward. The GL backend is chosen by `ta
 import argparse
 
 import cli
-from rl import controllers
+from rl.svic import controllers
 from tasks import cartpole, gl, rendering, video
 
 

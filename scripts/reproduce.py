@@ -37,8 +37,8 @@ import explicit_model  # noqa: E402
 import figure_1_2  # noqa: E402
 import planning_table  # noqa: E402
 
-from rl import io  # noqa: E402
-from rl.pool import spawn_pool  # noqa: E402
+from rl.common import io  # noqa: E402
+from rl.runners.pool import spawn_pool  # noqa: E402
 from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montage,  # noqa: E402
                             reinforcement, svic_study)
 

@@ -23,7 +23,7 @@ import sys
 from tqdm import tqdm
 
 import cli
-from rl import sweep
+from rl.runners import sweep
 from rl.experiments import sweep_summary
 from rl.experiments.registry import EXPERIMENTS
 

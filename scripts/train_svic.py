@@ -11,12 +11,12 @@ as each ends), checkpoint.json (+ .npz), kept.json (+ .npz: each seed's greedy p
 at its first balanced judgement, (b) greedy and (a) learning, as it happens),
 policies.json (+ .npz: every seed's final greedy policy) and training.png. Learning
 goes on after balance and can undo a controller: --evaluate runs each seed's kept
-and final policies from --starts unseen starts (`rl.evaluation`; --episodes is the
+and final policies from --starts unseen starts (`rl.svic.evaluation`; --episodes is the
 flag's former name) and prints, and writes to evaluation.csv, the share of starts
 each lasts the time limit from. Every SVICConfig field is a flag (bools true/false,
 tuples as comma lists, none for None). --watch [SEED] streams one seed (default:
 the first) to MuJoCo Studio's web viewer while the batch trains: its latest state
-at a steady frame rate, as learning runs faster than real time (`rl.watching`).
+at a steady frame rate, as learning runs faster than real time (`rl.svic.watching`).
 """
 
 import contextlib
@@ -27,10 +27,10 @@ from tqdm import tqdm
 
 import cli
 import live
-from rl.evaluation import TARGET_SHARE
+from rl.svic.evaluation import TARGET_SHARE
 from rl.experiments import markdown, training
 from rl.svic import SVICConfig, presets
-from rl.watching import SeedStream
+from rl.svic.watching import SeedStream
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 FIRST = object()     # --watch without a seed: the run's first

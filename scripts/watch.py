@@ -14,7 +14,7 @@ import sys
 
 import cli
 import live
-from rl import controllers
+from rl.svic import controllers
 from tasks import cartpole_logic
 from tasks import checks
 from tasks.live_rollout import play

@@ -52,13 +52,13 @@ def test_rl_outside_its_experiments_does_not_import_them():
     experiments = ROOT / "rl" / "experiments"
     files = [path for path in sorted((ROOT / "rl").rglob("*.py"))
              if experiments not in path.parents]
-    assert ROOT / "rl" / "sweep.py" in files
+    assert ROOT / "rl" / "runners" / "sweep.py" in files
     wrong = {str(path.relative_to(ROOT)): imports_of("rl.experiments", path) for path in files}
     assert {path: names for path, names in wrong.items() if names} == {}
 
 
 def test_the_check_sees_imports():
-    assert {"tasks", "numpy"} <= imported_packages(ROOT / "rl" / "planning.py")
+    assert {"tasks", "numpy"} <= imported_packages(ROOT / "rl" / "tabular" / "planning.py")
     assert imports_of("rl.experiments", ROOT / "rl" / "experiments" / "registry.py")
 
 

@@ -22,7 +22,7 @@ def test_wheel_works_outside_the_checkout(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                     "--target", str(target), str(wheel)],
                    check=True, capture_output=True, timeout=300)
-    probe = ("import pathlib, tasks, rl.svi, rl.experiments.figure_1_4; "
+    probe = ("import pathlib, tasks, rl.tabular.svi, rl.experiments.figure_1_4; "
              "assert pathlib.Path(tasks.__file__).is_relative_to(pathlib.Path(r'%s')); "
              "env = tasks.load('cartpole', 'balance', task_kwargs={'random': 0}); "
              "env.reset(); env.step(0); tasks.load('howard', 'taxicab').reset(); print('ok')"

@@ -88,4 +88,4 @@ def test_the_checks_see_what_they_look_for():
     exec(compile(ast.fix_missing_locations(tree), "check", "exec"),
          {"__kept__": lambda v, r, line: discarded.append(line) if v is not None else None})
     assert discarded == [1]
-    assert "tasks.gym" in REFERENCES and "rl.lms" in REFERENCES
+    assert "tasks.gym" in REFERENCES and "rl.cmac.lms" in REFERENCES

@@ -20,7 +20,7 @@ call them and write the run directory.
                     random actions: the bound exploration puts on judgement (a)
     stabilization   SVI's policy stabilization (Figure 1-2), one configuration on many seeds
     cmac_fit        a CMAC fitting a target from noisy samples, on many seeds
-    sweep_summary   a sweep's (rl.sweep) table and plots per swept setting
+    sweep_summary   a sweep's (rl.runners.sweep) table and plots per swept setting
     registry        the experiments the runners take by name: a sweep runs any of them
                     ("svi", "svic", "svic_goal", "cmac", "ase_ace"), a study tunes
                     "svic", "svic_goal" and "ase_ace"

@@ -43,11 +43,11 @@ import warnings
 
 import numpy as np
 
-from rl import io
+from rl.common import io
 from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
 from rl.experiments import common, model_control
 from rl.model_control import ModelControl
-from rl.pool import spawn_pool
+from rl.runners.pool import spawn_pool
 from rl.svic import SVIC, SVICConfig, presets
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS

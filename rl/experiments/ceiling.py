@@ -8,13 +8,13 @@ draws the exploration stream that SVIC's first learning trial of that seed draws
 (`rl.svic.streams.seed_streams`), and its chosen action goes through SVIC's choice
 (`rl.svic.rules.select_actions`): with probability 1 − ξ it is replaced by a uniform
 one of the K actions (which may be the one chosen). The controllers
-(`rl.lookahead`, `rl.survival`):
+(`rl.true_model.lookahead`, `rl.true_model.survival`):
 
     lqr          bang-bang by the sign of the LQR force of the exact linearisation
     lqr-next     the action whose next state has the least LQR cost-to-go
     expectimax   a depth-n search over the exploration, LQR cost-to-go at its leaves
     survival     the same search with the least chance of failing later at its leaves,
-                 by dynamic programming on the (θ, θ̇) plane (`rl.survival`)
+                 by dynamic programming on the (θ, θ̇) plane (`rl.true_model.survival`)
 
 The dynamic programme also gives the ceiling itself: the least probability, over every
 controller, of failing within 600 s from the upright rest state (exact up to its grid
@@ -33,10 +33,10 @@ import time
 import numpy as np
 import scipy.special
 
-from rl import io
+from rl.common import io
 from rl.experiments import common
-from rl.lookahead import Expectimax, LQRSign
-from rl.survival import SurvivalTable
+from rl.true_model.lookahead import Expectimax, LQRSign
+from rl.true_model.survival import SurvivalTable
 from rl.svic.rules import select_actions
 from rl.svic.streams import Draws, seed_streams
 from tasks import cartpole_logic as logic
@@ -408,7 +408,7 @@ predicts the simulator to within its dry friction's effect, ~1e-5).
 
 **The ceiling.** On an unbounded track (θ, θ̇) evolve by themselves, so the least chance of
 failing over every controller is a dynamic programme on that plane
-(`rl.survival.SurvivalTable`, {config.table_angle_points}×{config.table_rate_points} nodes, {bound_words}).
+(`rl.true_model.survival.SurvivalTable`, {config.table_angle_points}×{config.table_rate_points} nodes, {bound_words}).
 Its best chance of lasting {limit} from upright rest is **{ceiling:.1%}**: past its first
 {config.table_steps} periods {table['hazard'] * 1e5:.3g} of every 10⁵ surviving trials fail each
 period ({table['cpu_s']:.0f} s of CPU). The best controller here, {best['controller']}, lasted

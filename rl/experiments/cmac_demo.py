@@ -19,12 +19,12 @@ import time
 import numpy as np
 
 import tasks
-from rl import io
+from rl.common import io
 from rl.cmac import CMAC, CMACConfig, check_size
 from rl.experiments import cmac_demo_report, taxicab
 from rl.experiments.cmac_fit import GRID_POINTS, grid, rmse, target_1d, target_2d, unit_box
-from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
-from rl.td import TabularValues, TD0Config, learn_values
+from rl.cmac.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
+from rl.cmac.td import TabularValues, TD0Config, learn_values
 
 MAX_STORAGE = 1 << 31  # CMACConfig's limit on num_storage
 TEST_POINTS = {**GRID_POINTS, 3: 13}  # test grid points per axis, by dimension

@@ -1,5 +1,5 @@
 """A CMAC fitting a fixed target from noisy samples, one configuration on many seeds: the
-job `rl.sweep` runs for the CMAC demonstrations' settings (storage M, partitions P,
+job `rl.runners.sweep` runs for the CMAC demonstrations' settings (storage M, partitions P,
 resolution, β, offsets).
 
 Each seed draws its own samples x ~ U[0, 1)^d and noise v from

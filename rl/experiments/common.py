@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from rl import io
-from rl.cmac import _known_fields
+from rl.common import io
+from rl.common.fields import known_fields
 from rl.svic import SVIC, SVICConfig, TrialRecord, summarize
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
@@ -56,7 +56,7 @@ def svic_overrides(text):
     if not isinstance(data, dict):
         raise ValueError(f"learner must be a JSON object of SVICConfig fields, got {text!r}")
     try:
-        return _known_fields(SVICConfig, data)
+        return known_fields(SVICConfig, data)
     except ValueError as error:
         raise ValueError(f"learner: {error}") from None
 
@@ -109,7 +109,7 @@ def simulated_budget(config):
 
 
 def run_seeds(config, seeds):
-    """`config` on `seeds` as one sweep job (`rl.sweep`): a dict per seed, in order, of
+    """`config` on `seeds` as one sweep job (`rl.runners.sweep`): a dict per seed, in order, of
     `summarize`'s row, its failures and simulated seconds of learning before balance
     under each judgement (None if it never balanced) and its trial records
     (`TrialRecord.as_dict`, with "index", the record's place in the learner's

@@ -2,7 +2,7 @@
 
 Both learn from the same transitions: B runs of SVI (ξ = 0.85, the chapter's 15%
 exploration) and, from the counts of what those runs experienced, an estimated model
-(ρ̂, R̂) solved by value iteration (`rl.explicit_model.ModelEstimate`). At checkpoints
+(ρ̂, R̂) solved by value iteration (`rl.tabular.explicit_model.ModelEstimate`). At checkpoints
 spaced geometrically in experience, each policy η's error is its value loss against the
 optimum, mean over states of V*(x) − V^η(x), and whether it is the optimal policy.
 
@@ -15,11 +15,12 @@ import pathlib
 
 import numpy as np
 
-from rl import io, planning
+from rl.common import io
+from rl.tabular import planning
 from rl.experiments import common, markdown, taxicab
-from rl.explicit_model import ModelEstimate
-from rl.metrics import policy_matches
-from rl.svi import SVIConfig
+from rl.tabular.explicit_model import ModelEstimate
+from rl.tabular.metrics import policy_matches
+from rl.tabular.svi import SVIConfig
 from tasks.checks import check_count, is_real
 
 CURVES = ("svi_loss", "model_loss", "svi_optimal", "model_optimal")

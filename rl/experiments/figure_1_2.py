@@ -15,9 +15,9 @@ import pathlib
 
 import numpy as np
 
-from rl import io
+from rl.common import io
 from rl.experiments import common, markdown, stabilization, taxicab
-from rl.svi import SVIConfig
+from rl.tabular.svi import SVIConfig
 from tasks.checks import check_count
 
 LOW_GREEDY = 0.7        # the chapter: for ξ < 0.7 the earliest stable policy is optimal

@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-from rl import io
+from rl.common import io
 from rl.experiments import common
 from rl.svic import SVICConfig, presets, summarize
 from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES

@@ -10,9 +10,9 @@ seeds. A run's greedy policy η(x) = argmax_i CMAC_i(x) is snapshot at its first
 balanced judgement, the one its settings are judged by: (b) for the chapter's
 settings (the weights its greedy trial ran with), (a) or (b) for a preset as its
 study chose (under (a), the weights after the learning trial that lasted;
-`rl.experiments.training.seed_weights`, as `rl.policies.KeptPolicies` keeps them),
+`rl.experiments.training.seed_weights`, as `rl.svic.policy_files.KeptPolicies` keeps them),
 then after every `every` trials after it and after its last. Each snapshot runs
-from `starts` unseen starts of its seed for `eval_time_limit` s (`rl.evaluation`:
+from `starts` unseen starts of its seed for `eval_time_limit` s (`rl.svic.evaluation`:
 every snapshot of a seed from the same starts, whichever settings), and the report
 gives how the share of starts it lasts moves with the trials after balance: median
 and quartiles over the seeds that balanced, against the target that a kept
@@ -28,11 +28,12 @@ import time
 
 import numpy as np
 
-from rl import evaluation, io
-from rl.evaluation import TARGET_SHARE
+from rl.svic import evaluation
+from rl.common import io
+from rl.svic.evaluation import TARGET_SHARE
 from rl.experiments import common, markdown
 from rl.experiments.training import seed_weights
-from rl.policies import JUDGEMENT_FIELDS, JUDGEMENT_LETTERS
+from rl.svic.policy_files import JUDGEMENT_FIELDS, JUDGEMENT_LETTERS
 from rl.svic import SVIC, SVICConfig, presets
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, positive_number
@@ -226,7 +227,7 @@ settings, under {", ".join(settings)}. Every seed learns for {config.max_trials}
 trials (it learns on after balance). Each balanced seed's greedy policy was snapshot at
 its first balanced judgement (the kept controller), after every {config.every} trials
 after it and after trial {config.max_trials} (the final one), and run from
-{config.starts} unseen starts of its seed (`rl.evaluation`; the same starts for every
+{config.starts} unseen starts of its seed (`rl.svic.evaluation`; the same starts for every
 snapshot of a seed, whichever settings) for {config.eval_time_limit:g} s. Shares are of
 those starts that lasted {config.eval_time_limit:g} s; quartiles are over the seeds
 evaluated at that point (a seed drops out when its budget ends). Wall time

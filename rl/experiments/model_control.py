@@ -27,8 +27,8 @@ import time
 
 import numpy as np
 
-from rl import io
-from rl.cmac_io import _known_fields
+from rl.common import io
+from rl.common.fields import known_fields
 from rl.experiments import common
 from rl.model_control import CONTROLLERS, ModelControl, ModelControlConfig
 from tasks import cartpole_logic as logic
@@ -60,7 +60,7 @@ def _overrides(text):
         raise ValueError(f"learner must be a JSON object of ModelControlConfig fields, "
                          f"got {text!r}: {error}") from None
     try:
-        data = _known_fields(ModelControlConfig, data)
+        data = known_fields(ModelControlConfig, data)
     except (TypeError, ValueError) as error:
         raise ValueError(f"learner: {error}") from None
     if "controller" in data:

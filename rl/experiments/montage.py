@@ -29,7 +29,7 @@ import dataclasses
 import pathlib
 import time
 
-from rl import io
+from rl.common import io
 from rl.experiments import common
 from rl.svic import SVIC, SVICConfig, seed_streams
 import tasks

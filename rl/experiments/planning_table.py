@@ -17,7 +17,8 @@ import pathlib
 import numpy as np
 
 import tasks
-from rl import io, planning
+from rl.common import io
+from rl.tabular import planning
 from rl.experiments import markdown
 from tasks.checks import check_count, is_real
 

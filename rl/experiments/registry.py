@@ -1,4 +1,4 @@
-"""The lab's experiments by name, for the runners: a sweep (`rl.sweep`) runs any of
+"""The lab's experiments by name, for the runners: a sweep (`rl.runners.sweep`) runs any of
 them; a study (`rl.tune`) tunes those with judgements (`TUNABLE`).
 
     svi       SVI's policy stabilization (Figure 1-2)
@@ -13,11 +13,11 @@ them; a study (`rl.tune`) tunes those with judgements (`TUNABLE`).
               100,000); "chapter", a trial of the chapter's 600 s (`barto.run_seeds`)
 
     from rl.experiments.registry import EXPERIMENTS
-    spec = rl.sweep.Sweep.from_toml("study.toml", EXPERIMENTS)
+    spec = rl.runners.sweep.Sweep.from_toml("study.toml", EXPERIMENTS)
 """
 
 from rl.ase_ace import ASEACEConfig
-from rl.experiment import Experiment
+from rl.runners.experiment import Experiment
 from rl.experiments import barto, cmac_fit, common, reinforcement, stabilization
 from rl.svic import SVICConfig
 

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from rl import io
+from rl.common import io
 from rl.experiments import common
 from rl.svic import SVIC, SVICConfig, presets, summarize
 from tasks.checks import check_count, is_real
@@ -117,7 +117,7 @@ def train_goal(config, seeds, stop_when_learned=False, progress=None):
 
 
 def goal_run_seeds(config, seeds):
-    """The goal task as one tuning or sweep job (`rl.tune`, `rl.sweep`), stopping once
+    """The goal task as one tuning or sweep job (`rl.tune`, `rl.runners.sweep`), stopping once
     every seed has learned: a dict per seed of the trial by which it learned to reach
     the goal ("trials_to_learn", None if not within max_trials) and the failures before
     that ("failures_to_learn"), with the trials run and those that reached it."""

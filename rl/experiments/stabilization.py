@@ -4,7 +4,7 @@ many seeds.
 SVI (Figure 1-1) runs B seeds in lockstep; a run's policy stabilization time is the
 iteration at which its greedy policy η first takes a value that then holds for
 `window` iterations. `measure` is the experiment's core, shared with
-`rl.experiments.figure_1_2`; `run_seeds` is one job of a sweep (`rl.sweep`).
+`rl.experiments.figure_1_2`; `run_seeds` is one job of a sweep (`rl.runners.sweep`).
 
     results = run_seeds(StabilizationConfig(greedy_probability=0.5), seeds=range(100))
     results[0]["time"]       # seed 0's stabilization time (None: never within the steps)
@@ -13,9 +13,9 @@ iteration at which its greedy policy η first takes a value that then holds for
 import dataclasses
 
 import tasks
-from rl import planning
-from rl.metrics import PolicyStabilization, policy_matches
-from rl.svi import SVI, SVIConfig
+from rl.tabular import planning
+from rl.tabular.metrics import PolicyStabilization, policy_matches
+from rl.tabular.svi import SVI, SVIConfig
 from tasks.checks import check_count, is_real
 
 CHUNK = 1024    # iterations between progress reports

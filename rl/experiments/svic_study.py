@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from rl import io
-from rl import sweep as rl_sweep
+from rl.common import io
+from rl.runners import sweep as rl_sweep
 from rl.experiments import common, sweep_summary
 from rl.experiments.registry import EXPERIMENTS
 from rl.svic import SVICConfig, TrialRecord
@@ -127,7 +127,7 @@ class StudyConfig:
 
 
 def sweep(config):
-    """The study as a sweep (`rl.sweep`): one SVIC job per selected variant."""
+    """The study as a sweep (`rl.runners.sweep`): one SVIC job per selected variant."""
     return rl_sweep.Sweep(EXPERIMENTS["svic"], config.seed_list,
                           {"max_trials": config.max_trials, "time_limit": config.time_limit},
                           variants=tuple((name, overrides)
@@ -136,7 +136,7 @@ def sweep(config):
 
 def run(config, progress=None):
     """Runs every selected variant on the study's seeds, `config.workers` at a time
-    (`rl.sweep.execute` on local processes); returns a dict of results.
+    (`rl.runners.sweep.execute` on local processes); returns a dict of results.
 
     Args:
       progress: None, or a callable on each finished variant's name.
@@ -251,7 +251,7 @@ the last rows combine the best), on seeds {config.first_seed}–{config.first_se
 {config.time_limit:g} s. Cells: median failures before balance (quartiles; — is beyond the
 budget), share of seeds balanced, for (a) the learning trial and (b) a greedy trial after it;
 peak |ẋ| and final |x| are medians over balanced seeds' first balanced trial. Total {results['wall_s']:.0f} s
-on {config.workers} worker(s), each variant one job of a sweep (`rl.sweep`; its summary, per variant
+on {config.workers} worker(s), each variant one job of a sweep (`rl.runners.sweep`; its summary, per variant
 and judgement, is summary.md beside this report).
 
 | variant | varies | (a) failures | (a) balanced | (b) failures | (b) balanced | (b) peak \\|ẋ\\| [m/s] | (b) final \\|x\\| [m] | (a) peak \\|ẋ\\| [m/s] | s |

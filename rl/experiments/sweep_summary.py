@@ -1,4 +1,4 @@
-"""The summary of a sweep (`rl.sweep`): for every job and for every value of each swept
+"""The summary of a sweep (`rl.runners.sweep`): for every job and for every value of each swept
 setting, the median and quartiles over seeds of the experiment's metrics, and the
 failed jobs with their errors.
 
@@ -7,7 +7,7 @@ run never stable) counts as beyond every value, so quartiles are order statistic
 that read "—" where fewer seeds than that reached it (`common.censored_quantiles`).
 A setting's row pools the seeds of every job with that value.
 
-    summary = summarize(sweep, rl.sweep.load(out, sweep))
+    summary = summarize(sweep, rl.runners.sweep.load(out, sweep))
     write(summary, out)     # summary.md, summary.csv, sweep_<setting>.png
 """
 
@@ -15,9 +15,9 @@ import pathlib
 
 import numpy as np
 
-from rl import io
+from rl.common import io
 from rl.experiments import common
-from rl.sweep import value_label
+from rl.runners.sweep import value_label
 
 
 def _stats(values):
@@ -28,7 +28,7 @@ def _stats(values):
 
 
 def summarize(sweep, records):
-    """The summary of `records` (`rl.sweep.load`) of `sweep`: a dict of per-job and
+    """The summary of `records` (`rl.runners.sweep.load`) of `sweep`: a dict of per-job and
     per-setting statistics, the failed jobs and the jobs not yet run."""
     metrics = sweep.experiment.metrics
     by_key = {r["key"]: r for r in records}

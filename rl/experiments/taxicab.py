@@ -2,8 +2,8 @@
 (Figure 1-1) on it, many runs in one batch."""
 
 import tasks
-from rl import planning
-from rl.svi import SVI, SVIConfig
+from rl.tabular import planning
+from rl.tabular.svi import SVI, SVIConfig
 
 MAX_RUNS = 1 << 16  # runs in one batch: SVI holds 32 KiB of draws per run
 

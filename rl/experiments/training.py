@@ -14,7 +14,7 @@ Learning goes on after a seed balances (to max_trials, or to balance by every
 judgement), and it can undo the controller; so as the records stream out of
 `SVIC.train`, a seed's weights are kept the first time its record shows it balanced:
 by (b), its greedy trial lasting the time limit, and by (a), its learning trial doing
-so (`rl.policies.KeptPolicies`). A record is yielded after the tick that ended its
+so (`rl.svic.policy_files.KeptPolicies`). A record is yielded after the tick that ended its
 trial, before any later tick: a seed in its greedy trial does not learn, so its
 weights then are those its greedy trial ran with (and, for (a), those after its
 learning trial's last update).
@@ -34,9 +34,10 @@ import pathlib
 import numpy as np
 
 import tasks
-from rl import evaluation, io
+from rl.svic import evaluation
+from rl.common import io
 from rl.experiments import common
-from rl.policies import (CHECKPOINT, JUDGEMENT_FIELDS, KEPT, POLICIES,  # noqa: F401
+from rl.svic.policy_files import (CHECKPOINT, JUDGEMENT_FIELDS, KEPT, POLICIES,  # noqa: F401
                          KeptPolicies, load_policies, load_policy_set, save_policies)
 from rl.svic import SVIC, SVICConfig, TrialRecord, cmac_weights
 from tasks.cartpole_logic import CONTROL_TIMESTEP
@@ -187,7 +188,7 @@ def _read_config(run_dir):
 
 def train(run_dir, learner, log, checkpoint_every=1000, progress=None, on_tick=None):
     """Trains to the end, a row per record, checkpoints every `checkpoint_every`
-    ticks (`on_tick(learner)` after each, e.g. an `rl.watching.SeedStream`), kept.json
+    ticks (`on_tick(learner)` after each, e.g. an `rl.svic.watching.SeedStream`), kept.json
     rewritten whenever a seed's policy is kept; then saves the final policies and the
     plot. Returns the learner."""
     run_dir = pathlib.Path(run_dir)
@@ -209,7 +210,7 @@ def train(run_dir, learner, log, checkpoint_every=1000, progress=None, on_tick=N
 
 def evaluate_run(run_dir, starts=100, time_limit=None, nthread=1, progress=None):
     """The final and kept policies of the run in `run_dir` from `starts` unseen starts
-    per seed each (`rl.evaluation.evaluate`: a seed's policies share its starts), for
+    per seed each (`rl.svic.evaluation.evaluate`: a seed's policies share its starts), for
     `time_limit` s (default: the run's). Returns one row per seed: the trial each
     policy is of ("" where none was kept), its share of starts that lasted the time
     limit and its mean survival time [s]."""

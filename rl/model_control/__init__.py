@@ -19,7 +19,7 @@ The modules, in reading order:
   config      `ModelControlConfig`;
   learner     `ModelControl`, which holds the arrays of B seeds and steps them in
               lockstep on a `tasks.cartpole_batch.CartPoleBatch`;
-  checkpoint  `ModelControl.save` / `ModelControl.load` as an `rl.io` bundle (no pickle).
+  checkpoint  `ModelControl.save` / `ModelControl.load` as an `rl.common.io` bundle (no pickle).
 
 Seed s takes its simulator member's seed and its exploration stream from
 `rl.svic.seed_streams(s)`, as SVIC's and ASE/ACE's seed s do (the same initial

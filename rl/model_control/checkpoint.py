@@ -1,4 +1,4 @@
-"""A `ModelControl` run saved and resumed exactly, as one `rl.io` bundle (JSON and .npz, no pickle).
+"""A `ModelControl` run saved and resumed exactly, as one `rl.common.io` bundle (JSON and .npz, no pickle).
 
 The arrays: the learner's (`ModelControl.STATE`: the sums, counts, fits, P, K and each
 seed's phase, counters, state and running peak, a leading "_" dropped), its exploration
@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from rl.io import load_bundle, save_bundle
+from rl.common.io import load_bundle, save_bundle
 from rl.model_control.config import ModelControlConfig
 from rl.svic.records import TrialRecord
 from rl.svic.streams import BLOCK
@@ -38,7 +38,7 @@ def _arrays(learner):
 def save_checkpoint(learner, path):
     """Writes everything `learner` needs to continue (sums, fits, P, K, counters,
     exploration streams and draws, the simulator's state, records) as one
-    `rl.io.save_bundle` at `path`; returns the JSON path."""
+    `rl.common.io.save_bundle` at `path`; returns the JSON path."""
     metadata = {"kind": KIND, "config": learner.config.to_dict(), "seeds": list(learner.seeds),
                 "ticks": learner.ticks,
                 "generators": [g.bit_generator.state for g in learner._exploration.generators],

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from rl.cmac_io import _known_fields
+from rl.common.fields import known_fields
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
 from tasks.checks import check_count, is_real
@@ -130,4 +130,4 @@ class ModelControlConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "ModelControlConfig":
-        return cls(**_known_fields(cls, data))
+        return cls(**known_fields(cls, data))

@@ -205,7 +205,7 @@ class ModelControl:
         return summarize(self.records, self.seeds)
 
     def save(self, path):
-        """Writes everything the run needs to continue as one `rl.io` bundle (no pickle);
+        """Writes everything the run needs to continue as one `rl.common.io` bundle (no pickle);
         returns the JSON path (`rl.model_control.checkpoint.save_checkpoint`)."""
         return save_checkpoint(self, path)
 

@@ -31,7 +31,7 @@ The modules, in reading order:
   records     `TrialRecord`, `summarize`, `LiveState`;
   policy      `GreedyPolicy`, the CMACs' inputs from observations (`cmac_inputs`),
               and `cmac_weights` of a learner's CMACs;
-  checkpoint  `SVIC.save` / `SVIC.load` as an `rl.io` bundle (no pickle).
+  checkpoint  `SVIC.save` / `SVIC.load` as an `rl.common.io` bundle (no pickle).
 
 Each seed has its own simulator members and its own exploration stream, so its
 trials are bit-identical on either backend and in any batch. Trials of finished

@@ -1,4 +1,4 @@
-"""An `SVIC` learner saved and resumed exactly, as one `rl.io` bundle (JSON and .npz, no pickle).
+"""An `SVIC` learner saved and resumed exactly, as one `rl.common.io` bundle (JSON and .npz, no pickle).
 
 The arrays: "weights" (`cmac_weights`), "hashes" (the CMACs' address tables, checked on
 load), "traces" (with Q(λ) or SARSA(λ)), "clipped", each seed's phase, counters, current
@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from rl.io import load_bundle, save_bundle
+from rl.common.io import load_bundle, save_bundle
 from rl.svic.config import SVICConfig
 from rl.svic.policy import cmac_hashes, cmac_weights, set_cmac_weights
 from rl.svic.records import TrialRecord
@@ -69,7 +69,7 @@ def _generators(learner):
 def save_checkpoint(learner, path):
     """Writes everything `learner` needs to continue (weights, traces, exploration
     streams and draws, both simulators' states, counters, records) as one
-    `rl.io.save_bundle` at `path`; returns the JSON path."""
+    `rl.common.io.save_bundle` at `path`; returns the JSON path."""
     if learner.backend != "batch":
         raise ValueError('checkpoints need backend="batch"')
     arrays = _arrays(learner)

@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 
-from rl.cmac import CMAC, CMACConfig, _known_fields
-from rl.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
+from rl.cmac import CMAC, CMACConfig
+from rl.common.fields import known_fields
+from rl.cmac.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 from rl.svic import presets
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
@@ -137,7 +138,7 @@ class SVICConfig:
       multiresolution: None (vanilla CMACs), or "staged" or "parallel": each
         action's CMAC is a multiresolution stack of num_levels levels, the
         coarsest at `resolution`, each next one twice as fine, each of
-        num_storage elements (`rl.multiresolution`); staged trains level l
+        num_storage elements (`rl.cmac.multiresolution`); staged trains level l
         during learning steps [l·T, (l+1)·T), T = level_steps, at β falling to
         0; parallel trains every level at β·level_ratio^l. No traces then.
       replay_size: 0 (off), or the past transitions (x, k, r, γ·discount, x')
@@ -355,7 +356,7 @@ class SVICConfig:
         return MultiresolutionConfig(tuple(levels))
 
     def level_schedule(self):
-        """The `rl.multiresolution` schedule of per-level rates, Staged or Parallel."""
+        """The `rl.cmac.multiresolution` schedule of per-level rates, Staged or Parallel."""
         if self.multiresolution == "staged":
             return Staged(self.level_steps, self.learning_rate)
         return Parallel(self.learning_rate, self.level_ratio)
@@ -384,7 +385,7 @@ class SVICConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "SVICConfig":
-        return cls(**_known_fields(cls, data))
+        return cls(**known_fields(cls, data))
 
     @classmethod
     def preset(cls, name: str, **changes) -> "SVICConfig":

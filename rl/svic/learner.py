@@ -253,7 +253,7 @@ class SVIC:
                 active=active, **traces)
             return q_next, clipped
         # the same step with the target from q(x') before it (level by level for
-        # multiresolution CMACs, rl.multiresolution)
+        # multiresolution CMACs, rl.cmac.multiresolution)
         if q_next is None:
             q_next = self.cmac.predict(x_next)
         target = td_target(config.target, reward, discount, q_next,
@@ -457,7 +457,7 @@ class SVIC:
         return GreedyPolicy(self.config, cmac_weights(self.cmac)[..., run, :, :])
 
     def save(self, path):
-        """Writes everything the run needs to continue as one `rl.io` bundle (no pickle);
+        """Writes everything the run needs to continue as one `rl.common.io` bundle (no pickle);
         returns the JSON path (`rl.svic.checkpoint.save_checkpoint`)."""
         return save_checkpoint(self, path)
 

@@ -3,7 +3,7 @@
 Peer: `hiive.mdptoolbox.mdp.QLearning`, a per-step Python loop, on the same MDP.
 It has no action mask, so the unavailable action c of state 2 becomes a
 self-loop with a prohibitive cost there (it is still explored, as SVI's is not).
-Ours: `rl.svi.SVI` with B runs in lockstep, every run's steps counted.
+Ours: `rl.tabular.svi.SVI` with B runs in lockstep, every run's steps counted.
 """
 
 import time
@@ -13,7 +13,7 @@ import numpy as np
 
 import tasks
 from benchmarks.common import Comparison, rate
-from rl.svi import SVI
+from rl.tabular.svi import SVI
 
 
 def _peer_arrays(env):

@@ -1,7 +1,7 @@
-"""Sweeps (`rl.sweep`): 2 local workers against 1, and Dask's cost per job against the pool's.
+"""Sweeps (`rl.runners.sweep`): 2 local workers against 1, and Dask's cost per job against the pool's.
 
 Scaling. Ours: 8 equal jobs (4 with --quick; CMAC fits on 8 seeds, each its own hash
-seed; about 2.5 s of CPU each in both modes) on `rl.sweep.local_pool` of 2 workers, the
+seed; about 2.5 s of CPU each in both modes) on `rl.runners.sweep.local_pool` of 2 workers, the
 spawn pool of `Engine(workers=2)`; peer: the same jobs on a pool of 1 worker. Both count
 their pool's start-up (a worker imports the lab and compiles its kernels, about 1.5 s),
 as a sweep does, so jobs must be long for it to amortise: --quick runs fewer jobs, never
@@ -11,7 +11,7 @@ shorter ones (jobs of 0.3 s measured 1.36). Jobs per second, target 1.6. (Agains
 
 Overhead. Tiny jobs (SVI on one seed for one step) submitted to a warm
 `distributed.LocalCluster` of 2 worker processes on 127.0.0.1 (ours) and to a warm
-spawn `ProcessPoolExecutor` of 2 (peer), as `rl.sweep` submits them; jobs per second.
+spawn `ProcessPoolExecutor` of 2 (peer), as `rl.runners.sweep` submits them; jobs per second.
 The row's name gives Dask's extra time per job, 1/ours - 1/peer; the target, 0.1,
 bounds it at 9 pool-job times (tens of ms), negligible against jobs of seconds.
 """
@@ -22,7 +22,7 @@ import multiprocessing
 import time
 
 from benchmarks.common import Comparison
-from rl import sweep
+from rl.runners import sweep
 from rl.experiments.registry import EXPERIMENTS
 
 JOBS = 8

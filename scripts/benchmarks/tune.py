@@ -12,7 +12,7 @@ import optuna
 from benchmarks.common import Comparison
 from rl import tune
 from rl.experiments.registry import TUNABLE as EXPERIMENTS
-from rl.tune_space import Param
+from rl.tune.space import Param
 
 
 def compare(quick):

@@ -1,7 +1,7 @@
 """SVIC training while one seed is watched against the same training unwatched.
 
 Peer: `rl.svic.SVIC` with B = 16 seeds on `CartPoleBatch`, one tick at a time.
-Ours: the same learner with an `rl.watching.SeedStream` of seed 0 after every
+Ours: the same learner with an `rl.svic.watching.SeedStream` of seed 0 after every
 tick, feeding a `tasks.live_process.ViewProcess` (MuJoCo Studio's web viewer in
 a child process) at 30 frames per second; no browser is connected. Rounds
 alternate between the two; the goal is under 5% slower.
@@ -9,7 +9,7 @@ alternate between the two; the goal is under 5% slower.
 
 from benchmarks.common import Comparison, interleaved_rates
 from rl.svic import SVIC, SVICConfig
-from rl.watching import SeedStream
+from rl.svic.watching import SeedStream
 from tasks.live_process import ViewProcess
 
 NUM_SEEDS = 16

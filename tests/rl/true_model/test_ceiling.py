@@ -1,0 +1,151 @@
+"""The ceiling for judgement (a): model-based controllers, the exploration rule, the
+survival table and the experiment at a tiny size."""
+
+import csv
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+from rl.true_model import lookahead
+from rl.experiments import ceiling
+from rl.true_model.survival import SurvivalTable
+from tasks.cartpole_batch import CartPoleBatch
+
+FAIL = math.radians(12)
+STARTS = np.array([[0.0, math.radians(0.1), 0.0, 0.0],
+                   [0.5, math.radians(-6), 0.3, 0.5],
+                   [-1.0, math.radians(5), -0.5, -0.4]])
+
+
+@pytest.fixture(scope="module")
+def table():
+    return SurvivalTable(angle_points=61, rate_points=121).solve(40)
+
+
+def _controllers(table):
+    return {"lqr": lookahead.LQRSign(deadband=0.5),
+            "lqr-next": lookahead.Expectimax(1),
+            "expectimax": lookahead.Expectimax(2),
+            "survival": lookahead.Expectimax(1, terminal=table, failure_cost=1.0)}
+
+
+@pytest.mark.parametrize("name", ceiling.CONTROLLERS)
+def test_controllers_keep_the_pole_up_without_exploration(name, table):
+    controller = _controllers(table)[name]
+    states = STARTS.copy()
+    for _ in range(150):                # 3 s
+        states = lookahead.step(states, controller.forces[controller(states)])
+        assert (np.abs(states[:, 1]) < FAIL).all()
+    assert (np.abs(states[:, 1]) < math.radians(3)).all()
+
+
+def test_the_equations_predict_the_simulator_one_period_ahead():
+    # the search's model: within the bound that the simulator's dry friction (static
+    # near ẋ = 0, μc sgn ẋ in the equations) allows, as tests/test_cartpole_physics.py
+    sim = CartPoleBatch("balance", 2, random=[1, 2])
+    states = ceiling.states_of(sim.reset().observation)
+    for action in ([0, 1], [0, 1], [1, 2], [2, 0], [1, 1], [0, 0]):
+        predicted = lookahead.step(states, 20.0 * np.array([1.0, -1.0, 0.0])[action])
+        states = ceiling.states_of(sim.step(np.array(action)).observation)
+        assert (np.abs(predicted - states) <= [1e-6, 2e-6, 4e-5, 6e-5]).all()
+
+
+def test_the_lqr_stabilises_the_linearisation():
+    gain, _ = lookahead.lqr()
+    a, b = lookahead.linearisation()
+    assert np.abs(np.linalg.eigvals(a - b @ gain[None, :])).max() < 1
+
+
+def test_exploration_replaces_actions_at_the_stated_rate_from_a_seeded_stream():
+    chosen = np.arange(60_000) % 3
+
+    def taken(seed, xi=0.85):
+        draws = np.random.default_rng(seed).random((chosen.size, 2))
+        return ceiling.explored_actions(chosen, xi, draws, 3), draws
+
+    actions, draws = taken(7)
+    assert np.array_equal(actions, taken(7)[0])
+    replaced = draws[:, 0] > 0.85
+    assert replaced.mean() == pytest.approx(0.15, abs=0.005)
+    assert np.array_equal(actions[~replaced], chosen[~replaced])
+    assert np.array_equal(actions[replaced], np.floor(draws[replaced, 1] * 3).astype(int))
+    assert (actions != chosen).mean() == pytest.approx(0.10, abs=0.005)
+    assert np.array_equal(taken(7, xi=1.0)[0], chosen)
+
+
+def test_the_table_extrapolates_its_hazard():
+    short = SurvivalTable(angle_points=31, rate_points=61).solve(150)
+    long = SurvivalTable(angle_points=31, rate_points=61).solve(300)
+    assert 0 < long.survival(300) < short.survival(150) < 1
+    assert short.survival(300) == pytest.approx(long.survival(300), rel=0.02)
+    assert SurvivalTable(greedy_probability=1.0, angle_points=31,
+                         rate_points=61).solve(50).survival(50) == 1.0
+
+
+def test_wilson_interval():
+    low, high = ceiling.wilson_interval(0, 64)
+    assert low == 0 and high == pytest.approx(1.96**2 / (64 + 1.96**2), rel=1e-3)
+    low, high = ceiling.wilson_interval(32, 64)
+    assert low + high == pytest.approx(1.0) and low == pytest.approx(0.381, abs=1e-3)
+
+
+@pytest.mark.parametrize("count", [0, 1, 3, 10, 57])
+def test_poisson_interval_is_garwoods_chi_square_interval(count):
+    import scipy.stats
+    low = 0.0 if count == 0 else scipy.stats.chi2.ppf(0.025, 2 * count) / 2
+    high = scipy.stats.chi2.ppf(0.975, 2 * count + 2) / 2
+    assert ceiling.poisson_interval(count, 4.0) == pytest.approx((low / 4, high / 4),
+                                                                 rel=1e-12)
+
+
+def test_run_and_write_at_a_tiny_size(tmp_path):
+    config = ceiling.CeilingConfig(seeds=2, time_limit=0.39, expectimax_depth=2,
+                                   survival_depth=1, table_angle_points=31,
+                                   table_rate_points=61, table_steps=20)
+    calls = []
+    results = ceiling.run(config, progress=calls.append)
+    assert len(calls) == 20 + 4 * 2 * 20
+    assert results["best"] in ceiling.CONTROLLERS
+    ceiling.write(results, tmp_path)
+    with open(tmp_path / "trials.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 * 4 * 2 and {r["steps"] for r in rows} == {"20"}
+    text = (tmp_path / "report.md").read_text()
+    assert "## A ceiling for judgement (a)" in text
+    assert "| lqr | ξ = 0.85 | 2/2 | **100%** |" in text
+    assert f"**{results['table']['ceiling']:.1%}**" in text
+    assert (tmp_path / "survival.png").stat().st_size > 0
+    with open(tmp_path / "ceiling.csv") as f:
+        curve = list(csv.DictReader(f))
+    assert curve[0] == {"seconds": "0.0", "survival": "1.0"} and len(curve) == 1
+
+
+@pytest.mark.parametrize("field, value", [
+    ("seeds", 0), ("greedy_probability", 1.5), ("time_limit", 0.0), ("force", -20.0),
+    ("num_actions", 4), ("track_limit", 0.0), ("controllers", "lqr,oracle"),
+    ("controllers", ""), ("lqr_deadband", -1.0), ("expectimax_depth", 9),
+    ("expectimax_failure_cost", math.inf), ("survival_depth", 0),
+    ("table_angle_points", 60), ("table_steps", 0), ("exploration_off", "yes")])
+def test_bad_config_fields_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        ceiling.CeilingConfig(**{field: value})
+
+
+def test_the_script_writes_a_run_directory_and_names_a_bad_flag(tmp_path):
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[3] / "scripts"))
+    import ceiling as script
+    from script_helpers import run_main
+
+    tiny = ["--seeds", "2", "--time-limit", "0.2", "--controllers", "lqr",
+            "--table-angle-points", "31", "--table-rate-points", "61", "--table-steps", "5"]
+    done = run_main(script.main, ["--out", str(tmp_path / "run"), *tiny])
+    assert done.returncode == 0, done.stderr
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["controllers"] == "lqr"
+    assert "## A ceiling for judgement (a)" in (tmp_path / "run" / "report.md").read_text()
+    bad = run_main(script.main, ["--out", str(tmp_path / "bad"), "--greedy-probability", "2"])
+    assert bad.returncode == 2 and "--greedy-probability" in bad.stderr
+    assert not (tmp_path / "bad").exists()

@@ -1,0 +1,89 @@
+"""scripts/render_rollout.py and scripts/learning_montage.py: their outputs and their errors."""
+
+import pathlib
+import subprocess
+import sys
+
+import pytest
+from PIL import Image
+
+SCRIPTS = pathlib.Path(__file__).resolve().parents[2] / "scripts"
+sys.path.insert(0, str(SCRIPTS))
+
+import learning_montage  # noqa: E402
+import render_rollout  # noqa: E402
+from script_helpers import run_main  # noqa: E402
+
+
+@pytest.mark.parametrize("main", [render_rollout.main, learning_montage.main])
+def test_help(main):
+    result = run_main(main, ["--help"])
+    assert result.returncode == 0 and "usage" in result.stdout
+
+
+def test_render_rollout_writes_the_video(tmp_path, capsys):
+    out = tmp_path / "clip.gif"
+    path = render_rollout.main(["--controller", "random", "--seed", "3", "--seconds", "0.2",
+                                "--width", "64", "--height", "48", "--camera", "fixed",
+                                "--task", "goal", "--out", str(out)])
+    assert path == out and f"wrote {out}" in capsys.readouterr().out
+    with Image.open(out) as gif:
+        assert gif.n_frames == 10 and gif.size == (64, 48)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--width", "65"], "needs an even width and height, got 65x48"),
+    (["--width", "4000"], "width must be an integer <= 1920"),
+    (["--camera", "side"], "camera must be one of ['fixed', 'tracking']"),
+    (["--camera", "7"], "camera must be an integer <= 1"),
+    (["--seconds", "0"], "argument --seconds: must be positive"),
+    (["--controller", "no/such/run"], "controller 'no/such/run' is neither one of"),
+    (["--seed", "-1"], "seed must be a seed in >= 0"),
+    (["--task", "swing"], "argument --task: invalid choice: 'swing'"),
+    (["--out", "{tmp}/clip.avi"], "video path must end in one of ('.mp4', '.gif')"),
+    (["--out", "{tmp}/file/clip.mp4"], "is not a directory, so"),
+])
+def test_render_rollout_errors_are_one_line(tmp_path, capsys, argv, message):
+    (tmp_path / "file").write_text("")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "clip.mp4")]
+    with pytest.raises(SystemExit) as exit_:
+        render_rollout.main(["--height", "48", *(["--width", "64"] if "--width" not in argv
+                                                  else []), *argv])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and len(err.splitlines()) == 1 and message in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_render_rollout_error_from_the_shell_is_one_line(tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPTS / "render_rollout.py"),
+                             "--controller", str(tmp_path), "--out", str(tmp_path / "v.mp4")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and len(result.stderr.splitlines()) == 1, result.stderr
+    assert "holds neither policies.json nor checkpoint.json" in result.stderr
+
+
+@pytest.mark.parametrize("argv, flag", [(["--width", "4000"], "--width"),
+                                        (["--video", "m.avi"], "--video"),
+                                        (["--fps", "30"], "--fps"),
+                                        (["--seed", "-2"], "--seed")])
+def test_learning_montage_errors_name_the_flag(tmp_path, capsys, argv, flag):
+    with pytest.raises(SystemExit) as exit_:
+        learning_montage.main(["--out", str(tmp_path / "m"), *argv])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and len(err.splitlines()) == 1 and flag in err, err
+    assert not (tmp_path / "m").exists()
+
+
+def test_the_benchmark_times_rendering_against_dm_control(tmp_path):
+    import json
+
+    import benchmark
+
+    benchmark.main(["--quick", "--only", "rendering", "--out", str(tmp_path)])
+    rows = json.loads((tmp_path / "benchmark.json").read_text())["rows"]
+    assert [row["name"].split(" vs ")[1] for row in rows] == [
+        "dm_control suite cartpole", "suite"]
+    assert all(row["ours"] > 0 and row["peer"] > 0 and row["unit"] == "frames/s"
+               for row in rows)

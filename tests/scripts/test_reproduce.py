@@ -1,0 +1,131 @@
+"""scripts/reproduce.py: what its report says ran, at what size, in a fixed order."""
+
+import pathlib
+import sys
+
+SCRIPTS = pathlib.Path(__file__).resolve().parents[2] / "scripts"
+sys.path.insert(0, str(SCRIPTS))
+
+import reproduce  # noqa: E402
+
+
+def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
+    path = reproduce.main(["--out", str(tmp_path), "--only", "planning"])
+    text = path.read_text()
+    head = text[:text.index("\n## ")]
+    assert "ran only planning" in head and "not the whole reproduction" in head
+    assert "every experiment" not in head and "defaults" in head
+    left_out = head[head.index("left out:"):].split(".")[0]
+    for name in (*reproduce.EXPERIMENTS[1:], reproduce.BENCHMARK):
+        assert name in left_out
+    rows = [line for line in head.splitlines() if line.startswith("| planning ")]
+    assert len(rows) == 1 and "| its defaults | its defaults |" in rows[0]
+    assert "## Benchmark" not in text and (tmp_path / "planning" / "report.md").exists()
+
+
+def test_sizes_name_what_differs_from_the_defaults():
+    assert reproduce.size("figure_1_4") == ("seeds 32, max_trials 60, tuned chapter-a",
+                                            "seeds 64, max_trials 300, tuned none")
+    ran, default = reproduce.size("svic_study")
+    assert ran == f"seeds 8, max_trials 20, variants {reproduce.STUDY_VARIANTS}"
+    assert default == "seeds 32, max_trials 40, variants all"
+    assert reproduce.size("reinforcement") == ("seeds 16, continuous_trials 60, goal_trials 100",
+                                               "seeds 32, continuous_trials 100, goal_trials 200")
+    assert reproduce.size("barto") == ("seeds 8, max_trials 50", "seeds 64, max_trials 100")
+    ran, default = reproduce.size("montage")
+    assert "width 320, height 240" in ran and "width 640, height 480" in default
+    ran, default = reproduce.size("ceiling")
+    assert ran == "seeds 8, controllers lqr,survival, table_steps 300, exploration_off False"
+    assert default.startswith("seeds 64, controllers lqr,lqr-next,expectimax,survival, ")
+    assert reproduce.size("kept_controllers") == (
+        "seeds 8, every 10, starts 16, eval_time_limit 60",
+        "seeds 64, every 5, starts 32, eval_time_limit 120")
+    assert reproduce.size("cmac") == ("its defaults", "its defaults")
+    assert reproduce.size("benchmark", quick_benchmark=True) == ("quick sizes (--quick)",
+                                                             "full sizes")
+
+
+def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
+    names = [*reproduce.EXPERIMENTS, reproduce.BENCHMARK]
+    head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 600.0, 2)
+    assert "ran every experiment of the lab and the benchmark" in head
+    assert "2 sections at a time, then the benchmark alone" in head
+    assert ("| figure_1_4 | seeds 32, max_trials 60, tuned chapter-a | seeds 64, max_trials 300, "
+            "tuned none |") in head
+    assert "| ceiling | seeds 8, controllers lqr,survival, table_steps 300," in head
+    assert "| kept_controllers | seeds 8, every 10," in head
+    assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
+    assert "left out" not in head
+
+
+def test_jobs_run_heaviest_first_and_the_montage_after_figure_1_4():
+    planned = reproduce.jobs(list(reproduce.EXPERIMENTS))
+    assert sorted(name for job in planned for name in job) == sorted(reproduce.EXPERIMENTS)
+    assert ["figure_1_4", "montage"] in planned
+    costs = [sum(reproduce.CPU_SECONDS[name] for name in job) for job in planned]
+    assert costs == sorted(costs, reverse=True)
+    assert reproduce.jobs(["montage", "planning"]) == [["montage"], ["planning"]]
+
+
+def test_the_report_keeps_the_section_order_whatever_order_they_finish_in(
+        tmp_path, monkeypatch):
+    names = ["planning", "cmac", "figure_1_4"]
+
+    def finished_backwards(chosen, out, workers):
+        done = {}
+        for name in reversed(chosen):
+            (out / name).mkdir(parents=True)
+            (out / name / "report.md").write_text(f"## Section {name}\n\n![f](f.png)\n")
+            done[name] = (str(out / name), 1.0, 1.0)
+        return done
+
+    monkeypatch.setattr(reproduce, "run_sections", finished_backwards)
+    text = reproduce.main(["--out", str(tmp_path), *(f"--only={n}" for n in names)]).read_text()
+    assert [text.index(f"## Section {n}") for n in names] == sorted(
+        text.index(f"## Section {n}") for n in names)
+    assert "![f](cmac/f.png)" in text
+
+
+def test_only_the_new_sections_run_them_at_their_sizes_and_name_the_rest(
+        tmp_path, monkeypatch):
+    ran = []
+
+    def run_sections(chosen, out, workers):
+        ran.extend(chosen)
+        done = {}
+        for name in chosen:
+            (out / name).mkdir(parents=True)
+            (out / name / "report.md").write_text(f"## Section {name}\n")
+            done[name] = (str(out / name), 1.0, 1.0)
+        return done
+
+    monkeypatch.setattr(reproduce, "run_sections", run_sections)
+    text = reproduce.main(["--out", str(tmp_path), "--only", "kept_controllers",
+                           "--only", "ceiling"]).read_text()
+    head = text[:text.index("\n## ")]
+    assert ran == ["ceiling", "kept_controllers"]          # the report's order
+    assert "ran only ceiling, kept_controllers" in head
+    left_out = head[head.index("left out:"):].split(".")[0]
+    assert "barto" in left_out and "ceiling" not in left_out
+    assert "ceiling, kept_controllers ran smaller than their defaults" in head
+    assert text.index("## Section ceiling") < text.index("## Section kept_controllers")
+
+
+def test_help_says_the_svic_experiments_run_smaller(capsys):
+    try:
+        reproduce.main(["--help"])
+    except SystemExit:
+        pass
+    out = capsys.readouterr().out
+    assert "the SVIC ones at smaller sizes" in out and "a quick benchmark" in out
+    assert "with its defaults" not in out
+
+
+def test_jobs_must_be_positive(tmp_path, capsys):
+    try:
+        reproduce.main(["--out", str(tmp_path / "r"), "--jobs", "0"])
+    except SystemExit as exit_:
+        assert exit_.code == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "--jobs" in err
+    assert not (tmp_path / "r").exists()
