@@ -127,12 +127,10 @@ class CartPoleBatch:
       control_timestep: seconds each action is held, a multiple of the model's
         0.02 s timestep.
       nthread: threads stepping the physics (0 for one per CPU); results do
-        not depend on it. The default, 1, is measured on 2 cores (best of 5
-        interleaved rounds, random actions): with the other core busy, as when
-        a sweep runs one job per core, 2 threads stepped 0.66x (B = 16), 0.82x
-        (B = 64) and 0.95x (B = 256) as many members per second as 1; on two
-        idle cores they stepped 1.4x to 1.5x as many, so pass 2 (or 0) for a
-        lone run on an idle machine.
+        not depend on it. The default, 1, suits a sweep or a study that runs
+        one job per core, where a second thread competes with the other job;
+        pass 2 (or 0) for a lone run on idle cores (`scripts/benchmark.py --only
+        cartpole` times the batch on 2 threads).
     """
 
     def __init__(self, task="balance", batch_size=1, *, random=None,

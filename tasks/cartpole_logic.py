@@ -28,7 +28,6 @@ where there is one, or divergent physics) or on reaching the goal.
 import collections
 import dataclasses
 import math
-import numbers
 
 import numpy as np
 

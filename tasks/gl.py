@@ -92,7 +92,7 @@ def problem(backend):
     return _probe(backend)[1]
 
 
-def _prefer_gpu(devices, environ):
+def prefer_gpu(devices, environ):
     """Points dm_control (which takes EGL's first working device) at the first GPU among
     `devices` when a software device comes first and MUJOCO_EGL_DEVICE_ID is unset."""
     gpus = [index for index, software in devices if not software]
@@ -110,7 +110,7 @@ def choose(environ=os.environ):
             return None
         devices, found = _probe(requested)
         if found is None:
-            _prefer_gpu(devices, environ)
+            prefer_gpu(devices, environ)
             return None
         message = f"MUJOCO_GL={requested} cannot render: {found}, or unset MUJOCO_GL"
         if requested == "egl":
@@ -123,7 +123,7 @@ def choose(environ=os.environ):
         devices, found = _probe(backend)
         if found is None:
             environ["MUJOCO_GL"] = backend
-            _prefer_gpu(devices, environ)
+            prefer_gpu(devices, environ)
             return None
         problems.append(found)
     if not problems:

@@ -3,17 +3,14 @@
     with ViewProcess(port=None, public=False) as view:   # as LiveView
         view.show(qpos, qvel, text)      # a few microseconds: one write of one frame
 
-In-process, the viewer's threads share the caller's interpreter lock: streaming
-30 frames per second from SVIC training (16 seeds) raised the process's CPU time
-per tick from 340 to 375 µs (10%; medians of 8 alternating 2 s windows, measured
-under load on 2 shared cores), where with this child it stayed at 337 against
-328 µs and the child used 2.5% of a core (4.5% with headless Chromium
-connected). The caller only writes fixed-size frames (under PIPE_BUF, so each is
-written whole or not at all) to the child's stdin without blocking, about 20 µs
-each; a frame the pipe has no room for is dropped, and the child shows the
-latest frame it has. Closing stdin (`close`, or the parent's death)
-stops the child, which frees the port; it ignores Ctrl-C, which its parent
-handles.
+In-process, the viewer's threads share the caller's interpreter lock, so streaming
+frames slows the training that feeds them; in a child they cost the caller one write
+per frame (`scripts/benchmark.py --only watch` times training watched against
+unwatched). The caller writes fixed-size frames (under PIPE_BUF, so each is written
+whole or not at all) to the child's stdin without blocking; a frame the pipe has no
+room for is dropped, and the child shows the latest frame it has. Closing stdin
+(`close`, or the parent's death) stops the child, which frees the port; it ignores
+Ctrl-C, which its parent handles.
 
     python -m tasks.live_process [--port N] [--public]   # the child
 """
@@ -53,6 +50,7 @@ class ViewProcess:
         self._child = subprocess.Popen(command, stdin=subprocess.PIPE,
                                        stdout=subprocess.PIPE)
         self.dropped = 0
+        self._stdin = None
         try:
             ready, _, _ = select.select([self._child.stdout], [], [], _START_TIMEOUT)
             line = self._child.stdout.readline() if ready else b""
@@ -72,6 +70,8 @@ class ViewProcess:
         """As `LiveView.show`, without waiting: drops the frame when the pipe is full."""
         qpos, qvel = check_state(qpos, qvel)
         frame = _FRAME.pack(*qpos, *qvel, str(text).encode())   # text cut to 240 bytes
+        if self._stdin is None:             # closed: its descriptor may be another file's now
+            raise RuntimeError("the viewer process has stopped")
         try:
             os.write(self._stdin, frame)
         except BlockingIOError:
@@ -84,6 +84,7 @@ class ViewProcess:
         self._stop()
 
     def _stop(self):
+        self._stdin = None
         if self._child.poll() is None:
             try:
                 self._child.stdin.close()

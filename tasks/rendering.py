@@ -13,16 +13,12 @@ the last reward. `montage` cuts trials together with a title card before each,
 and long trials to their first and last seconds; `render` streams the frames of
 States and cards to `tasks.video`, one frame per control step at 50 fps (real time).
 
-Shadows, measured at 320×240 on Mesa's llvmpipe (software EGL, no GPU), in frames
-per CPU second, best of 4 rounds, under load on a shared 2-core machine: the model
-with two shadow-casting lights and a 2048 shadow map 11, one such light 20 (map
-2048), 22 (1024) or 27 (256), no shadows 45, dm_control's own cartpole (one light,
-2048) 29. Each shadow-casting light adds a whole pass over the 4×-multisampled
-frame, which software pays in full, the map's size much less. So the model has
-one (the spot light that follows the cart, map 1024), and
-`tasks.cartpole.Physics.render` draws it only on a GPU: on software EGL or OSMesa
-the cart casts no shadow, and frames come about 2× faster. (OSMesa, llvmpipe too:
-33 frames per CPU second. NVIDIA's EGL is not measured yet: no GPU was at hand.)
+Shadows: each shadow-casting light adds a whole pass over the 4×-multisampled frame,
+which a software rasteriser (Mesa's llvmpipe behind EGL or OSMesa) pays in full, the
+shadow map's size much less. So the model has one such light (the spot light that
+follows the cart, map 1024), and `tasks.cartpole.Physics.render` draws its shadow only
+on a GPU. `scripts/benchmark.py --only rendering` measures the frame rate, with and
+without the shadow, against dm_control's own cartpole.
 """
 
 import functools

@@ -8,6 +8,8 @@ llvmpipe, where there is no GPU): our cart-pole against dm_control's own.
     decides (none on a software rasteriser).
 (c) ours as a video frame: `tasks.rendering.Renderer(320, 240).frame(state)`, (b) with
     the action's arrow in the scene and the text overlay.
+(d) (b) with its spot light's shadow forced on (`render_flag_overrides={"shadow":
+    True}`), against which (b) shows what drawing the shadow only on a GPU saves.
 
 Each renders the states of a random rollout in turn, once per round, three rounds
 interleaved, and keeps its best.
@@ -54,6 +56,8 @@ def compare(quick):
         "ours": _cycling(ours, states,
                          lambda: ours.render(HEIGHT, WIDTH, camera_id="tracking")),
         "frame": lambda: renderer.frame(next(frames)),
+        "shadow": _cycling(ours, states, lambda: ours.render(
+            HEIGHT, WIDTH, camera_id="tracking", render_flag_overrides={"shadow": True})),
     }
     for call in candidates.values():       # GL contexts and shaders before timing
         call()
@@ -63,4 +67,6 @@ def compare(quick):
     return [Comparison(f"cartpole render {WIDTH}x{HEIGHT} vs dm_control suite cartpole",
                        rates["ours"], rates["peer"], "frames/s", 1.0),
             Comparison(f"rendering.Renderer frame {WIDTH}x{HEIGHT} (arrow, text) vs suite",
-                       rates["frame"], rates["peer"], "frames/s", 1.0)]
+                       rates["frame"], rates["peer"], "frames/s", 1.0),
+            Comparison(f"cartpole render {WIDTH}x{HEIGHT} as drawn vs its shadow forced on",
+                       rates["ours"], rates["shadow"], "frames/s", 1.0)]

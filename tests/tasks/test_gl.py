@@ -43,12 +43,12 @@ def test_unset_mujoco_gl_renders_through_egl(tmp_path):
 
 def test_egl_prefers_a_gpu_to_a_software_device_listed_first():
     environ = {}
-    gl._prefer_gpu([(0, True), (2, False)], environ)       # (index, software)
+    gl.prefer_gpu([(0, True), (2, False)], environ)       # (index, software)
     assert environ == {"MUJOCO_EGL_DEVICE_ID": "2"}
     for devices, environ in (([(0, False), (1, True)], {}), ([(0, True)], {}),
                              ([(0, True), (1, False)], {"MUJOCO_EGL_DEVICE_ID": "0"})):
         before = dict(environ)
-        gl._prefer_gpu(devices, environ)
+        gl.prefer_gpu(devices, environ)
         assert environ == before
 
 

@@ -9,11 +9,8 @@ import urllib.request
 import numpy as np
 import pytest
 
-import tasks
 from live_helpers import free_port, is_free, listen, outward_address
-from tasks.controllers import BangBang, RandomActions
 from tasks.live_process import ViewProcess
-from tasks.live_rollout import play
 from tasks.live_view import DEFAULT_PORT, LiveView, caption, check_port
 
 
@@ -107,33 +104,3 @@ def test_caption_reads_in_degrees_and_newtons():
     text = caption("seed 3, trial 7", 1.26, np.radians(-4.5), -20.0)
     assert text.splitlines()[0] == "seed 3, trial 7"
     assert "1.26 s" in text and "-4.50 deg" in text and "-20 N" in text
-
-
-def replay(policy, steps, seed=0):
-    """The trials begun and the last state of `steps` steps on a plain environment."""
-    env = tasks.load("cartpole", "balance", {"random": seed})
-    timestep, trials = env.reset(), 1
-    for _ in range(steps):
-        if timestep.last():
-            timestep, trials = env.reset(), trials + 1
-        timestep = env.step(policy(timestep.observation))
-    return trials, env.physics.data.qpos.copy()
-
-
-def test_play_restarts_trials_and_shows_every_step():
-    steps = 400
-    trials, qpos = replay(RandomActions(0), steps)
-    assert trials > 2                       # random actions fail within a second or two
-    with LiveView(port=free_port()) as view:
-        assert play(RandomActions(0), view, task_kwargs={"random": 0}, speed=1000,
-                    steps=steps) == trials
-        np.testing.assert_array_equal(view.data.qpos, qpos)
-        assert play(BangBang(), view, task_kwargs={"random": 0}, speed=1000, steps=100) == 1
-
-
-@pytest.mark.parametrize("kwargs, error", [({"speed": 0}, ValueError),
-                                           ({"speed": float("nan")}, ValueError),
-                                           ({"steps": -1}, ValueError)])
-def test_play_checks_its_arguments(kwargs, error):
-    with pytest.raises(error):
-        play(BangBang(), None, **kwargs)

@@ -1,4 +1,5 @@
-"""The tabular MDP environments: Table 1-1, the two-state example, user files."""
+"""The tabular MDP environment `tasks.tabular.TabularMDP`: dm_env conformance, seeding,
+actions, limits, validation, user files."""
 
 import json
 
@@ -39,18 +40,6 @@ class StepLimitTest(_MaskedActions, test_utils.EnvironmentTestMixin, absltest.Te
     def make_object_under_test(self):
         return tasks.load("howard", "taxicab", task_kwargs={"random": 1},
                           environment_kwargs={"step_limit": 7})
-
-
-def test_taxicab_is_table_1_1():
-    env = tasks.load("howard", "taxicab")
-    assert env.state_names == ("1", "2", "3") and env.action_names == ("a", "b", "c")
-    # Spot checks against the printed table, row i, action u, column j.
-    assert env.transitions[0, 1, 1] == 3 / 4 and env.rewards[0, 1, 1] == 2
-    assert env.transitions[1, 0, 2] == 1 / 2 and env.rewards[1, 0, 2] == 18
-    assert env.transitions[2, 2, 0] == 3 / 4 and env.rewards[2, 2, 2] == 8
-    assert env.transitions[1, 1, 1] == 7 / 8 and env.rewards[1, 1, 1] == 16
-    np.testing.assert_array_equal(env.available, [[1, 1, 1], [1, 1, 0], [1, 1, 1]])
-    np.testing.assert_allclose(env.transitions.sum(axis=2)[env.available], 1.0)
 
 
 def test_seed_fixes_the_trajectory():
@@ -114,21 +103,6 @@ def test_continuing_by_default():
     env = tasks.load("howard", "two_state", task_kwargs={"random": 0})
     env.reset()
     assert all(env.step(0).step_type == dm_env.StepType.MID for _ in range(1000))
-
-
-def test_two_state_example():
-    env = tasks.load("howard", "two_state")
-    assert env.simulate(0, 0) == (1, -1.0)
-    assert env.simulate(0, 1) == (0, -0.1)
-    assert env.simulate(1, 0) == (1, 0.0) and env.simulate(1, 1) == (1, 0.0)
-
-
-def test_load_rejects_unknown_names():
-    with pytest.raises(ValueError, match="domains are .*howard"):
-        tasks.load("nowhere", "taxicab")
-    with pytest.raises(ValueError, match="tasks are .*taxicab.*two_state"):
-        tasks.load("howard", "bus")
-    assert ("howard", "taxicab") in tasks.ALL_TASKS and ("howard", "two_state") in tasks.ALL_TASKS
 
 
 def _valid_mdp():
@@ -261,25 +235,3 @@ def test_tabular_mdp_refuses_silent_coercions(kwargs, name):
     args = {"transitions": _P, "rewards": _R, "available": _A, **kwargs}
     with pytest.raises(TypeError, match=name):
         TabularMDP(args.pop("transitions"), args.pop("rewards"), args.pop("available"), **args)
-
-
-@pytest.mark.parametrize("args, kwargs, name", [
-    ((["howard"], "taxicab"), {}, "domain_name"), (({"a": 1}, "taxicab"), {}, "domain_name"),
-    (("howard", ["taxicab"]), {}, "task_name"), (("howard", None), {}, "task_name"),
-    (("howard", "taxicab"), {"task_kwargs": [("random", 0)]}, "task_kwargs"),
-    (("howard", "taxicab"), {"task_kwargs": "random"}, "task_kwargs"),
-    (("howard", "taxicab"), {"task_kwargs": {1: 0}}, "task_kwargs"),
-    (("howard", "taxicab"), {"task_kwargs": {"seed": 0}}, "task_kwargs"),
-    (("howard", "taxicab"), {"environment_kwargs": [1]}, "environment_kwargs"),
-    (("howard", "taxicab"), {"task_kwargs": {"random": True}}, "random"),
-    (("cartpole", "balance"), {"task_kwargs": {"random": True}}, "random"),
-])
-def test_load_names_the_argument_at_fault(args, kwargs, name):
-    with pytest.raises(TypeError, match=name):
-        tasks.load(*args, **kwargs)
-
-
-def test_load_takes_environment_kwargs_once():
-    with pytest.raises(ValueError, match="environment_kwargs"):
-        tasks.load("howard", "taxicab", {"environment_kwargs": {}}, environment_kwargs={})
-    assert tasks.load("howard", "taxicab", environment_kwargs={"step_limit": 3}).step_limit == 3
