@@ -72,17 +72,13 @@ def main_interruptible(main, argv=None):
 
 
 def seed_list(text):
-    """ "0-3" (inclusive), "0,4,9" or a mix: the seeds."""
-    seeds = []
+    """ "0-3" (inclusive), "0,4,9" or a mix: the seeds (`rl.common.seeds.seeds_from_text`)."""
+    from rl.common.seeds import seeds_from_text
+
     try:
-        for part in filter(None, (p.strip() for p in text.split(","))):
-            low, _, high = part.partition("-")
-            seeds += list(range(int(low), int(high) + 1)) if high else [int(low)]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds must look like 0-3 or 0,4,9, got {text!r}")
-    if not seeds:
-        raise argparse.ArgumentTypeError("seeds must name at least one seed")
-    return seeds
+        return seeds_from_text(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def add_out(parser, default, help="run directory"):

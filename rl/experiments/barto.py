@@ -43,8 +43,10 @@ import warnings
 
 import numpy as np
 
-from rl.common import io
 from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
+from rl.common import io
+from rl.common.seeds import SeedRange
+from rl.common.stats import censored_quantiles
 from rl.experiments import common, model_control
 from rl.model_control import ModelControl
 from rl.runners.pool import spawn_pool
@@ -90,7 +92,7 @@ def tuned_svic():
 
 
 @dataclasses.dataclass(frozen=True)
-class BartoConfig:
+class BartoConfig(SeedRange):
     """The comparison.
 
     Attributes:
@@ -114,31 +116,19 @@ class BartoConfig:
         check_count("first_seed", self.first_seed, minimum=0)
         check_count("max_trials", self.max_trials)
         check_count("workers", self.workers)
-        if not isinstance(self.integrators, str) or not self.integrator_list or any(
-                name not in INTEGRATORS for name in self.integrator_list):
-            raise ValueError(f"integrators must be a comma-separated list of {INTEGRATORS}, "
-                             f"got {self.integrators!r}")
-        if not isinstance(self.learners, str) or any(
-                key not in LEARNER_KEYS for key in self._learner_keys()):
-            raise ValueError(f"learners must be a comma-separated list of "
-                             f"{tuple(LEARNER_KEYS)}, got {self.learners!r}")
-
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
-    def _learner_keys(self):
-        return [key.strip() for key in self.learners.split(",") if key.strip()]
+        self.integrator_list            # validates integrators
+        self.learner_list               # validates learners
 
     @property
     def learner_list(self):
         """The names (LEARNERS) of the learners to run, in LEARNERS' order."""
-        keys = self._learner_keys()
+        keys = common.name_list(self.learners, "learners", LEARNER_KEYS)
         return [name for key, name in LEARNER_KEYS.items() if not keys or key in keys]
 
     @property
     def integrator_list(self):
-        return [name.strip() for name in self.integrators.split(",") if name.strip()]
+        """The integrators to run (of `tasks.cartpole_batch.INTEGRATORS`), in order."""
+        return common.name_list(self.integrators, "integrators", INTEGRATORS, at_least_one=True)
 
     def learner_config(self, learner, integrator):
         """The `ASEACEConfig`, `SVICConfig` or `ModelControlConfig` of `learner` (one of
@@ -195,7 +185,7 @@ def stats(trials, seeds, steps):
     pairs = [failures_before(trials, seed, steps) for seed in seeds]
     count = np.array([p[0] for p in pairs], dtype=float)
     balanced = np.array([p[1] is not None for p in pairs])
-    q1, median, q3 = common.censored_quantiles(count, balanced)
+    q1, median, q3 = censored_quantiles(count, balanced)
     return {"failures": count, "balanced": balanced, "q1": q1, "median": median, "q3": q3,
             "max": float(count.max()) if balanced.all() else math.inf,
             "share": float(balanced.mean())}

@@ -34,6 +34,7 @@ import numpy as np
 import scipy.special
 
 from rl.common import io
+from rl.common.seeds import SeedRange
 from rl.experiments import common
 from rl.true_model.lookahead import Expectimax, LQRSign
 from rl.true_model.survival import SurvivalTable
@@ -50,7 +51,7 @@ WILSON_Z = 1.959963984540054    # the normal quantile of a 95% interval
 
 
 @dataclasses.dataclass(frozen=True)
-class CeilingConfig:
+class CeilingConfig(SeedRange):
     """The trials and the controllers; the task's defaults are the chapter's.
 
     Attributes:
@@ -126,12 +127,8 @@ class CeilingConfig:
                              f"got {self.exploration_off!r}")
 
     @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
-    @property
     def controller_names(self):
-        return [name.strip() for name in self.controllers.split(",") if name.strip()]
+        return common.name_list(self.controllers, "controllers")
 
     @property
     def steps(self):

@@ -9,6 +9,7 @@ import numpy as np
 
 from rl.common import io
 from rl.common.fields import known_fields
+from rl.common.stats import censored_quantiles
 from rl.svic import SVIC, SVICConfig, TrialRecord, summarize
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
@@ -43,29 +44,41 @@ def save_figure(figure, path):
     pyplot().close(figure)
 
 
-def svic_overrides(text):
-    """Parses a JSON object of `SVICConfig` fields (the experiments' `learner` flag);
-    "" is none. Raises ValueError naming what is wrong."""
+def learner_overrides(text, config_type=SVICConfig):
+    """Parses a JSON object of `config_type` fields (an experiment's `learner` option);
+    "" is none. Raises ValueError naming `learner` and what is wrong."""
     if not text:
         return {}
+    what = f"learner must be a JSON object of {config_type.__name__} fields"
     try:
         data = json.loads(text)
     except ValueError as error:
-        raise ValueError(f"learner must be a JSON object of SVICConfig fields, got "
-                         f"{text!r}: {error}") from None
+        raise ValueError(f"{what}, got {text!r}: {error}") from None
     if not isinstance(data, dict):
-        raise ValueError(f"learner must be a JSON object of SVICConfig fields, got {text!r}")
+        raise ValueError(f"{what}, got {text!r}")
     try:
-        return known_fields(SVICConfig, data)
+        return known_fields(config_type, data)
     except ValueError as error:
         raise ValueError(f"learner: {error}") from None
 
 
-def tuned_names(tuned):
-    """The preset names of an experiment's `tuned` option: comma-separated, "" for none."""
-    if not isinstance(tuned, str):
-        raise TypeError(f"tuned must be a comma-separated list of presets, got {tuned!r}")
-    return [name.strip() for name in tuned.split(",") if name.strip()]
+def name_list(text, field, allowed=None, at_least_one=False):
+    """The names in an experiment's comma-separated option `text` (`field`: its name),
+    in order; "" names none.
+
+    Raises:
+      TypeError: `text` is not a string.
+      ValueError: a name is not in `allowed` (where given), or none is named where
+        `at_least_one`.
+    """
+    kinds = f" of {tuple(allowed)}" if allowed is not None else ""
+    if not isinstance(text, str):
+        raise TypeError(f"{field} must be a comma-separated list{kinds}, got {text!r}")
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if (at_least_one and not names) or (
+            allowed is not None and any(name not in allowed for name in names)):
+        raise ValueError(f"{field} must be a comma-separated list{kinds}, got {text!r}")
+    return names
 
 
 def chapter_preset(name, **changes):
@@ -140,14 +153,6 @@ def failures(records, seeds, judgement):
     count = np.array([row[f"{prefix}failures"] for row in rows], dtype=float)
     balanced = np.array([row[f"{prefix}balanced_trial"] is not None for row in rows])
     return count, balanced
-
-
-def censored_quantiles(count, balanced, qs=(0.25, 0.5, 0.75)):
-    """Quantiles of failures before balance, an unbalanced seed counting as more than
-    any budget (+inf): order statistics (no interpolation), so a quantile is a
-    measured count or inf where fewer seeds than that balanced."""
-    values = np.where(balanced, count, np.inf)
-    return tuple(float(np.quantile(values, q, method="inverted_cdf")) for q in qs)
 
 
 def claim_verdict(quartiles, claim=CLAIM_FAILURES):

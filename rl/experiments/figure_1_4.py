@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 
 from rl.common import io
+from rl.common.seeds import SeedRange
 from rl.experiments import common
 from rl.svic import SVICConfig, presets, summarize
 from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES
@@ -36,7 +37,7 @@ CHAPTER_SHORT_SECONDS = 10.0        # trials 1-38 (but 29) lasted under 10 s
 
 
 @dataclasses.dataclass(frozen=True)
-class Figure14Config:
+class Figure14Config(SeedRange):
     """The experiment; the learner's settings are `SVICConfig`'s (the chapter's).
 
     Attributes:
@@ -72,20 +73,16 @@ class Figure14Config:
         for name in self.tuned_names:
             self.tuned_config(name)     # validates the preset's name and task
 
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
     def svic_config(self, track_limit=None) -> SVICConfig:
         """The learner's config; `track_limit` for the rerun."""
-        overrides = common.svic_overrides(self.learner)
+        overrides = common.learner_overrides(self.learner)
         return SVICConfig(**{"max_trials": self.max_trials, "time_limit": self.time_limit,
                              **overrides,
                              **({"track_limit": track_limit} if track_limit else {})})
 
     @property
     def tuned_names(self):
-        return common.tuned_names(self.tuned)
+        return common.name_list(self.tuned, "tuned")
 
     def tuned_config(self, name) -> SVICConfig:
         """The preset `name` at this budget and time limit; ValueError unless it is of

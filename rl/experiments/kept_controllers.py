@@ -28,8 +28,9 @@ import time
 
 import numpy as np
 
-from rl.svic import evaluation
 from rl.common import io
+from rl.common.seeds import SeedRange
+from rl.svic import evaluation
 from rl.svic.evaluation import TARGET_SHARE
 from rl.experiments import common, markdown
 from rl.experiments.training import seed_weights
@@ -43,7 +44,7 @@ CHAPTER = "chapter's settings"      # the name of the run on SVICConfig()'s sett
 
 
 @dataclasses.dataclass(frozen=True)
-class KeptControllersConfig:
+class KeptControllersConfig(SeedRange):
     """The experiment; the learner's settings are `SVICConfig`'s (the chapter's), and
     those of the tuned presets beside them.
 
@@ -81,14 +82,10 @@ class KeptControllersConfig:
         positive_number("eval_time_limit", self.eval_time_limit)
         self.runs()                     # validates learner and tuned
 
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
     def svic_config(self) -> SVICConfig:
         """The chapter's settings with the overrides, learning on to max_trials with
         greedy trials."""
-        overrides = common.svic_overrides(self.learner)
+        overrides = common.learner_overrides(self.learner)
         fixed = sorted(set(overrides) & set(FIXED))
         if fixed:
             raise ValueError(f"learner: {fixed} are set by the experiment (max_trials is its "
@@ -102,7 +99,7 @@ class KeptControllersConfig:
         (None for the chapter's settings)}: the chapter's settings, then each tuned preset."""
         out = [{"name": CHAPTER, "svic": self.svic_config(), "judgement": "greedy",
                 "preset": None}]
-        for name in common.tuned_names(self.tuned):
+        for name in common.name_list(self.tuned, "tuned"):
             judgement = presets.preset(name).provenance["judgement"]
             if judgement not in JUDGEMENT_FIELDS:
                 raise ValueError(f"tuned: preset {name!r} is judged by {judgement!r}, not by "

@@ -20,7 +20,6 @@ failures before its first trial that lasts the time limit, within `max_trials`.
 
 import concurrent.futures
 import dataclasses
-import json
 import math
 import pathlib
 import time
@@ -28,7 +27,8 @@ import time
 import numpy as np
 
 from rl.common import io
-from rl.common.fields import known_fields
+from rl.common.seeds import SeedRange
+from rl.common.stats import censored_quantiles
 from rl.experiments import common
 from rl.model_control import CONTROLLERS, ModelControl, ModelControlConfig
 from tasks import cartpole_logic as logic
@@ -50,35 +50,8 @@ TASK_NAMES = {"barto": "Barto's (±2.4 m, ±10 N, 2 actions, 100,000 steps)",
 TARGET = {"balanced": 0.95, "median": 3, "max": 5}      # share, median and most failures
 
 
-def _overrides(text):
-    """A JSON object of `ModelControlConfig` fields ("" for none), checked."""
-    if not text:
-        return {}
-    try:
-        data = json.loads(text)
-    except ValueError as error:
-        raise ValueError(f"learner must be a JSON object of ModelControlConfig fields, "
-                         f"got {text!r}: {error}") from None
-    try:
-        data = known_fields(ModelControlConfig, data)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"learner: {error}") from None
-    if "controller" in data:
-        raise ValueError("learner must not set controller: the controllers flag chooses them")
-    return data
-
-
-def _names(text, allowed, field):
-    names = [part.strip() for part in text.split(",") if part.strip()] if isinstance(
-        text, str) else None
-    if not names or any(name not in allowed for name in names):
-        raise ValueError(f"{field} must be a comma-separated list of {tuple(allowed)}, "
-                         f"got {text!r}")
-    return names
-
-
 @dataclasses.dataclass(frozen=True)
-class ModelControlExperimentConfig:
+class ModelControlExperimentConfig(SeedRange):
     """The experiment.
 
     Attributes:
@@ -109,21 +82,27 @@ class ModelControlExperimentConfig:
         check_count("max_trials", self.max_trials)
         check_count("horizon", self.horizon)
         check_count("workers", self.workers)
-        _names(self.tasks, TASKS, "tasks")
-        _names(self.controllers, CONTROLLERS, "controllers")
+        self.tasks_run()
+        self.controllers_run()
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         self.jobs()             # validates learner and every run's config
 
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
+    def tasks_run(self):
+        """The keys of TASKS to run, in the order `tasks` names them."""
+        return common.name_list(self.tasks, "tasks", TASKS, at_least_one=True)
+
+    def controllers_run(self):
+        """The `rl.model_control.CONTROLLERS` to run, in the order `controllers` names them."""
+        return common.name_list(self.controllers, "controllers", CONTROLLERS, at_least_one=True)
 
     def learner_config(self, task, controller):
         """The `ModelControlConfig` of one run."""
+        overrides = common.learner_overrides(self.learner, ModelControlConfig)
+        if "controller" in overrides:
+            raise ValueError("learner must not set controller: the controllers flag chooses them")
         fields = {**SETTINGS, **TASKS[task], "controller": controller,
-                  "max_trials": self.max_trials, "integrator": self.integrator,
-                  **_overrides(self.learner)}
+                  "max_trials": self.max_trials, "integrator": self.integrator, **overrides}
         if controller == "lookahead":
             actions = fields.get("num_actions", logic.NUM_ACTIONS)
             fields.setdefault("horizon", min(self.horizon, int(math.log(4096, actions) + 1e-9)))
@@ -132,8 +111,7 @@ class ModelControlExperimentConfig:
     def jobs(self):
         """(task, controller, ModelControlConfig) of every run."""
         return [(task, controller, self.learner_config(task, controller))
-                for task in _names(self.tasks, TASKS, "tasks")
-                for controller in _names(self.controllers, CONTROLLERS, "controllers")]
+                for task in self.tasks_run() for controller in self.controllers_run()]
 
 
 def train(config, seeds, progress=None):
@@ -178,7 +156,7 @@ def stats(records, seeds):
     """Failures before balance per seed, share balanced, censored quartiles, the most
     failures (inf if a seed never balanced), and whether the target holds."""
     count, balanced = common.failures(records, seeds, "learning")
-    q1, median, q3 = common.censored_quantiles(count, balanced)
+    q1, median, q3 = censored_quantiles(count, balanced)
     most = float(count.max()) if balanced.all() else math.inf
     share = float(balanced.mean())
     met = share >= TARGET["balanced"] and median <= TARGET["median"] and (

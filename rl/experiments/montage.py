@@ -86,7 +86,7 @@ class MontageConfig:
         self.svic_config()              # validates time_limit and learner
 
     def svic_config(self) -> SVICConfig:
-        overrides = common.svic_overrides(self.learner)
+        overrides = common.learner_overrides(self.learner)
         svic = SVICConfig(**{"max_trials": self.max_trials, "time_limit": self.time_limit,
                              **overrides})
         if svic.greedy_starts != 1:

@@ -23,6 +23,8 @@ import time
 import numpy as np
 
 from rl.common import io
+from rl.common.seeds import SeedRange
+from rl.common.stats import censored_quantiles
 from rl.experiments import common
 from rl.svic import SVIC, SVICConfig, presets, summarize
 from tasks.checks import check_count, is_real
@@ -33,7 +35,7 @@ CONTINUOUS_PRESET, GOAL_PRESET = "continuous", "goal"
 
 
 @dataclasses.dataclass(frozen=True)
-class ReinforcementConfig:
+class ReinforcementConfig(SeedRange):
     """The two experiments.
 
     Attributes:
@@ -63,20 +65,16 @@ class ReinforcementConfig:
         self.continuous_config()
         self.goal_config()
 
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
     def continuous_config(self):
         """The preset "continuous" (judgement (b), simulated seconds), then `learner`."""
         return SVICConfig.preset(CONTINUOUS_PRESET, **{
-            "max_trials": self.continuous_trials, **common.svic_overrides(self.learner),
+            "max_trials": self.continuous_trials, **common.learner_overrides(self.learner),
             "task": "balance_continuous"})
 
     def goal_config(self):
         """The preset "goal" (state (θ, θ̇, ẋ, x)), then `learner`."""
         return SVICConfig.preset(GOAL_PRESET, **{
-            "max_trials": self.goal_trials, **common.svic_overrides(self.learner),
+            "max_trials": self.goal_trials, **common.learner_overrides(self.learner),
             "task": "goal", "time_limit": self.goal_time_limit,
             "stop_when_balanced": False, "greedy_trials": False})
 
@@ -174,7 +172,7 @@ def goal_stats(rows, budget):
     learned = np.array([r["learned"] for r in rows])
     trials = np.array([r["learned_trial"] if r["learned"] else budget for r in rows],
                       dtype=float)
-    q1, median, q3 = common.censored_quantiles(trials, learned)
+    q1, median, q3 = censored_quantiles(trials, learned)
     return {"learned": float(learned.mean()), "q1": q1, "median": median, "q3": q3,
             "max": float(trials.max()) if learned.all() else math.inf}
 

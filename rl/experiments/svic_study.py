@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from rl.common import io
+from rl.common.seeds import SeedRange
 from rl.runners import sweep as rl_sweep
 from rl.experiments import common, sweep_summary
 from rl.experiments.registry import EXPERIMENTS
@@ -77,7 +78,7 @@ def available_variants():
 
 
 @dataclasses.dataclass(frozen=True)
-class StudyConfig:
+class StudyConfig(SeedRange):
     """The study.
 
     Attributes:
@@ -110,11 +111,7 @@ class StudyConfig:
 
     @property
     def names(self):
-        return [n.strip() for n in self.variants.split(",") if n.strip()]
-
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
+        return common.name_list(self.variants, "variants")
 
     def selected(self):
         chosen = self.names

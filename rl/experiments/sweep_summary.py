@@ -4,7 +4,7 @@ failed jobs with their errors.
 
 A seed that never reached a metric (None: an SVIC seed that never balanced, an SVI
 run never stable) counts as beyond every value, so quartiles are order statistics
-that read "—" where fewer seeds than that reached it (`common.censored_quantiles`).
+that read "—" where fewer seeds than that reached it (`rl.common.stats.censored_quantiles`).
 A setting's row pools the seeds of every job with that value.
 
     summary = summarize(sweep, rl.runners.sweep.load(out, sweep))
@@ -16,6 +16,7 @@ import pathlib
 import numpy as np
 
 from rl.common import io
+from rl.common.stats import censored_quantiles
 from rl.experiments import common
 from rl.runners.sweep import value_label
 
@@ -24,7 +25,7 @@ def _stats(values):
     """(Q1, median, Q3, share reached, seeds) of per-seed values, None as not reached."""
     reached = np.array([v is not None for v in values])
     count = np.array([np.inf if v is None else v for v in values], dtype=float)
-    return (*common.censored_quantiles(count, reached), float(reached.mean()), len(values))
+    return (*censored_quantiles(count, reached), float(reached.mean()), len(values))
 
 
 def summarize(sweep, records):

@@ -48,9 +48,10 @@ import typing
 import numpy as np
 
 from rl.common import io
+from rl.common.seeds import parse_seeds
 from rl.runners.experiment import Experiment
 from rl.runners.pool import spawn_pool
-from tasks.checks import check_count, is_integer
+from tasks.checks import check_count
 
 RESULTS = "results.jsonl"
 MANIFEST = "sweep.json"
@@ -121,24 +122,6 @@ class Job(typing.NamedTuple):
     seeds: list
 
 
-def _seeds(value):
-    """Seeds from a list of integers or {"first": f, "count": n}."""
-    if isinstance(value, dict):
-        if set(value) != {"first", "count"}:
-            raise ValueError(f"seeds as a table must have exactly 'first' and 'count', "
-                             f"got {sorted(value)}")
-        first = check_count("seeds.first", value["first"], minimum=0)
-        return tuple(range(first, first + check_count("seeds.count", value["count"])))
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
-        raise TypeError(f"seeds must be a list of integers or {{first, count}}, got {value!r}")
-    seeds = tuple(value)
-    if not seeds or not all(is_integer(s) and s >= 0 for s in seeds):
-        raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {list(seeds)}")
-    if len(set(seeds)) != len(seeds):
-        raise ValueError(f"seeds must be distinct, got {list(seeds)}")
-    return tuple(int(s) for s in seeds)
-
-
 def value_label(value):
     """A swept value as text: tuples as comma lists."""
     return ",".join(map(value_label, value)) if isinstance(value, (list, tuple)) else f"{value}"
@@ -165,7 +148,7 @@ class Sweep:
 
     def __post_init__(self):
         _check_experiment(self.experiment)
-        object.__setattr__(self, "seeds", _seeds(self.seeds))
+        object.__setattr__(self, "seeds", parse_seeds(self.seeds))
         for name in ("base", "grid"):
             if not isinstance(getattr(self, name), dict):
                 raise TypeError(f"{name} must be a table of settings, got "

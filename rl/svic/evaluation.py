@@ -25,11 +25,12 @@ import typing
 
 import numpy as np
 
+from rl.common.seeds import parse_seeds
 from rl.svic.policy_files import weights_shape
 from rl.svic import SVICConfig, cmac_inputs, set_cmac_weights, unfold_actions
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.cartpole_logic import CONTROL_TIMESTEP
-from tasks.checks import check_count, check_real_array, is_integer, positive_number
+from tasks.checks import check_count, check_real_array, positive_number
 
 START_KEY = 100     # start j of a seed is its SeedSequence's child of spawn key START_KEY + j
 TARGET_SHARE = 0.95     # the share of unseen starts a kept controller should last from
@@ -92,7 +93,7 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
     """
     if not isinstance(config, SVICConfig):
         raise TypeError(f"config must be an SVICConfig, got {type(config).__name__}")
-    seeds = _check_seeds(seeds)
+    seeds = parse_seeds(seeds, distinct=False)
     count = len(seeds)
     weights = check_real_array("weights", weights)
     shape = weights_shape(config, count)
@@ -134,15 +135,6 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
             progress(1)
     return Evaluation(seeds, start_seeds, steps.reshape(start_seeds.shape),
                       balanced.reshape(start_seeds.shape), time_limit)
-
-
-def _check_seeds(seeds):
-    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__len__"):
-        raise TypeError(f"seeds must be a sequence of integers >= 0, got {seeds!r}")
-    seeds = tuple(seeds)
-    if not seeds or not all(is_integer(s) and s >= 0 for s in seeds):
-        raise ValueError(f"seeds must be a non-empty sequence of integers >= 0, got {seeds!r}")
-    return tuple(int(s) for s in seeds)
 
 
 def _check_start_seeds(start_seeds, count):

@@ -46,10 +46,12 @@ import optuna
 import sqlalchemy
 
 from rl.common import interrupts, io
+from rl.common.seeds import parse_seeds
+from rl.common.stats import censored_median, censored_quantile
 from rl.tune import reporting
 from rl.runners.experiment import Experiment
 from rl.tune.space import Param, plain, tuples
-from tasks.checks import check_count, check_seeds, is_real
+from tasks.checks import check_count, is_real
 
 STUDY_DB = "study.db"
 _FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
@@ -59,24 +61,6 @@ _OPTIONAL = ("judgement", "base", "trials", "seed", "study", "quantile")
 
 
 # -- the objective, as a pure function --------------------------------------------------
-
-
-def censored_quantile(failures, budget, quantile=0.5):
-    """The `quantile` of failures before balance, a seed that never balanced (None)
-    counting as `budget`: an order statistic (numpy's "inverted_cdf", as
-    `rl.experiments.common.censored_quantiles`), so it is a measured count, or the budget
-    where fewer than that share of the seeds balanced. At 0.5, the lower median."""
-    values = [budget if f is None else f for f in failures]
-    if not values:
-        raise ValueError("censored_quantile needs at least one seed")
-    if not all(is_real(v) and v >= 0 for v in values):
-        raise ValueError(f"failures must be counts >= 0 or None, got {list(failures)}")
-    return float(np.quantile(np.asarray(values, dtype=float), quantile, method="inverted_cdf"))
-
-
-def censored_median(failures, budget):
-    """`censored_quantile` at 0.5: the lower middle order statistic."""
-    return censored_quantile(failures, budget, 0.5)
 
 
 def share_balanced(failures):
@@ -96,20 +80,6 @@ def shortfall_score(failures, budget, quantile=0.5):
 
 
 # -- the tuning -------------------------------------------------------------------------
-
-
-def _seeds(name, value):
-    """Seeds from a list of integers or {first, count}."""
-    if isinstance(value, dict):
-        if set(value) != {"first", "count"}:
-            raise ValueError(f"{name} as a table must have exactly 'first' and 'count', "
-                             f"got {sorted(value)}")
-        first = check_count(f"{name}.first", value["first"], minimum=0)
-        value = range(first, first + check_count(f"{name}.count", value["count"]))
-    try:
-        return check_seeds(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name}: {error}") from None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,8 +124,9 @@ class Tuning:
         if self.judgement not in experiment.judgements:
             raise ValueError(f"judgement must be one of {sorted(experiment.judgements)} for "
                              f"{experiment.name}, got {self.judgement!r}")
-        object.__setattr__(self, "seeds", _seeds("seeds", self.seeds))
-        object.__setattr__(self, "report_seeds", _seeds("report_seeds", self.report_seeds))
+        object.__setattr__(self, "seeds", parse_seeds(self.seeds, "seeds"))
+        object.__setattr__(self, "report_seeds",
+                           parse_seeds(self.report_seeds, "report_seeds"))
         overlap = sorted(set(self.seeds) & set(self.report_seeds))
         if overlap:
             raise ValueError(f"report_seeds must not be tuning seeds; both hold {overlap}")

@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from rl.common.stats import censored_quantiles
 from rl.experiments import common, figure_1_4, reinforcement, svic_study
 from rl.svic import SVICConfig, TrialRecord
 
@@ -50,7 +51,7 @@ def test_unbalanced_seeds_count_beyond_the_budget():
                + seed_records(2, 100, balanced=False))
     count, balanced = common.failures(records, [0, 1, 2], "learning")
     assert list(count) == [5, 100, 100] and list(balanced) == [True, False, False]
-    q1, median, q3 = common.censored_quantiles(count, balanced)
+    q1, median, q3 = censored_quantiles(count, balanced)
     assert q1 == 5 and math.isinf(median) and math.isinf(q3)
 
 

@@ -17,6 +17,7 @@ import pytest
 
 from rl import tune
 from rl.runners.experiment import Experiment
+from rl.common.stats import censored_quantiles
 from rl.experiments import common
 from rl.experiments.registry import TUNABLE as EXPERIMENTS
 from rl.tune.space import Param
@@ -121,7 +122,7 @@ def test_censored_median_agrees_with_the_experiments_quartiles():
     for _ in range(50):
         count = rng.integers(0, 30, size=rng.integers(1, 9))
         balanced = rng.random(count.size) < 0.6
-        median = common.censored_quantiles(count, balanced)[1]
+        median = censored_quantiles(count, balanced)[1]
         ours = tune.censored_median([int(c) if b else None for c, b in zip(count, balanced)], 30)
         assert ours == (30 if np.isinf(median) else median)
 
