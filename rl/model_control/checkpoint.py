@@ -1,7 +1,7 @@
 """A `ModelControl` run saved and resumed exactly, as one `rl.common.io` bundle (JSON and .npz, no pickle).
 
 The arrays: the learner's (`ModelControl.STATE`: the sums, counts, fits, P, K and each
-seed's phase, counters, state and running peak, a leading "_" dropped), its exploration
+seed's phase, counters, state and running peak), its exploration
 draws ("draws", "cursor") and the simulator's state ("sim_*"). The metadata: "kind"
 ("ModelControl"), "config", "seeds", "ticks", the exploration Generators' states
 ("generators") and "records".
@@ -23,15 +23,15 @@ _METADATA = ("config", "seeds", "ticks", "generators", "records")
 
 def _holders(learner):
     """{array name: (object, attribute)} of every array a checkpoint keeps but the simulator's."""
-    holders = {name.lstrip("_"): (learner, name) for name in learner.STATE}
-    holders.update({name: (learner._exploration, name) for name in learner._exploration.STATE})
+    holders = {name: (learner, name) for name in learner.STATE}
+    holders.update({name: (learner.exploration, name) for name in learner.exploration.STATE})
     return holders
 
 
 def _arrays(learner):
     arrays = {name: np.asarray(getattr(part, attribute))
               for name, (part, attribute) in _holders(learner).items()}
-    arrays.update({"sim_" + name: value for name, value in learner._sim.get_state().items()})
+    arrays.update({"sim_" + name: value for name, value in learner.simulator.get_state().items()})
     return arrays
 
 
@@ -41,7 +41,7 @@ def save_checkpoint(learner, path):
     `rl.common.io.save_bundle` at `path`; returns the JSON path."""
     metadata = {"kind": KIND, "config": learner.config.to_dict(), "seeds": list(learner.seeds),
                 "ticks": learner.ticks,
-                "generators": [g.bit_generator.state for g in learner._exploration.generators],
+                "generators": [g.bit_generator.state for g in learner.exploration.generators],
                 "records": [r.as_dict() for r in learner.records]}
     json_path, _ = save_bundle(path, metadata, _arrays(learner))
     return json_path
@@ -100,7 +100,7 @@ def _check(learner, path, metadata, arrays):
         if (value.dtype.kind == "f" and not name.startswith("sim_")
                 and not np.isfinite(value).all()):
             raise ValueError(f"{path}: field {name!r} holds NaN or infinite values")
-    if not np.isin(arrays["phase"], learner._PHASES).all():
+    if not np.isin(arrays["phase"], learner.PHASES).all():
         raise ValueError(f"{path}: field 'phase' holds unknown phases")
     if ((arrays["cursor"] < 0) | (arrays["cursor"] > BLOCK)).any():
         raise ValueError(f"{path}: field 'cursor' must lie in [0, {BLOCK}]")
@@ -120,12 +120,12 @@ def _check(learner, path, metadata, arrays):
 
 
 def _restore(learner, path, metadata, arrays, records):
-    state = learner._sim.get_state()
+    state = learner.simulator.get_state()
     try:
-        learner._sim.set_state({name: arrays["sim_" + name] for name in state})
+        learner.simulator.set_state({name: arrays["sim_" + name] for name in state})
     except ValueError as error:
         raise ValueError(f"{path}: field 'sim_...': {error}") from None
-    for i, (generator, saved) in enumerate(zip(learner._exploration.generators,
+    for i, (generator, saved) in enumerate(zip(learner.exploration.generators,
                                                metadata["generators"])):
         try:
             generator.bit_generator.state = saved

@@ -13,7 +13,7 @@ from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
 
-_LEARN, _DONE = 0, 1        # a seed's phase: in a trial, finished
+LEARN, DONE = 0, 1        # a seed's phase: in a trial, finished
 
 
 class ModelControl:
@@ -38,13 +38,20 @@ class ModelControl:
       models: W (B, K, d+1, d) of the last fit; value: P (B, d, d); gain: K (B, 1, d).
       fits: int64 (B,), refits so far; unsolved: int64 (B,), refits whose Riccati
         recursion diverged (P and K then stay as they were).
+      phase: int64 (B,), each seed's phase (one of PHASES: LEARN in a trial, DONE);
+        trial: int64 (B,), its trials finished; steps: int64 (B,), its steps over all
+        its trials; peak: (B,), the current trial's largest |ẋ| so far; x: (B, d), its
+        state.
+      simulator: the `tasks.cartpole_batch.CartPoleBatch` the B seeds run on (spawn
+        key 0 of each seed's `rl.svic.seed_streams`); exploration: the
+        `rl.svic.streams.Draws` of their warm-up's random actions (spawn key 2).
       ticks: lockstep ticks so far; done: whether every seed has finished.
     """
 
-    _PHASES = (_LEARN, _DONE)
+    PHASES = (LEARN, DONE)     # the values a seed's phase takes
     # the arrays a checkpoint keeps, each this attribute
     STATE = ("gram", "cross", "counts", "models", "value", "gain", "fits", "unsolved",
-             "_phase", "_trial", "_steps", "_peak", "_x")
+             "phase", "trial", "steps", "peak", "x")
 
     def __init__(self, config=ModelControlConfig(), seeds=(0,), *, nthread=1):
         if not isinstance(config, ModelControlConfig):
@@ -53,9 +60,9 @@ class ModelControl:
         self.seeds = check_seeds(seeds)
         size, d, k = len(self.seeds), config.num_dims, config.num_actions
         streams = [seed_streams(s) for s in self.seeds]
-        self._sim = CartPoleBatch("balance", size, random=[s[0] for s in streams],
+        self.simulator = CartPoleBatch("balance", size, random=[s[0] for s in streams],
                                   nthread=nthread, **config.task_kwargs())
-        self._exploration = Draws([s[2] for s in streams], 1)
+        self.exploration = Draws([s[2] for s in streams], 1)
         self._task = config.task_config()
         self._weights = np.array(config.state_weights[:d])
         self._costs = config.cost_weights()
@@ -67,13 +74,13 @@ class ModelControl:
         self.gain = np.zeros((size, 1, d))
         self.fits = np.zeros(size, np.int64)
         self.unsolved = np.zeros(size, np.int64)
-        self._phase = np.full(size, _LEARN, np.int64)
-        self._trial = np.zeros(size, np.int64)          # trials finished
-        self._steps = np.zeros(size, np.int64)          # steps so far, every trial's
-        self._peak = np.zeros(size)
+        self.phase = np.full(size, LEARN, np.int64)
+        self.trial = np.zeros(size, np.int64)          # trials finished
+        self.steps = np.zeros(size, np.int64)          # steps so far, every trial's
+        self.peak = np.zeros(size)
         self.records = []
         self.ticks = 0
-        self._x = self._state(self._sim.reset().observation)
+        self.x = self._state(self.simulator.reset().observation)
 
     @property
     def num_runs(self):
@@ -82,7 +89,7 @@ class ModelControl:
     @property
     def done(self):
         """Whether every seed has finished."""
-        return bool((self._phase == _DONE).all())
+        return bool((self.phase == DONE).all())
 
     def _state(self, observation):
         """x = (θ, θ̇, ẋ[, x]) of each member, (B, d)."""
@@ -115,27 +122,27 @@ class ModelControl:
         """One lockstep tick: every seed still running takes one step. Returns the
         `TrialRecord`s it completed."""
         config = self.config
-        active = self._phase == _LEARN
+        active = self.phase == LEARN
         warm = self.warm()
-        draws = self._exploration.take(active & ~warm)[:, 0]
+        draws = self.exploration.take(active & ~warm)[:, 0]
         random = np.minimum((draws * config.num_actions).astype(np.int64),
                             config.num_actions - 1)
-        actions = np.where(warm, self.greedy_actions(self._x), random) if warm.any() else random
-        step = self._sim.step(actions)
+        actions = np.where(warm, self.greedy_actions(self.x), random) if warm.any() else random
+        step = self.simulator.step(actions)
         x_next = self._state(step.observation)
         ids = np.flatnonzero(active)
-        gram, cross = rules.transition_sums(self._x[ids], x_next[ids])
+        gram, cross = rules.transition_sums(self.x[ids], x_next[ids])
         self.gram[ids, actions[ids]] += gram
         self.cross[ids, actions[ids]] += cross
         self.counts[ids, actions[ids]] += 1
-        self._x[ids] = x_next[ids]
-        self._steps += active
+        self.x[ids] = x_next[ids]
+        self.steps += active
         speed = np.abs(step.observation["state"][:, 2])
-        self._peak = np.where(active, np.maximum(self._peak, speed), self._peak)
+        self.peak = np.where(active, np.maximum(self.peak, speed), self.peak)
         ended = active & step.last()
         due = ended | ~warm
         if config.refit_interval:
-            due |= self._steps % config.refit_interval == 0
+            due |= self.steps % config.refit_interval == 0
         due &= active & self.warm()
         if due.any():
             self.refit(due)
@@ -160,22 +167,22 @@ class ModelControl:
 
     def _end_trials(self, ids, step):
         """Records trials `ids`; starts the next of each seed or stops it."""
-        self._trial[ids] += 1
-        records = [TrialRecord(self.seeds[i], int(self._trial[i]), int(step.steps[i]),
+        self.trial[ids] += 1
+        records = [TrialRecord(self.seeds[i], int(self.trial[i]), int(step.steps[i]),
                                bool(step.failed[i]), bool(step.truncated[i]),
-                               float(self._peak[i]),
+                               float(self.peak[i]),
                                float(abs(step.observation["cart_position"][i])),
                                -1, False, math.nan, math.nan, 0) for i in ids]
         self.records.extend(records)
-        stop = (self._trial[ids] >= self.config.max_trials) | (
+        stop = (self.trial[ids] >= self.config.max_trials) | (
             step.truncated[ids] & self.config.stop_when_balanced)
-        self._phase[ids[stop]] = _DONE
+        self.phase[ids[stop]] = DONE
         if stop.any():
-            self._sim.freeze(ids[stop])
+            self.simulator.freeze(ids[stop])
         going = ids[~stop]
         if going.size:
-            self._x[going] = self._state(self._sim.reset(going).observation)
-            self._peak[going] = 0.0
+            self.x[going] = self._state(self.simulator.reset(going).observation)
+            self.peak[going] = 0.0
         return records
 
     def train(self, checkpoint=None, checkpoint_every=1000):

@@ -21,7 +21,9 @@ def spawn_pool(workers):
     try:
         yield pool
     except BaseException:
-        # ProcessPoolExecutor.terminate_workers arrives in Python 3.14
+        # Python 3.11 has no public way to stop an executor's running workers
+        # (ProcessPoolExecutor.terminate_workers arrives in 3.14): its private
+        # _processes, {pid: multiprocessing.Process}, is the one handle on them.
         for process in list((pool._processes or {}).values()):
             process.terminate()
         raise
