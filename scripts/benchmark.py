@@ -1,7 +1,7 @@
 """Times our code against named peers in the same run and prints the ratios.
 
     python scripts/benchmark.py            # full sizes
-    python scripts/benchmark.py --quick    # smaller sizes, about two minutes
+    python scripts/benchmark.py --quick    # smaller sizes
 
 Writes `<out>/benchmark.json`: one row per comparison with name, ours, peer,
 unit, ratio and target. Absolute rates vary from machine to machine and run to

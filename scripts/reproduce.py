@@ -44,27 +44,23 @@ from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montag
 
 # The SVIC experiments at the reproduction's sizes. A learner's seeds run in lockstep, so
 # its cost follows its longest seed (a greedy trial that balances is 30,000 ticks) and
-# grows with its seed count. On the 2-core machines measured a section beside another
-# runs about 1.6 times slower than alone (the cores share caches and memory), so two
-# side by side take about 1.25 times one alone, not twice its time. Their reports name
-# the sizes they ran at.
+# grows with its seed count. Their reports name the sizes they ran at.
 STUDY_VARIANTS = ", ".join((
     "defaults", "ξ 1 (no exploration)", "decay trials τ 10",
     "decay trials τ 10 + trace 0.8 + ẋ ±1.5"))
 SVIC_SIZES = {
-    # 32 seeds of 64, 60 trials of 300 (the greedy judgement's third quartile is 39 on
-    # 64 seeds), with the tuned preset chapter-a's row beside the chapter's judgement (a)
+    # 32 seeds of 64, 60 trials of 300, with the tuned preset chapter-a's row beside the
+    # chapter's judgement (a)
     # (the track preset's row beside (b) on the track is
     # `scripts/figure_1_4.py --tuned chapter-a,track`)
     figure_1_4: figure_1_4.Figure14Config(seeds=32, max_trials=60, tuned="chapter-a"),
     # 4 of the study's 33 variants (the defaults, exploration off and decayed, and the
     # best combination), 8 seeds of 32, 20 trials of 40: `scripts/svic_study.py` runs all
     svic_study: svic_study.StudyConfig(seeds=8, max_trials=20, variants=STUDY_VARIANTS),
-    # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200 (the goal
-    # preset's seeds learned after a median of 83 trials, 74-106 the quartiles)
+    # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200
     reinforcement: reinforcement.ReinforcementConfig(seeds=16, continuous_trials=60,
                                                      goal_trials=100),
-    # seed 0 of Figure 1-4: 5 failures, then a greedy trial balances
+    # seed 0 of Figure 1-4
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
                                    head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
     # ASE/ACE beside SVIC and the model's LQR on Barto's task, 8 seeds of 64 (each seed

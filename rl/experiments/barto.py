@@ -11,21 +11,12 @@ the reference program's criterion (failures before a learning trial lasts 100,00
 steps) with the chapter's 600 s (30,000 steps) beside it, on MuJoCo's RK4 and,
 on request, on the 1983 explicit Euler integration (`integrators`).
 
-Measured on seeds 0-63, 100 trials, MuJoCo's RK4: ASE/ACE balanced 83% of the seeds, a
-median of 65 failures (quartiles 47-79; before a 600 s trial: 84%, median 58); SVIC over
-(θ, θ̇, ẋ, x) 17% (11 seeds, after 38-87 failures; 48% reached a 600 s trial, Q1 68),
-over (θ, θ̇, ẋ) none (trials 91-100 averaged 228 steps). SVIC balanced with fewer
-failures than ASE/ACE on 5 seeds of 64. On the 1983 explicit Euler integration: ASE/ACE
-70%, median 78 (Q1 65, Q3 beyond 100 trials), SVIC with x 2% (1 seed; 23% reached 600 s),
-without x none; 38 seeds balanced ASE/ACE on both integrations.
-
 SVIC is judged on its learning trial too, so it explores only through its CMACs'
 optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never the
 reported 0-63 (`SVIC_SETTINGS`). Over (θ, θ̇, ẋ, x) it runs the tuned preset "barto"
 (`rl.svic.presets`) instead where that exists (`tuned_svic`): greedy SARSA(λ) over
-two offset partitions of pole.c's boxes (θ̇ in 5 regions) with the mirror fold, which
-balanced 97% of seeds 0-63 within 100 trials, a median of 19 failures (quartiles
-10-37). Beside them runs the model-using learner, "model + LQR" (`rl.model_control`,
+two offset partitions of pole.c's boxes (θ̇ in 5 regions) with the mirror fold. Beside
+them runs the model-using learner, "model + LQR" (`rl.model_control`,
 `controller="lqr"`): per-action affine least-squares fits of each seed's own
 transitions, controlled by LQR.
 
@@ -61,17 +52,10 @@ BIN = 5                     # Barto et al.'s Figure 4 averages bins of 5 trials
 _BARTO_TASK = {"track_limit": logic.BARTO_TRACK_LIMIT, "force": logic.BARTO_FORCE,
                "num_actions": 2, "time_limit": logic.BARTO_TIME_LIMIT}
 _THETA = math.radians(logic.FAILURE_ANGLE_DEGREES)
-# SVIC on Barto's task: the learning trial is judged, as ASE/ACE's (no greedy trials).
-# Chosen on seeds 2000-2015 (100 trials, RK4; share of seeds reaching 100,000 steps, and
-# the mean steps of trials 91-100): SVICConfig()'s own settings (ξ = 0.85 constant, 64
-# hashed elements, ẋ in ±3 m/s) over (θ, θ̇, ẋ) ran trials of 87 steps, over
-# (θ, θ̇, ẋ, x) 126; the cart position in the state, collision-free storage (one element
-# per region), ẋ in ±1.5 m/s and Q(λ = 0.8) took them to 2148 steps with exploration
-# decayed (τ = 1000 steps; 0% balanced) and to 2229 (12.5% balanced) without exploration
-# (ξ = 1, the CMACs' optimistic start exploring). From there β = 0.2 balanced 50% (median
-# 94 failures, trials 91-100 of 8418 steps), the best; 8 partitions 25%, β = 0.9 and
-# γ = 0.95 none; θ split 6 ways did worse (6%, and 0% with decay); without x no variant's
-# trials lasted much past 150 steps (the track's end, or the angle).
+# SVIC on Barto's task: the learning trial is judged, as ASE/ACE's (no greedy trials), so
+# ξ = 1 and the CMACs' optimistic start explores; the cart position in the state (the
+# second entry), collision-free storage (one element per region), ẋ in ±1.5 m/s, Q(λ = 0.8)
+# and β = 0.2, chosen by hand on seeds 2000-2015 (100 trials, RK4).
 _SVIC = {**_BARTO_TASK, "greedy_trials": False, "greedy_probability": 1.0, "trace": 0.8,
          "learning_rate": 0.2, "collision_free": True, "lower": (-_THETA, -2.0, -1.5),
          "upper": (_THETA, 2.0, 1.5)}

@@ -70,9 +70,8 @@ class CeilingConfig(SeedRange):
       exploration_off: also run every controller with ξ = 1 in the trial.
 
     The controllers' defaults were chosen on seeds 3000-3015 (600 s, ξ = 0.85, by
-    failures per period lasted): deadband 0.25 (of 0, 0.25, 0.5, 1), depth 4 (of 2, 4;
-    a failure cost of 100 or 1000 made no difference) and survival depth 3 (of 1-3).
-    Those 16 seeds cannot tell the good controllers apart (9-14 failures each).
+    failures per period lasted): the deadband among 0, 0.25, 0.5 and 1, the depth among
+    2 and 4 (failure costs 100 and 1000), the survival depth among 1-3.
     """
 
     seeds: int = 64

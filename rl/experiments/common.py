@@ -1,6 +1,6 @@
-"""What the SVIC experiments share: learners run to their end, per-seed failures under
-both judgements, quartiles with censored seeds, the check of the chapter's claim,
-and rows of trial records."""
+"""What the SVIC experiments share: their options (a learner's overrides, lists of
+names), learners run to their end, per-seed failures under both judgements, the check
+of the chapter's claim, and rows of trial records."""
 
 import json
 import math

@@ -35,9 +35,8 @@ from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
 from tasks.checks import check_count
 
-# the settings every task shares, chosen on seeds 2000-2015 (see SETTINGS_NOTE)
+# the settings every task shares, chosen on seeds 2000-2015
 SETTINGS = {"warmup_transitions": 5, "refit_interval": 50}
-SETTINGS_NOTE = ""
 TASKS = {
     "barto": {"track_limit": logic.BARTO_TRACK_LIMIT, "force": logic.BARTO_FORCE,
               "num_actions": 2, "time_limit": logic.BARTO_TIME_LIMIT},
@@ -259,7 +258,7 @@ equation for Σ xᵀQx + R u² (Q = diag{tuple(round(w, 3) for w in base.state_w
 xᵀQx + R u² plus {base.failure_cost:g} for each predicted failure, terminal cost xᵀPx. It
 pushes at random (the seed's exploration stream) until each action has
 {base.warmup_transitions} transitions, refits every {base.refit_interval} steps and after
-each trial, and never explores again. {SETTINGS_NOTE}
+each trial, and never explores again.
 
 Seeds {seeds[0]}–{seeds[-1]} (the Barto experiment's report seeds, and SVIC's initial
 angles), at most {config.max_trials} trials each, {config.integrator}; a seed stops when a

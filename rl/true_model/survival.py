@@ -13,10 +13,6 @@ control periods from s = (θ, θ̇) is
 s_a the state one RK4 step (`rl.true_model.lookahead.step`) after s under action a. The table
 holds U_n on a grid over |θ| ≤ θ_fail and |θ̇| ≤ rate_limit, read between its nodes
 by bilinear interpolation (θ̇ clipped to the grid), so it is exact up to the grid.
-On the chapter's task (ξ = 0.85, ±20 N, 3 actions) the best chance of lasting 600 s
-from rest comes out 0.455, 0.477, 0.487 and 0.489 on grids of 121×241, 241×481,
-361×721 and 481×961 nodes (|θ̇| ≤ 6 rad/s; 8 rad/s changes nothing), and solving
-all 30,000 steps at 121×241 gives the extrapolation from 1,000 to 10 digits.
 
     table = SurvivalTable(greedy_probability=0.85).solve(steps=1000)
     table(states)                   # U at states (..., 4) = (x, θ, ẋ, θ̇)

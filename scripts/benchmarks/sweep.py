@@ -1,13 +1,12 @@
 """Sweeps (`rl.runners.sweep`): 2 local workers against 1, and Dask's cost per job against the pool's.
 
 Scaling. Ours: 8 equal jobs (4 with --quick; CMAC fits on 8 seeds, each its own hash
-seed; about 2.5 s of CPU each in both modes) on `rl.runners.sweep.local_pool` of 2 workers, the
+seed; the same jobs in both modes) on `rl.runners.sweep.local_pool` of 2 workers, the
 spawn pool of `Engine(workers=2)`; peer: the same jobs on a pool of 1 worker. Both count
-their pool's start-up (a worker imports the lab and compiles its kernels, about 1.5 s),
-as a sweep does, so jobs must be long for it to amortise: --quick runs fewer jobs, never
-shorter ones (jobs of 0.3 s measured 1.36). Jobs per second, target 1.6. (Against
-`Engine(workers=1)`, which runs jobs in the calling process, already warm, 8 jobs of
-1.4 s measured 1.03-1.5: the start-up is then the 2-worker side's alone.)
+their pool's start-up (a worker imports the lab and compiles its kernels), as a sweep
+does, so jobs must be long for it to amortise: --quick runs fewer jobs, never shorter
+ones. Jobs per second, target 1.6. (Against `Engine(workers=1)`, which runs jobs in the
+calling process, already warm, the start-up would be the 2-worker side's alone.)
 
 Overhead. Tiny jobs (SVI on one seed for one step) submitted to a warm
 `distributed.LocalCluster` of 2 worker processes on 127.0.0.1 (ours) and to a warm
@@ -26,7 +25,7 @@ from rl.runners import sweep
 from rl.experiments.registry import EXPERIMENTS
 
 JOBS = 8
-SAMPLES = 240_000   # per job: about 2.5 s of CPU
+SAMPLES = 240_000   # per job: long enough for the pool's start-up to amortise
 TINY_JOBS = 64
 
 

@@ -3,8 +3,8 @@ on SQLite against the same configuration run directly (`rl.tune.trial_overhead`)
 
 Peer: the direct `run_seeds` call. Ours: the trial (sampling, storage writes and the
 objective's bookkeeping around the same run). Ratio = direct time / trial time, 1 for
-no overhead. 8 seeds × 20 trials of at most 5 s each (4 seeds × 10 trials × 2 s quick),
-about a second of CPU a trial: real tuning trials are longer still.
+no overhead. 8 seeds × 20 trials of at most 5 s each (4 seeds × 10 trials × 2 s quick):
+short trials, where the overhead weighs most; real tuning trials are longer.
 """
 
 import optuna
