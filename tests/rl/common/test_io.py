@@ -1,8 +1,13 @@
-"""Bundles of JSON and arrays: either the old save or the new one loads, never a mix."""
+"""Atomic files (`rl.common.io`): bundles of JSON and arrays, where either the old save or
+the new one loads, never a mix; JSON Lines logs, whose torn or damaged lines are never
+records."""
 
 import json
 import os
 import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -185,3 +190,59 @@ def test_load_npz_names_a_truncated_or_corrupted_file(tmp_path, content):
                      else content)
     with pytest.raises(ValueError, match="a.npz"):
         io.load_npz(path)
+
+
+WRITER = """
+import sys
+from rl.common import io
+fd = io.open_jsonl(sys.argv[1])
+for i in range(10_000):
+    io.append_jsonl(fd, {"i": i, "payload": "x" * 4_000_000})
+"""
+
+
+def test_a_writer_killed_mid_append_leaves_only_whole_records(tmp_path):
+    log = tmp_path / "results.jsonl"
+    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(log)])
+    try:
+        while not log.exists() or log.stat().st_size < 4_100_000:
+            assert writer.poll() is None
+            time.sleep(0.005)
+        with open(log, "rb") as f:
+            line = f.read(4_100_000).index(b"\n") + 1   # every line is as long (i < 10)
+        while (size := log.stat().st_size) < 2 * line or size % line == 0:
+            assert writer.poll() is None
+            time.sleep(0.0002)
+        writer.send_signal(signal.SIGKILL)              # in the middle of a line
+    finally:
+        writer.send_signal(signal.SIGKILL)
+        writer.wait()
+    records, end = io.read_jsonl(log)
+    assert log.stat().st_size > end                     # the kill left part of a line
+    assert len(records) >= 2 and end == len(records) * line
+    assert [r["i"] for r in records] == list(range(len(records)))
+    assert all(r["payload"] == "x" * 4_000_000 for r in records)
+    fd = io.open_jsonl(log)        # cuts off what the kill left of the last line
+    try:
+        assert log.stat().st_size == end
+        io.append_jsonl(fd, {"i": len(records), "payload": ""})
+    finally:
+        os.close(fd)
+    assert [r["i"] for r in io.read_jsonl(log)[0]] == list(range(len(records) + 1))
+
+
+def test_a_torn_or_damaged_line_is_never_a_record(tmp_path):
+    log = tmp_path / "log.jsonl"
+    fd = io.open_jsonl(log)
+    for i in range(3):
+        io.append_jsonl(fd, {"i": i, "text": "a line"})
+    os.close(fd)
+    whole = log.read_bytes()
+    lines = whole.splitlines(keepends=True)
+    for cut in (1, len(lines[2]) // 2, len(lines[2]) - 2, len(lines[2]) - 1):
+        log.write_bytes(whole[:len(whole) - cut])   # the last line without its end
+        assert [r["i"] for r in io.read_jsonl(log)[0]] == [0, 1]
+    # A line whose record does not match its digest is damage, not a result.
+    log.write_bytes(lines[0] + lines[1].replace(b"a line", b"b line") + lines[2])
+    with pytest.raises(ValueError, match="line 2 is damaged"):
+        io.read_jsonl(log)

@@ -1,53 +1,24 @@
-"""Optuna studies over learner configs (rl.tune, scripts/tune.py), on real SVIC at tiny sizes
-and real SQLite storage."""
+"""Optuna studies over learner configs (`rl.tune.study`): the objective, a tuning's
+checks, and studies on real SVIC at tiny sizes and real SQLite storage."""
 
 import json
 import multiprocessing
 import os
 import pathlib
 import signal
-import sqlite3
-import subprocess
-import sys
-import time
 
 import numpy as np
 import optuna
 import pytest
 
 from rl import tune
-from rl.runners.experiment import Experiment
-from rl.common.stats import censored_quantiles
+from rl.common import stats
 from rl.experiments import common
 from rl.experiments.registry import TUNABLE as EXPERIMENTS
 from rl.tune.space import Param
+from tune_helpers import SVIC, TINY, states, tiny
 
-SCRIPTS = pathlib.Path(__file__).resolve().parents[3] / "scripts"
-sys.path.insert(0, str(SCRIPTS))
-
-import tune as tune_script  # noqa: E402
-from script_helpers import run_main  # noqa: E402
-
-SVIC = EXPERIMENTS["svic"]
-TINY = {"max_trials": 3, "time_limit": 0.4, "greedy_trials": False}
-TINY_FLAGS = ["--experiment", "svic", "--seeds", "0-1", "--report-seeds", "10-11",
-              "--set", "max_trials=3", "--set", "time_limit=0.4", "--set", "greedy_trials=false",
-              "--float", "learning_rate=0.05:0.9:log", "--int", "num_partitions=2:6"]
-ENV = {**os.environ, "PYTHONPATH": str(SCRIPTS.parent)}
-
-
-def tiny(**kwargs):
-    params = (Param("learning_rate", "float", 0.05, 0.9, log=True),
-              Param("num_partitions", "int", 2, 6))
-    return tune.Tuning(**{"experiment": SVIC, "params": params, "seeds": (0, 1),
-                          "report_seeds": (10, 11), "base": TINY, "trials": 3, **kwargs})
-
-
-def states(url, name):
-    return [t.state.name for t in optuna.load_study(study_name=name, storage=url).trials]
-
-
-# -- the objective ----------------------------------------------------------------------
+DOCS = pathlib.Path(__file__).resolve().parents[3] / "docs"
 
 
 def test_censored_median_counts_an_unbalanced_seed_as_the_budget():
@@ -62,11 +33,9 @@ def test_censored_median_counts_an_unbalanced_seed_as_the_budget():
         tune.censored_median([-1, 2], 10)
 
 
-def test_a_censored_quantile_counts_unbalanced_seeds_as_the_budget():
-    failures = [4, None, 2, 9, 1, 3, 6, 8, 5, 7]        # 9 of 10 balanced
-    assert tune.censored_quantile(failures, 30, 0.9) == 9   # the 9th smallest: all balanced
-    assert tune.censored_quantile(failures, 30, 0.95) == 30   # the 10th: beyond the budget
-    assert tune.censored_quantile(failures, 30, 0.5) == tune.censored_median(failures, 30) == 5
+def test_the_tuner_scores_by_the_lab_s_one_censored_quantile():
+    assert tune.censored_quantile is stats.censored_quantile
+    assert tune.censored_median is stats.censored_median
 
 
 def test_a_study_at_a_quantile_scores_it_and_records_it(tmp_path):
@@ -117,16 +86,6 @@ def test_a_study_scored_by_the_quantile_alone_is_refused(tmp_path):
         tune.open_study(tiny(), url)
 
 
-def test_censored_median_agrees_with_the_experiments_quartiles():
-    rng = np.random.default_rng(0)
-    for _ in range(50):
-        count = rng.integers(0, 30, size=rng.integers(1, 9))
-        balanced = rng.random(count.size) < 0.6
-        median = censored_quantiles(count, balanced)[1]
-        ours = tune.censored_median([int(c) if b else None for c, b in zip(count, balanced)], 30)
-        assert ours == (30 if np.isinf(median) else median)
-
-
 def test_best_trial_breaks_ties_by_the_share_balanced():
     study = optuna.create_study()
     distribution = {"x": optuna.distributions.FloatDistribution(0, 1)}
@@ -135,37 +94,6 @@ def test_best_trial_breaks_ties_by_the_share_balanced():
                                                   distributions=distribution,
                                                   user_attrs={"balanced": balanced}))
     assert tune.best_trial(study).number == 2
-
-
-# -- validation, before any work --------------------------------------------------------
-
-
-@pytest.mark.parametrize("param, message", [
-    (("bogus", "float", 0.1, 0.5), "parameter bogus: unknown SVICConfig field"),
-    (("learning_rate", "float", 0.5, 0.5), "parameter learning_rate: low must be below high"),
-    (("learning_rate", "float", 0.0, 0.5, True), "learning_rate: a log range needs low > 0"),
-    (("learning_rate", "float", 0.1, 2.0), "learning_rate: SVICConfig refuses 2.0: "
-                                           "learning_rate must lie in"),
-    (("num_partitions", "int", 0, 4), "parameter num_partitions: SVICConfig refuses 0"),
-    (("num_partitions", "float", 1, 4), "num_partitions: a float range over a field of type int"),
-    (("offsets", "float", 0.1, 0.5), "offsets: a float range over a field of type str"),
-    (("learning_rate", "float", "a", 1.0), "learning_rate: low must be a finite number"),
-    (("num_partitions", "int", 1.5, 4), "num_partitions: low must be a finite integer"),
-    (("resolution", "categorical", None, None, False, [3, 4]),
-     "resolution: 3 is not a value of its field's type, tuple"),
-    (("resolution", "categorical", None, None, False, [[3, 3]]),
-     "resolution: SVICConfig refuses \\(3, 3\\)"),
-    (("offsets", "categorical", None, None, False, ["uniform", "bogus"]),
-     "offsets: SVICConfig refuses 'bogus'"),
-    (("offsets", "categorical", None, None, False, ["uniform", "uniform"]),
-     "offsets: choices must be distinct"),
-    (("max_trials", "int", 2, 5), "parameter max_trials: it is the trial budget"),
-    (("time_limit", "float", 0.2, 0.5), "parameter time_limit: it is set in base"),
-])
-def test_a_bad_parameter_is_one_value_error_naming_it(param, message):
-    with pytest.raises(ValueError, match=message) as error:
-        tune.Tuning(SVIC, [Param(*param)], (0, 1), (10, 11), base=TINY)
-    assert "\n" not in str(error.value)
 
 
 @pytest.mark.parametrize("change, message", [
@@ -204,12 +132,9 @@ def test_a_tuning_from_toml_and_from_flags(tmp_path):
 
 
 def test_the_example_toml_is_a_valid_tuning():
-    example = SCRIPTS.parent / "docs" / "tune" / "svic-chapter-a.toml"
+    example = DOCS / "tune" / "svic-chapter-a.toml"
     tuning = tune.Tuning.from_toml(example, EXPERIMENTS)
     assert not set(tuning.seeds) & set(tuning.report_seeds)
-
-
-# -- the study --------------------------------------------------------------------------
 
 
 class _InterruptingSampler(optuna.samplers.TPESampler):
@@ -326,89 +251,6 @@ def test_trial_overhead_compares_one_configuration(tmp_path):
     assert measured["ratio"] == pytest.approx(measured["direct_s"] / measured["trial_s"])
 
 
-# -- the script -------------------------------------------------------------------------
-
-
-def script(*args):
-    return subprocess.Popen([sys.executable, str(SCRIPTS / "tune.py"), *args], env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def complete(db):
-    """Complete trials in an Optuna SQLite file, read without Optuna (no schema writes)."""
-    try:
-        with sqlite3.connect(db, timeout=5) as connection:
-            return connection.execute(
-                "SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
-
-
-def wait_for_a_trial(process, db, limit=60):
-    deadline = time.monotonic() + limit
-    while complete(db) < 1:
-        assert process.poll() is None, process.communicate()
-        assert time.monotonic() < deadline, "no trial finished"
-        time.sleep(0.1)
-
-
-def test_help():
-    result = run_main(tune_script.main, ["--help"])
-    assert result.returncode == 0 and "--storage URL" in result.stdout
-
-
-@pytest.mark.parametrize("flag, message", [
-    (["--float", "learning_rate=0.9:0.1"], "parameter learning_rate: low must be below high"),
-    (["--float", "bogus=0:1"], "parameter bogus: unknown SVICConfig field"),
-])
-def test_a_bad_range_exits_2_before_any_work(tmp_path, capsys, flag, message):
-    with pytest.raises(SystemExit) as stop:
-        tune_script.main([*TINY_FLAGS, *flag, "--out", str(tmp_path / "t")])
-    err = capsys.readouterr().err
-    assert stop.value.code == 2 and message in err and err.count("\n") == 1
-    assert not (tmp_path / "t").exists()
-
-
-def test_two_workers_share_one_study(tmp_path):
-    url = f"sqlite:///{tmp_path / 'shared.db'}"
-    shared = [*TINY_FLAGS, "--storage", url, "--study", "shared", "--trials", "6", "--no-report"]
-    workers = [script(*shared, "--seed", str(i), "--out", str(tmp_path / f"w{i}"))
-               for i in range(2)]
-    for worker in workers:
-        _, err = worker.communicate(timeout=300)
-        assert worker.returncode == 0, err
-    trials = optuna.load_study(study_name="shared", storage=url).trials
-    assert 6 <= len(trials) <= 7            # each worker finishes the trial it started
-    assert [t.number for t in trials] == list(range(len(trials)))
-    assert all(t.state.name == "COMPLETE" for t in trials)
-
-
-def test_a_killed_run_resumes_with_the_same_command(tmp_path):
-    args = [*TINY_FLAGS, "--trials", "4", "--no-report", "--out", str(tmp_path)]
-    first = script(*args)
-    wait_for_a_trial(first, tmp_path / "study.db")
-    first.send_signal(signal.SIGKILL)
-    first.communicate(timeout=60)
-    done = complete(tmp_path / "study.db")
-    second = script(*args)
-    out, err = second.communicate(timeout=300)
-    assert second.returncode == 0, err
-    assert f"{4 - done} of 4 trials to run" in out
-    assert states(tune.storage_url(tmp_path), "svic-learning").count("COMPLETE") == 4
-
-
-def test_ctrl_c_stops_with_one_line_and_status_130(tmp_path):
-    process = script(*TINY_FLAGS, "--trials", "50", "--out", str(tmp_path))
-    wait_for_a_trial(process, tmp_path / "study.db")
-    process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
-    assert process.returncode == 130
-    lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip()]
-    assert lines[-1].startswith("interrupted: study 'svic-learning' keeps its finished trials")
-    assert "Traceback" not in err
-    assert "RUNNING" not in states(tune.storage_url(tmp_path), "svic-learning")
-
-
 def test_ase_ace_is_tuned_by_the_same_runner(tmp_path):
     experiment = EXPERIMENTS["ase_ace"]
     base = {"max_trials": 4, "balance_steps": 150}
@@ -438,19 +280,10 @@ def test_a_study_by_simulated_seconds_censors_at_the_whole_budget(tmp_path):
     assert "simulated seconds of learning before (a)" in report and "median [s]" in report
 
 
-def test_an_experiment_refuses_a_censor_of_no_judgement():
-    with pytest.raises(ValueError, match="censors must map judgements"):
-        Experiment("x", SVIC.config_type, common.run_seeds, {"m": "a measure"},
-                   judgements={"j": "m"}, censors={"other": (len, "s")})
-    with pytest.raises(ValueError, match="censors must map judgements"):
-        Experiment("x", SVIC.config_type, common.run_seeds, {"m": "a measure"},
-                   judgements={"j": "m"}, censors={"j": len})
-
-
 def test_the_goal_and_continuous_studies_are_valid_tunings():
     for name in ("goal", "continuous"):
-        tuning = tune.Tuning.from_toml(SCRIPTS.parent / "docs" / "tune" / f"{name}.toml",
+        tuning = tune.Tuning.from_toml(DOCS / "tune" / f"{name}.toml",
                                        EXPERIMENTS)
         assert not set(tuning.seeds) & set(tuning.report_seeds) and tuning.study == name
-    goal = tune.Tuning.from_toml(SCRIPTS.parent / "docs" / "tune" / "goal.toml", EXPERIMENTS)
+    goal = tune.Tuning.from_toml(DOCS / "tune" / "goal.toml", EXPERIMENTS)
     assert goal.experiment.name == "svic_goal" and goal.config({}).include_cart_position
