@@ -7,6 +7,7 @@ SCRIPTS = pathlib.Path(__file__).resolve().parents[2] / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
 import reproduce  # noqa: E402
+from rl.experiments import figure_1_4, svic_study  # noqa: E402
 
 
 def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
@@ -129,3 +130,10 @@ def test_jobs_must_be_positive(tmp_path, capsys):
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and "--jobs" in err
     assert not (tmp_path / "r").exists()
+
+
+def test_reproduce_sizes_keep_seeds_apart():
+    figure = reproduce.SVIC_SIZES[figure_1_4]
+    study = reproduce.SVIC_SIZES[svic_study]
+    assert figure.seeds >= 32 and study.seeds >= 8
+    assert not set(figure.seed_list) & set(study.seed_list)

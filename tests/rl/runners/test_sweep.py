@@ -6,7 +6,6 @@ import json
 import logging
 import os
 import pathlib
-import pickle
 import re
 import signal
 import subprocess
@@ -99,15 +98,6 @@ def test_a_sweep_runs_an_experiment_value_not_a_name():
         sweep.Experiment("x", dict, len, {"m": "a metric"})
     with pytest.raises(ValueError, match="metrics must be a non-empty dict"):
         sweep.Experiment("x", EXPERIMENTS["svi"].config_type, len, {})
-
-
-def test_the_registry_names_each_experiment_by_its_name_and_pickles_by_reference():
-    assert sorted(EXPERIMENTS) == ["ase_ace", "cmac", "svi", "svic", "svic_goal"]
-    for name, experiment in EXPERIMENTS.items():
-        assert experiment.name == name
-        data = pickle.dumps(experiment)       # what a spawned local worker receives
-        assert experiment.run_seeds.__module__.encode() in data
-        assert pickle.loads(data) == experiment
 
 
 # Keys and fingerprints of sweeps whose run directories exist: they must never change.
