@@ -26,7 +26,10 @@ from tasks.files import temporary_sibling
 
 
 @interrupts.held()
-def _atomic(path, write, mode):
+def write_atomic(path, write, mode):
+    """Writes `path` by `write(f)` on a temporary sibling opened with `mode` ("w" or "wb"),
+    synced and renamed over `path`; returns the path. An error in `write` leaves `path`
+    as it was and no temporary file."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = temporary_sibling(path)
@@ -45,7 +48,7 @@ def _atomic(path, write, mode):
 
 def write_text_atomic(path, text):
     """Writes `text` to `path` atomically; returns the path."""
-    return _atomic(path, lambda f: f.write(text), "w")
+    return write_atomic(path, lambda f: f.write(text), "w")
 
 
 def write_json_atomic(path, obj):
@@ -66,7 +69,7 @@ def _npz_bytes(arrays):
 def save_npz_atomic(path, **arrays):
     """Saves `arrays` to an .npz at `path` atomically (no object arrays, no pickle)."""
     content = _npz_bytes(arrays)
-    return _atomic(path, lambda f: f.write(content), "wb")
+    return write_atomic(path, lambda f: f.write(content), "wb")
 
 
 def load_npz(path):
@@ -105,7 +108,7 @@ def save_bundle(path, metadata, arrays):
     text = json.dumps({**metadata, "arrays": {"file": npz_path.name, "sha256": digest}},
                       indent=2, allow_nan=False) + "\n"
     previous = _bundle_arrays_file(json_path) if json_path.exists() else None
-    _atomic(npz_path, lambda f: f.write(content), "wb")
+    write_atomic(npz_path, lambda f: f.write(content), "wb")
     try:
         write_text_atomic(json_path, text)
     finally:
@@ -169,7 +172,7 @@ def write_csv_atomic(path, header, rows):
         writer.writerow(header)
         writer.writerows(rows)
 
-    return _atomic(path, write, "w")
+    return write_atomic(path, write, "w")
 
 
 def prepare_run_dir(path, config):
@@ -183,7 +186,7 @@ def prepare_run_dir(path, config):
 def write_figure_atomic(path, figure, dpi=120):
     """Saves a matplotlib `figure` to `path` (format from the suffix) atomically."""
     path = pathlib.Path(path)
-    return _atomic(path, lambda f: figure.savefig(f, format=path.suffix[1:], dpi=dpi), "wb")
+    return write_atomic(path, lambda f: figure.savefig(f, format=path.suffix[1:], dpi=dpi), "wb")
 
 
 def _jsonl_line(record):

@@ -285,7 +285,7 @@ def report(results):
                    " (below pole.c's 100, to keep the reproduction within its time; "
                    "`scripts/barto.py` runs 100)")
     integration = ""
-    learners = _learner_notes(config)
+    learners = learner_notes(config)
     if len(config.integrator_list) > 1:
         integration = "\n" + integration_note(results) + "\n"
     return f"""## ASE/ACE beside SVIC on Barto's task (±2.4 m, ±10 N, 100,000 steps)
@@ -329,7 +329,7 @@ ECDF above.
 """
 
 
-def _learner_notes(config):
+def learner_notes(config):
     """What the report says of the tuned SVIC and the model's LQR, where they run."""
     notes = []
     if LEARNERS[2] in config.learner_list:

@@ -94,7 +94,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, umask):
         raise RuntimeError("disk full")
 
     with pytest.raises(RuntimeError):
-        io._atomic(target, fail, "w")
+        io.write_atomic(target, fail, "w")
     assert target.read_text() == "old\n"
     assert [p.name for p in tmp_path.iterdir()] == ["report.md"]
 

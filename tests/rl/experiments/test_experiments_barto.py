@@ -125,7 +125,7 @@ def test_svic_with_x_runs_the_barto_preset_where_it_exists(monkeypatch, tmp_path
     if not barto.tuned_svic():
         assert without.learner_config(barto.LEARNERS[2], "rk4") == SVICConfig(
             **barto.SVIC_SETTINGS[barto.LEARNERS[2]], max_trials=100)
-        assert "no tuned preset `barto`" in barto._learner_notes(without)
+        assert "no tuned preset `barto`" in barto.learner_notes(without)
     _preset_folder(monkeypatch, tmp_path, {"learning_rate": 0.03, "include_cart_position": True,
                                            "resolution": [3, 3, 1, 3], "greedy_trials": True,
                                            "max_trials": 60})
@@ -135,7 +135,7 @@ def test_svic_with_x_runs_the_barto_preset_where_it_exists(monkeypatch, tmp_path
         assert (svic.learning_rate, svic.resolution, svic.max_trials) == (0.03, (3, 3, 1, 3), 40)
         assert (svic.track_limit, svic.num_actions, svic.integrator) == (2.4, 2, "euler")
         assert not svic.greedy_trials           # judged by its learning trial, as ASE/ACE
-        assert "tuned preset `barto`" in barto._learner_notes(without)
+        assert "tuned preset `barto`" in barto.learner_notes(without)
     finally:
         presets.presets.cache_clear()
 
