@@ -81,17 +81,19 @@ class ModelControlExperimentConfig(SeedRange):
         check_count("max_trials", self.max_trials)
         check_count("horizon", self.horizon)
         check_count("workers", self.workers)
-        self.tasks_run()
-        self.controllers_run()
+        self.task_list                  # validates tasks
+        self.controller_list            # validates controllers
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         self.jobs()             # validates learner and every run's config
 
-    def tasks_run(self):
+    @property
+    def task_list(self):
         """The keys of TASKS to run, in the order `tasks` names them."""
         return common.name_list(self.tasks, "tasks", TASKS, at_least_one=True)
 
-    def controllers_run(self):
+    @property
+    def controller_list(self):
         """The `rl.model_control.CONTROLLERS` to run, in the order `controllers` names them."""
         return common.name_list(self.controllers, "controllers", CONTROLLERS, at_least_one=True)
 
@@ -110,7 +112,7 @@ class ModelControlExperimentConfig(SeedRange):
     def jobs(self):
         """(task, controller, ModelControlConfig) of every run."""
         return [(task, controller, self.learner_config(task, controller))
-                for task in self.tasks_run() for controller in self.controllers_run()]
+                for task in self.task_list for controller in self.controller_list]
 
 
 def train(config, seeds, progress=None):

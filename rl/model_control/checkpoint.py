@@ -1,10 +1,10 @@
 """A `ModelControl` run saved and resumed exactly, as one `rl.common.io` bundle (JSON and .npz, no pickle).
 
 The arrays: the learner's (`ModelControl.STATE`: the sums, counts, fits, P, K and each
-seed's phase, counters, state and running peak), its exploration
-draws ("draws", "cursor") and the simulator's state ("sim_*"). The metadata: "kind"
-("ModelControl"), "config", "seeds", "ticks", the exploration Generators' states
-("generators") and "records".
+seed's phase, counters, state and running peak), its exploration draws ("draws",
+"cursor") and the simulator's state ("sim_*"). The metadata: "kind" ("ModelControl"),
+"config", "seeds", "ticks", the exploration Generators' states ("generators") and
+"records".
 """
 
 import dataclasses

@@ -13,7 +13,7 @@ from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import CartPoleBatch
 from tasks.checks import check_count, check_seeds
 
-LEARN, DONE = 0, 1        # a seed's phase: in a trial, finished
+LEARN, DONE = 0, 1          # a seed's phase: in a trial, finished
 
 
 class ModelControl:
@@ -38,7 +38,7 @@ class ModelControl:
       models: W (B, K, d+1, d) of the last fit; value: P (B, d, d); gain: K (B, 1, d).
       fits: int64 (B,), refits so far; unsolved: int64 (B,), refits whose Riccati
         recursion diverged (P and K then stay as they were).
-      phase: int64 (B,), each seed's phase (one of PHASES: LEARN in a trial, DONE);
+      phase: int64 (B,), each seed's phase (of PHASES: LEARN in a trial, DONE finished);
         trial: int64 (B,), its trials finished; steps: int64 (B,), its steps over all
         its trials; peak: (B,), the current trial's largest |ẋ| so far; x: (B, d), its
         state.
@@ -61,7 +61,7 @@ class ModelControl:
         size, d, k = len(self.seeds), config.num_dims, config.num_actions
         streams = [seed_streams(s) for s in self.seeds]
         self.simulator = CartPoleBatch("balance", size, random=[s[0] for s in streams],
-                                  nthread=nthread, **config.task_kwargs())
+                                       nthread=nthread, **config.task_kwargs())
         self.exploration = Draws([s[2] for s in streams], 1)
         self._task = config.task_config()
         self._weights = np.array(config.state_weights[:d])
@@ -75,8 +75,8 @@ class ModelControl:
         self.fits = np.zeros(size, np.int64)
         self.unsolved = np.zeros(size, np.int64)
         self.phase = np.full(size, LEARN, np.int64)
-        self.trial = np.zeros(size, np.int64)          # trials finished
-        self.steps = np.zeros(size, np.int64)          # steps so far, every trial's
+        self.trial = np.zeros(size, np.int64)           # trials finished
+        self.steps = np.zeros(size, np.int64)           # steps so far, every trial's
         self.peak = np.zeros(size)
         self.records = []
         self.ticks = 0
