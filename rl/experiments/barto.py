@@ -11,21 +11,12 @@ the reference program's criterion (failures before a learning trial lasts 100,00
 steps) with the chapter's 600 s (30,000 steps) beside it, on MuJoCo's RK4 and,
 on request, on the 1983 explicit Euler integration (`integrators`).
 
-Measured on seeds 0-63, 100 trials, MuJoCo's RK4: ASE/ACE balanced 83% of the seeds, a
-median of 65 failures (quartiles 47-79; before a 600 s trial: 84%, median 58); SVIC over
-(θ, θ̇, ẋ, x) 17% (11 seeds, after 38-87 failures; 48% reached a 600 s trial, Q1 68),
-over (θ, θ̇, ẋ) none (trials 91-100 averaged 228 steps). SVIC balanced with fewer
-failures than ASE/ACE on 5 seeds of 64. On the 1983 explicit Euler integration: ASE/ACE
-70%, median 78 (Q1 65, Q3 beyond 100 trials), SVIC with x 2% (1 seed; 23% reached 600 s),
-without x none; 38 seeds balanced ASE/ACE on both integrations.
-
 SVIC is judged on its learning trial too, so it explores only through its CMACs'
 optimistic start (ξ = 1); its settings were chosen on seeds 2000-2015, never the
 reported 0-63 (`SVIC_SETTINGS`). Over (θ, θ̇, ẋ, x) it runs the tuned preset "barto"
 (`rl.svic.presets`) instead where that exists (`tuned_svic`): greedy SARSA(λ) over
-two offset partitions of pole.c's boxes (θ̇ in 5 regions) with the mirror fold, which
-balanced 97% of seeds 0-63 within 100 trials, a median of 19 failures (quartiles
-10-37). Beside them runs the model-using learner, "model + LQR" (`rl.model_control`,
+two offset partitions of pole.c's boxes (θ̇ in 5 regions) with the mirror fold. Beside
+them runs the model-using learner, "model + LQR" (`rl.model_control`,
 `controller="lqr"`): per-action affine least-squares fits of each seed's own
 transitions, controlled by LQR.
 
@@ -43,8 +34,10 @@ import warnings
 
 import numpy as np
 
-from rl.common import io
 from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
+from rl.common import io
+from rl.common.seeds import SeedRange
+from rl.common.stats import censored_quantiles
 from rl.experiments import common, model_control
 from rl.model_control import ModelControl
 from rl.runners.pool import spawn_pool
@@ -59,17 +52,10 @@ BIN = 5                     # Barto et al.'s Figure 4 averages bins of 5 trials
 _BARTO_TASK = {"track_limit": logic.BARTO_TRACK_LIMIT, "force": logic.BARTO_FORCE,
                "num_actions": 2, "time_limit": logic.BARTO_TIME_LIMIT}
 _THETA = math.radians(logic.FAILURE_ANGLE_DEGREES)
-# SVIC on Barto's task: the learning trial is judged, as ASE/ACE's (no greedy trials).
-# Chosen on seeds 2000-2015 (100 trials, RK4; share of seeds reaching 100,000 steps, and
-# the mean steps of trials 91-100): SVICConfig()'s own settings (ξ = 0.85 constant, 64
-# hashed elements, ẋ in ±3 m/s) over (θ, θ̇, ẋ) ran trials of 87 steps, over
-# (θ, θ̇, ẋ, x) 126; the cart position in the state, collision-free storage (one element
-# per region), ẋ in ±1.5 m/s and Q(λ = 0.8) took them to 2148 steps with exploration
-# decayed (τ = 1000 steps; 0% balanced) and to 2229 (12.5% balanced) without exploration
-# (ξ = 1, the CMACs' optimistic start exploring). From there β = 0.2 balanced 50% (median
-# 94 failures, trials 91-100 of 8418 steps), the best; 8 partitions 25%, β = 0.9 and
-# γ = 0.95 none; θ split 6 ways did worse (6%, and 0% with decay); without x no variant's
-# trials lasted much past 150 steps (the track's end, or the angle).
+# SVIC on Barto's task: the learning trial is judged, as ASE/ACE's (no greedy trials), so
+# ξ = 1 and the CMACs' optimistic start explores; the cart position in the state (the
+# second entry), collision-free storage (one element per region), ẋ in ±1.5 m/s, Q(λ = 0.8)
+# and β = 0.2, chosen by hand on seeds 2000-2015 (100 trials, RK4).
 _SVIC = {**_BARTO_TASK, "greedy_trials": False, "greedy_probability": 1.0, "trace": 0.8,
          "learning_rate": 0.2, "collision_free": True, "lower": (-_THETA, -2.0, -1.5),
          "upper": (_THETA, 2.0, 1.5)}
@@ -90,7 +76,7 @@ def tuned_svic():
 
 
 @dataclasses.dataclass(frozen=True)
-class BartoConfig:
+class BartoConfig(SeedRange):
     """The comparison.
 
     Attributes:
@@ -114,31 +100,19 @@ class BartoConfig:
         check_count("first_seed", self.first_seed, minimum=0)
         check_count("max_trials", self.max_trials)
         check_count("workers", self.workers)
-        if not isinstance(self.integrators, str) or not self.integrator_list or any(
-                name not in INTEGRATORS for name in self.integrator_list):
-            raise ValueError(f"integrators must be a comma-separated list of {INTEGRATORS}, "
-                             f"got {self.integrators!r}")
-        if not isinstance(self.learners, str) or any(
-                key not in LEARNER_KEYS for key in self._learner_keys()):
-            raise ValueError(f"learners must be a comma-separated list of "
-                             f"{tuple(LEARNER_KEYS)}, got {self.learners!r}")
-
-    @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
-    def _learner_keys(self):
-        return [key.strip() for key in self.learners.split(",") if key.strip()]
+        self.integrator_list            # validates integrators
+        self.learner_list               # validates learners
 
     @property
     def learner_list(self):
         """The names (LEARNERS) of the learners to run, in LEARNERS' order."""
-        keys = self._learner_keys()
+        keys = common.name_list(self.learners, "learners", LEARNER_KEYS)
         return [name for key, name in LEARNER_KEYS.items() if not keys or key in keys]
 
     @property
     def integrator_list(self):
-        return [name.strip() for name in self.integrators.split(",") if name.strip()]
+        """The integrators to run (of `tasks.cartpole_batch.INTEGRATORS`), in order."""
+        return common.name_list(self.integrators, "integrators", INTEGRATORS, at_least_one=True)
 
     def learner_config(self, learner, integrator):
         """The `ASEACEConfig`, `SVICConfig` or `ModelControlConfig` of `learner` (one of
@@ -195,7 +169,7 @@ def stats(trials, seeds, steps):
     pairs = [failures_before(trials, seed, steps) for seed in seeds]
     count = np.array([p[0] for p in pairs], dtype=float)
     balanced = np.array([p[1] is not None for p in pairs])
-    q1, median, q3 = common.censored_quantiles(count, balanced)
+    q1, median, q3 = censored_quantiles(count, balanced)
     return {"failures": count, "balanced": balanced, "q1": q1, "median": median, "q3": q3,
             "max": float(count.max()) if balanced.all() else math.inf,
             "share": float(balanced.mean())}
@@ -311,7 +285,7 @@ def report(results):
                    " (below pole.c's 100, to keep the reproduction within its time; "
                    "`scripts/barto.py` runs 100)")
     integration = ""
-    learners = _learner_notes(config)
+    learners = learner_notes(config)
     if len(config.integrator_list) > 1:
         integration = "\n" + integration_note(results) + "\n"
     return f"""## ASE/ACE beside SVIC on Barto's task (±2.4 m, ±10 N, 100,000 steps)
@@ -355,7 +329,7 @@ ECDF above.
 """
 
 
-def _learner_notes(config):
+def learner_notes(config):
     """What the report says of the tuned SVIC and the model's LQR, where they run."""
     notes = []
     if LEARNERS[2] in config.learner_list:

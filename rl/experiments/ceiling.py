@@ -34,6 +34,7 @@ import numpy as np
 import scipy.special
 
 from rl.common import io
+from rl.common.seeds import SeedRange
 from rl.experiments import common
 from rl.true_model.lookahead import Expectimax, LQRSign
 from rl.true_model.survival import SurvivalTable
@@ -50,7 +51,7 @@ WILSON_Z = 1.959963984540054    # the normal quantile of a 95% interval
 
 
 @dataclasses.dataclass(frozen=True)
-class CeilingConfig:
+class CeilingConfig(SeedRange):
     """The trials and the controllers; the task's defaults are the chapter's.
 
     Attributes:
@@ -69,9 +70,8 @@ class CeilingConfig:
       exploration_off: also run every controller with ξ = 1 in the trial.
 
     The controllers' defaults were chosen on seeds 3000-3015 (600 s, ξ = 0.85, by
-    failures per period lasted): deadband 0.25 (of 0, 0.25, 0.5, 1), depth 4 (of 2, 4;
-    a failure cost of 100 or 1000 made no difference) and survival depth 3 (of 1-3).
-    Those 16 seeds cannot tell the good controllers apart (9-14 failures each).
+    failures per period lasted): the deadband among 0, 0.25, 0.5 and 1, the depth among
+    2 and 4 (failure costs 100 and 1000), the survival depth among 1-3.
     """
 
     seeds: int = 64
@@ -126,12 +126,8 @@ class CeilingConfig:
                              f"got {self.exploration_off!r}")
 
     @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
-
-    @property
     def controller_names(self):
-        return [name.strip() for name in self.controllers.split(",") if name.strip()]
+        return common.name_list(self.controllers, "controllers")
 
     @property
     def steps(self):

@@ -20,7 +20,6 @@ failures before its first trial that lasts the time limit, within `max_trials`.
 
 import concurrent.futures
 import dataclasses
-import json
 import math
 import pathlib
 import time
@@ -28,16 +27,16 @@ import time
 import numpy as np
 
 from rl.common import io
-from rl.common.fields import known_fields
+from rl.common.seeds import SeedRange
+from rl.common.stats import censored_quantiles
 from rl.experiments import common
 from rl.model_control import CONTROLLERS, ModelControl, ModelControlConfig
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
 from tasks.checks import check_count
 
-# the settings every task shares, chosen on seeds 2000-2015 (see SETTINGS_NOTE)
+# the settings every task shares, chosen on seeds 2000-2015
 SETTINGS = {"warmup_transitions": 5, "refit_interval": 50}
-SETTINGS_NOTE = ""
 TASKS = {
     "barto": {"track_limit": logic.BARTO_TRACK_LIMIT, "force": logic.BARTO_FORCE,
               "num_actions": 2, "time_limit": logic.BARTO_TIME_LIMIT},
@@ -50,35 +49,8 @@ TASK_NAMES = {"barto": "Barto's (±2.4 m, ±10 N, 2 actions, 100,000 steps)",
 TARGET = {"balanced": 0.95, "median": 3, "max": 5}      # share, median and most failures
 
 
-def _overrides(text):
-    """A JSON object of `ModelControlConfig` fields ("" for none), checked."""
-    if not text:
-        return {}
-    try:
-        data = json.loads(text)
-    except ValueError as error:
-        raise ValueError(f"learner must be a JSON object of ModelControlConfig fields, "
-                         f"got {text!r}: {error}") from None
-    try:
-        data = known_fields(ModelControlConfig, data)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"learner: {error}") from None
-    if "controller" in data:
-        raise ValueError("learner must not set controller: the controllers flag chooses them")
-    return data
-
-
-def _names(text, allowed, field):
-    names = [part.strip() for part in text.split(",") if part.strip()] if isinstance(
-        text, str) else None
-    if not names or any(name not in allowed for name in names):
-        raise ValueError(f"{field} must be a comma-separated list of {tuple(allowed)}, "
-                         f"got {text!r}")
-    return names
-
-
 @dataclasses.dataclass(frozen=True)
-class ModelControlExperimentConfig:
+class ModelControlExperimentConfig(SeedRange):
     """The experiment.
 
     Attributes:
@@ -109,21 +81,29 @@ class ModelControlExperimentConfig:
         check_count("max_trials", self.max_trials)
         check_count("horizon", self.horizon)
         check_count("workers", self.workers)
-        _names(self.tasks, TASKS, "tasks")
-        _names(self.controllers, CONTROLLERS, "controllers")
+        self.task_list                  # validates tasks
+        self.controller_list            # validates controllers
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         self.jobs()             # validates learner and every run's config
 
     @property
-    def seed_list(self):
-        return list(range(self.first_seed, self.first_seed + self.seeds))
+    def task_list(self):
+        """The keys of TASKS to run, in the order `tasks` names them."""
+        return common.name_list(self.tasks, "tasks", TASKS, at_least_one=True)
+
+    @property
+    def controller_list(self):
+        """The `rl.model_control.CONTROLLERS` to run, in the order `controllers` names them."""
+        return common.name_list(self.controllers, "controllers", CONTROLLERS, at_least_one=True)
 
     def learner_config(self, task, controller):
         """The `ModelControlConfig` of one run."""
+        overrides = common.learner_overrides(self.learner, ModelControlConfig)
+        if "controller" in overrides:
+            raise ValueError("learner must not set controller: the controllers flag chooses them")
         fields = {**SETTINGS, **TASKS[task], "controller": controller,
-                  "max_trials": self.max_trials, "integrator": self.integrator,
-                  **_overrides(self.learner)}
+                  "max_trials": self.max_trials, "integrator": self.integrator, **overrides}
         if controller == "lookahead":
             actions = fields.get("num_actions", logic.NUM_ACTIONS)
             fields.setdefault("horizon", min(self.horizon, int(math.log(4096, actions) + 1e-9)))
@@ -132,8 +112,7 @@ class ModelControlExperimentConfig:
     def jobs(self):
         """(task, controller, ModelControlConfig) of every run."""
         return [(task, controller, self.learner_config(task, controller))
-                for task in _names(self.tasks, TASKS, "tasks")
-                for controller in _names(self.controllers, CONTROLLERS, "controllers")]
+                for task in self.task_list for controller in self.controller_list]
 
 
 def train(config, seeds, progress=None):
@@ -178,7 +157,7 @@ def stats(records, seeds):
     """Failures before balance per seed, share balanced, censored quartiles, the most
     failures (inf if a seed never balanced), and whether the target holds."""
     count, balanced = common.failures(records, seeds, "learning")
-    q1, median, q3 = common.censored_quantiles(count, balanced)
+    q1, median, q3 = censored_quantiles(count, balanced)
     most = float(count.max()) if balanced.all() else math.inf
     share = float(balanced.mean())
     met = share >= TARGET["balanced"] and median <= TARGET["median"] and (
@@ -281,7 +260,7 @@ equation for Σ xᵀQx + R u² (Q = diag{tuple(round(w, 3) for w in base.state_w
 xᵀQx + R u² plus {base.failure_cost:g} for each predicted failure, terminal cost xᵀPx. It
 pushes at random (the seed's exploration stream) until each action has
 {base.warmup_transitions} transitions, refits every {base.refit_interval} steps and after
-each trial, and never explores again. {SETTINGS_NOTE}
+each trial, and never explores again.
 
 Seeds {seeds[0]}–{seeds[-1]} (the Barto experiment's report seeds, and SVIC's initial
 angles), at most {config.max_trials} trials each, {config.integrator}; a seed stops when a
