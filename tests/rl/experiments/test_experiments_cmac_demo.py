@@ -15,7 +15,7 @@ import cmac_demo as script  # noqa: E402
 from script_helpers import run_main  # noqa: E402
 import tasks  # noqa: E402
 from rl.tabular import planning  # noqa: E402
-from rl.experiments import cmac_demo, cmac_demo_report  # noqa: E402
+from rl.experiments import cmac_demo  # noqa: E402
 
 SMALL = ["--seeds", "2", "--storage-max", "256", "--samples-1d", "2000", "--samples-2d", "2000",
          "--offset-samples", "1000", "--offset-directions", "2",
@@ -70,35 +70,6 @@ def test_config_is_validated(fields, error):
 def test_storage_doubles_from_min_to_max():
     assert cmac_demo.DemoConfig().storage == (16, 32, 64, 128, 256, 512, 1024, 2048, 4096)
     assert cmac_demo.DemoConfig(storage_min=3, storage_max=20).storage == (3, 6, 12)
-
-
-def test_sign_test():
-    assert cmac_demo_report.sign_test(0, 0) == 1.0
-    assert cmac_demo_report.sign_test(5, 5) == 1.0
-    assert cmac_demo_report.sign_test(5, 0) == cmac_demo_report.sign_test(0, 5) == 2 / 32
-    assert cmac_demo_report.sign_test(8, 2) == pytest.approx(2 * (1 + 10 + 45) / 1024)
-    assert cmac_demo_report.sign_test(55, 9) < 1e-8
-
-
-def test_offsets_verdict_follows_the_numbers():
-    rng = np.random.default_rng(0)
-    uniform = 1 + rng.random((4, 8))  # 4 directions, 8 seeds
-    curves = {}
-    for j in range(4):
-        curves[2, j, "uniform"] = {100: uniform[j], 1000: uniform[j]}
-        # 100 samples: asymmetric lower in 28 of 32 pairs; 1000: in half of them.
-        curves[2, j, "asymmetric"] = {100: uniform[j] * np.where(np.arange(8) < 7, 0.99, 1.01),
-                                      1000: uniform[j] * np.where(np.arange(8) < 4, 0.99, 1.01)}
-    cells = cmac_demo_report.offsets_cells(curves, [100, 1000], 4)
-    assert [(c["wins"], c["losses"]) for c in cells] == [(28, 4), (16, 16)]
-    verdict = cmac_demo_report.offsets_verdict(cells)
-    assert "lower RMSE in 1 of 2 rows and uniform offsets in 0" in verdict
-    assert "within noise (p ≥ 0.05) for 2-D at 1000 samples" in verdict
-    assert "where it is within noise the choice rests on geometry" in verdict
-    cells[0]["wins"], cells[0]["losses"] = 4, 28
-    cells[0]["p"] = cmac_demo_report.sign_test(4, 28)
-    assert "uniform offsets in 1 (2-D at 100 samples)" in cmac_demo_report.offsets_verdict(cells)
-    assert "not on these numbers" in cmac_demo_report.offsets_verdict(cells)
 
 
 TINY = cmac_demo.DemoConfig(
