@@ -37,8 +37,8 @@ import tasks
 from rl.svic import evaluation
 from rl.common import io
 from rl.experiments import common
-from rl.svic.policy_files import (CHECKPOINT, JUDGEMENT_FIELDS, KEPT, POLICIES,  # noqa: F401
-                         KeptPolicies, load_policies, load_policy_set, save_policies)
+from rl.svic.policy_files import (CHECKPOINT, JUDGEMENT_FIELDS, KEPT, POLICIES, KeptPolicies,
+                                  load_policy_set, save_policies)
 from rl.svic import SVIC, SVICConfig, TrialRecord, cmac_weights
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 

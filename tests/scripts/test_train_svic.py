@@ -82,11 +82,12 @@ def test_killed_run_resumes_to_the_uninterrupted_rows(tmp_path):
 def test_policies_load_and_evaluate(tmp_path):
     sys.path.insert(0, str(ROOT))
     from rl.experiments import training
+    from rl.svic import policy_files
 
     out = tmp_path / "run"
     result = train_here("--out", str(out), "--seeds", "3,5", "--trials", "3", "--time-limit", "1")
     assert result.returncode == 0, result.stderr
-    policies = training.load_policies(out / "policies")
+    policies = policy_files.load_policies(out / "policies")
     assert sorted(policies) == [3, 5]
     records = training.read_trials(out / "trials.csv")
     assert {r.seed for r in records} == {3, 5} and len(records) == len(rows(out / "trials.csv")) - 1
