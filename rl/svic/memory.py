@@ -168,7 +168,8 @@ class ReturnQueue:
             due = ended & (self.count > 0)
 
     def _returns(self, predict, x_next, value):
-        """`n_step_return` of each seed's queue, with the CMACs as they are now."""
+        """`n_step_return` of each seed's queue, with the CMACs as they are now: λ_j = 1
+        after a greedy k_j, 0 (the cut) after an exploratory one."""
         if not self.cut:
             return n_step_return(self.reward, self.discount, np.ones_like(self.greedy),
                                  np.zeros_like(self.reward), value(predict(x_next)),

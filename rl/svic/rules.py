@@ -7,8 +7,9 @@
       x = x'
 
 `select_actions` is the first line, `svic_td_error` the bracket of the third,
-`greedy_probability` the ξ_t of a decaying exploration, `n_step_return`
-Section 4's n-step target and `trace_step` the eligibility traces of Q(λ) and
+`greedy_probability` the ξ_t of a decaying exploration and `n_step_return`
+Section 4's n-step target (SVI's own, from `rl.tabular.rules`: SVIC is stochastic
+value iteration with CMACs, λ_j = 1 after a greedy action), `trace_step` the eligibility traces of Q(λ) and
 SARSA(λ), accumulating or replacing; `fold` and `unfold_actions` the cart-pole's mirror
 symmetry, one set of weights for both halves of the state space; `warp_angle` the CMAC's
 θ regions between given edges (pole.c's boxes). Beside Figure 1-3's max,
@@ -22,7 +23,12 @@ seed per run); `rl.svic.SVIC` holds the arrays.
 
 import numpy as np
 
+from rl.tabular.rules import greedy_probability, n_step_return
 from tasks.cartpole_logic import ACTION_DIRECTIONS
+
+__all__ = ["MIRRORED_ACTIONS", "expected_sarsa_td_error", "fold", "greedy_probability",
+           "n_step_return", "policy_probabilities", "sarsa_td_error", "select_actions",
+           "svic_td_error", "td_target", "trace_step", "unfold_actions", "warp_angle"]
 
 # the action that pushes the other way: +F <-> -F, "no force" itself
 MIRRORED_ACTIONS = np.array([int(np.flatnonzero(ACTION_DIRECTIONS == -d)[0])
@@ -105,30 +111,6 @@ def td_target(target, r_t, discount_t, q_t, greedy_probability, a_t=None):
                     expected)
 
 
-def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
-    """Section 4's n-step return with Watkins' cut, of each run's oldest transition.
-
-    With the run's `count` transitions queued oldest first (x_j, k_j, r_j, x_{j+1}):
-    B_count = bootstrap, B_j = r_j + discount_j · B_{j+1} if k_j was greedy at x_j
-    and B_j = values_j if it was exploratory (the cut), and G = r_0 + discount_0 · B_1.
-
-    Args:
-      rewards, discounts: r_j and γ·discount_j, (B, n).
-      greedy: whether k_j was a greedy action, bool (B, n) (k_0's is not used).
-      values: max_i CMAC_i(x_j), (B, n).
-      bootstrap: max_i CMAC_i(x') after the newest transition, (B,).
-      count: the transitions queued, int (B,), each in [1, n].
-
-    Returns:
-      G, float64 (B,).
-    """
-    backup = np.asarray(bootstrap, dtype=float)
-    for j in range(np.shape(rewards)[1] - 1, 0, -1):
-        through = rewards[:, j] + discounts[:, j] * backup
-        backup = np.where(j < count, np.where(greedy[:, j], through, values[:, j]), backup)
-    return rewards[:, 0] + discounts[:, 0] * backup
-
-
 def trace_step(traces, decay, addresses, k, replacing=False):
     """Eligibility traces after an action k at x, in place, for each run:
     e ← decay · e, then e_k[φ_k(x)] += 1 (accumulating traces), or, replacing
@@ -194,14 +176,6 @@ def unfold_actions(actions, flipped):
     (+F ↔ −F) where `flipped`, int64 (...)."""
     actions = np.asarray(actions)
     return np.where(flipped, MIRRORED_ACTIONS[actions], actions)
-
-
-def greedy_probability(xi, decay, t):
-    """ξ_t: ξ itself without decay, else 1 − ξ_t = (1 − ξ) τ / (τ + t) (τ = `decay`)."""
-    t = np.asarray(t, dtype=float)
-    if decay is None:
-        return np.full(t.shape, float(xi))
-    return 1.0 - (1.0 - xi) * decay / (decay + t)
 
 
 def select_actions(q, xi, draws):

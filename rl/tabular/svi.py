@@ -10,23 +10,23 @@ and its own random stream, and all advance together:
 
 Section 4's options: n-step returns with Watkins' λ_t (0 after an exploratory
 action, `trace` after a greedy one), and an exploration schedule that takes 1 - ξ
-to zero. Read literally, the chapter's nested n-step formula drops everything
-after a cut, the bootstrap max_u W(x, u) included; here a cut falls back on that
-bootstrap (Watkins' Q(λ)), the sensible reading, on purpose. A run's result depends only on its seed and settings: not on the batch
-it is in, nor on how its steps are split between calls.
+to zero; both rules live in `rl.tabular.rules`, shared with SVIC. A run's result
+depends only on its seed and settings: not on the batch it is in, nor on how its
+steps are split between calls.
 
-The inner loop is one compiled kernel (numba) over runs and steps. A numpy
-version that stepped all runs with array operations spent its time in per-call
-overhead on rows of a few actions and reached about a third of the kernel's
-rate at B = 1000, under the benchmark's target.
+The inner loop is one compiled kernel (numba, `svi_kernel`) over runs and steps:
+each step of a run reads a row of a few actions, too little work for numpy's
+per-call overhead to pay off.
 """
 
 import dataclasses
 import numbers
+import typing
 
 import numba
 import numpy as np
 
+from rl.tabular.rules import scheduled_greedy_probability, watkins_backup
 from tasks import mdp
 from tasks.checks import check_count, is_real
 
@@ -153,13 +153,11 @@ class SVI:
         self._steps = 0
         self._draws = np.empty((num_runs, _BLOCK, _DRAWS))
         self._cursor = _BLOCK
-        # The last n transitions of every run, a ring buffer indexed by step mod n.
         n = config.return_steps
-        self._history_state = np.zeros((num_runs, n), dtype=np.int64)
-        self._history_action = np.zeros((num_runs, n), dtype=np.int64)
-        self._history_reward = np.zeros((num_runs, n))
-        self._history_next = np.zeros((num_runs, n), dtype=np.int64)
-        self._history_trace = np.zeros((num_runs, n))
+        self._history = History(
+            np.zeros((num_runs, n), dtype=np.int64), np.zeros((num_runs, n), dtype=np.int64),
+            np.zeros((num_runs, n)), np.zeros((num_runs, n), dtype=np.int64),
+            np.zeros((num_runs, n)))
 
     num_runs = property(lambda self: self._w.shape[0])
     steps = property(lambda self: self._steps)
@@ -206,18 +204,72 @@ class SVI:
             reward=np.empty(shape), next_state=np.empty(shape, dtype=index),
             policy=np.empty(shape + self._policy.shape[1:], dtype=index))
         config = self.config
-        _svi_kernel(
-            self._w, self._counts, self._policy, self._state, self._draws, self._cursor,
-            count, self._steps, self._xi,
-            -1.0 if config.exploration_decay is None else float(config.exploration_decay),
+        settings = Settings(
+            self._xi, -1.0 if config.exploration_decay is None else float(config.exploration_decay),
             config.discount, -1.0 if config.learning_rate is None else config.learning_rate,
-            config.trace, self._cumulative, self._rewards, self._available,
-            self._history_state, self._history_action, self._history_reward,
-            self._history_next, self._history_trace,
-            block.state, block.action, block.reward, block.next_state, block.policy)
+            config.trace)
+        svi_kernel(Values(self._w, self._counts, self._policy, self._state),
+                   Model(self._cumulative, self._rewards, self._available), settings,
+                   self._history,
+                   Recording(block.state, block.action, block.reward, block.next_state,
+                             block.policy),
+                   self._draws, self._cursor, count, self._steps)
         self._cursor += count
         self._steps += count
         return block
+
+
+class Values(typing.NamedTuple):
+    """What each run learns, updated in place by `svi_kernel`: W(x, u) `action_values`
+    (B, S, U), the updates of each (x, u) so far `counts` (B, S, U) (for β = 1/n),
+    the greedy `policy` η (B, S) and the current `state` (B,)."""
+
+    action_values: np.ndarray
+    counts: np.ndarray
+    policy: np.ndarray
+    state: np.ndarray
+
+
+class Model(typing.NamedTuple):
+    """The generative model Simulate(x, u): the `cumulative` transition probabilities
+    (S, U, S), `rewards` R(x, u, x') (S, U, S) and the `available` actions (S, U)."""
+
+    cumulative: np.ndarray
+    rewards: np.ndarray
+    available: np.ndarray
+
+
+class Settings(typing.NamedTuple):
+    """The kernel's settings: ξ per run `greedy_probability` (B,), τ `decay` (< 0: none),
+    γ `discount`, β `learning_rate` (< 0: 1/n(x, u)) and λ `trace`."""
+
+    greedy_probability: np.ndarray
+    decay: float
+    discount: float
+    learning_rate: float
+    trace: float
+
+
+class History(typing.NamedTuple):
+    """Each run's last n transitions (x, u, r, x', λ), a ring buffer indexed by step
+    mod n, each (B, n)."""
+
+    state: np.ndarray
+    action: np.ndarray
+    reward: np.ndarray
+    next_state: np.ndarray
+    trace: np.ndarray
+
+
+class Recording(typing.NamedTuple):
+    """Where `svi_kernel` writes each step of a block (an `Experience`'s arrays, each
+    (B, T, ...)); T = 0 records nothing."""
+
+    state: np.ndarray
+    action: np.ndarray
+    reward: np.ndarray
+    next_state: np.ndarray
+    policy: np.ndarray
 
 
 @numba.njit(cache=True)
@@ -256,11 +308,24 @@ def _pick(mask_values, target, available, draw):
 
 
 @numba.njit(cache=True)
-def _svi_kernel(w, counts, policy, state, draws, cursor, count, first_step, xi, tau,
-                discount, learning_rate, trace, cumulative, rewards, available,
-                hist_state, hist_action, hist_reward, hist_next, hist_trace,
-                out_state, out_action, out_reward, out_next, out_policy):
-    num_runs, num_states, _ = w.shape
+def svi_kernel(values, model, settings, history, out, draws, cursor, count, first_step):
+    """`count` steps of Figure 1-1 for every run, from step `first_step`, in place.
+
+    Args:
+      values: `Values`, updated; model: `Model`; settings: `Settings`;
+      history: `History`, the runs' ring buffers, updated; out: `Recording`.
+      draws: uniform [0, 1) (B, rows, 4) per step: explore?, greedy tie, random
+        action, next state; cursor: the first row this block reads.
+
+    Exploration follows `rl.tabular.rules.scheduled_greedy_probability` and the
+    n-step return `rl.tabular.rules.watkins_backup` (as `n_step_return`, on the
+    ring buffer).
+    """
+    w, counts, policy, state = values
+    cumulative, rewards, available = model
+    xi, tau, discount, learning_rate, trace = settings
+    hist_state, hist_action, hist_reward, hist_next, hist_trace = history
+    num_runs = w.shape[0]
     n = hist_state.shape[1]
     for b in range(num_runs):
         x = state[b]
@@ -270,7 +335,7 @@ def _svi_kernel(w, counts, policy, state, draws, cursor, count, first_step, xi, 
             d = draws[b, cursor + i]
             w_x = w[b, x]
             best = _masked_max(w_x, available[x])
-            greedy_probability = xi[b] if tau < 0 else 1 - (1 - xi[b]) * tau / (tau + t)
+            greedy_probability = xi[b] if tau < 0 else scheduled_greedy_probability(xi[b], tau, t)
             if d[0] <= greedy_probability:
                 u = _pick(w_x, best, available[x], d[1])
             else:
@@ -286,17 +351,16 @@ def _svi_kernel(w, counts, policy, state, draws, cursor, count, first_step, xi, 
             # An exploratory pick of a greedy action does not deviate from η.
             hist_trace[b, slot] = trace if w_x[u] == best else 0.0
             if t + 1 >= n:
-                # The n-step return of the oldest buffered transition, with
-                # Watkins' cuts: B_n = V(x_n), B_j = (1 - λ_j) V(x_j)
-                # + λ_j (r_j + γ B_{j+1}), G = r_0 + γ B_1.
+                # The n-step return of the oldest buffered transition:
+                # B_n = V(x_n), B_j = watkins_backup(B_{j+1}), G = r_0 + γ B_1.
                 oldest = slot + 1 if slot + 1 < n else 0
                 backup = _masked_max(w[b, y], available[y])
                 for j in range(n - 1, 0, -1):
                     k = oldest + j if oldest + j < n else oldest + j - n
                     x_j = hist_state[b, k]
-                    lam = hist_trace[b, k]
-                    backup = (1 - lam) * _masked_max(w[b, x_j], available[x_j]) + lam * (
-                        hist_reward[b, k] + discount * backup)
+                    backup = watkins_backup(_masked_max(w[b, x_j], available[x_j]),
+                                            hist_trace[b, k], hist_reward[b, k], discount,
+                                            backup)
                 target = hist_reward[b, oldest] + discount * backup
                 x0, u0 = hist_state[b, oldest], hist_action[b, oldest]
                 if learning_rate < 0:
@@ -306,10 +370,10 @@ def _svi_kernel(w, counts, policy, state, draws, cursor, count, first_step, xi, 
                     beta = learning_rate
                 w[b, x0, u0] += beta * (target - w[b, x0, u0])
                 policy[b, x0] = _first_argmax(w[b, x0], available[x0])
-            if out_state.shape[1] > 0:
-                out_state[b, i], out_action[b, i], out_reward[b, i] = x, u, r
-                out_next[b, i] = y
-                out_policy[b, i] = policy[b]
+            if out.state.shape[1] > 0:
+                out.state[b, i], out.action[b, i], out.reward[b, i] = x, u, r
+                out.next_state[b, i] = y
+                out.policy[b, i] = policy[b]
             x = y
             slot = slot + 1 if slot + 1 < n else 0
         state[b] = x
