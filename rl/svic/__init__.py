@@ -13,12 +13,13 @@ reach to infinity; `SVIC.clipped` counts them.
 
 The modules, in reading order:
   rules       the update rule as pure functions of arrays (`svic_td_error`, as
-              rlax's `q_learning`; `select_actions`, `n_step_return`, ξ_t), and the
-              on-policy targets (`sarsa_td_error`, `expected_sarsa_td_error` under
-              `policy_probabilities`, π of the ξ-greedy choice; `td_target` of
-              `SVICConfig.target`; `trace_step`, accumulating or replacing traces;
-              `fold` and `unfold_actions`, the cart-pole's mirror symmetry;
-              `warp_angle`, θ's regions between given edges);
+              rlax's `q_learning`; `select_actions`, and SVI's `n_step_return` and
+              ξ_t from `rl.tabular.rules`), the on-policy targets (`sarsa_td_error`,
+              `expected_sarsa_td_error` under `policy_probabilities`, π of the
+              ξ-greedy choice; `td_target` of `SVICConfig.target`), the traces
+              (`trace_step`, accumulating or replacing, and `trace_update`), the
+              cart-pole's mirror symmetry (`fold`, `unfold_actions`) and θ's regions
+              between given edges (`warp_angle`);
   config      `SVICConfig`, the chapter's settings as defaults;
   presets     named tuned settings per task and judgement, with their provenance
               (`SVICConfig.preset(name)`, files in rl/svic/presets/);
@@ -26,6 +27,10 @@ The modules, in reading order:
               on a `tasks.cartpole_batch.CartPoleBatch` (or, with
               `backend="environments"`, on one `tasks.load("cartpole", ...)`
               environment per seed, `tasks.environment_batch`);
+  update      `CMACUpdate`, the one-step update toward the target that every
+              option shares;
+  trials      each seed's phase, counters and trial records (`Trials`);
+  judgement   judgement (b)'s greedy trials side by side (`GreedyJudgement`);
   memory      the options that remember: replay, Dyna's model, n-step queues;
   streams     each seed's random streams (`seed_streams`);
   records     `TrialRecord`, `summarize`, `LiveState`;
@@ -49,7 +54,7 @@ from rl.svic.policy import GreedyPolicy, cmac_inputs, cmac_weights, set_cmac_wei
 from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_step_return,
                            policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
-                           td_target, trace_step, unfold_actions, warp_angle)
+                           td_target, trace_step, trace_update, unfold_actions, warp_angle)
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",
@@ -57,4 +62,4 @@ __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", 
            "expected_sarsa_td_error", "fold", "greedy_probability", "n_step_return",
            "policy_probabilities", "sarsa_td_error", "seed_streams", "select_actions",
            "set_cmac_weights", "summarize", "svic_td_error", "td_target", "trace_step",
-           "unfold_actions", "warp_angle"]
+           "trace_update", "unfold_actions", "warp_angle"]

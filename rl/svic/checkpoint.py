@@ -19,9 +19,10 @@ from rl.svic.config import SVICConfig
 from rl.svic.policy import cmac_hashes, cmac_weights, set_cmac_weights
 from rl.svic.records import TrialRecord
 from rl.svic.streams import BLOCK
+from rl.svic.trials import PHASES
 from tasks.checks import is_integer
 
-# the learner's own arrays, each its attribute "_" + name
+# the learner's own arrays and its trials' and judgement's (those "greedy_"), in their order
 _LEARNER = ("phase", "trial", "learn_steps", "trial_start", "peak", "greedy_peak", "pending",
             "balanced", "greedy_balanced", "x", "q", "greedy_x")
 _SARSA = ("next_action", "next_greedy")     # kept with target "sarsa" only
@@ -32,14 +33,18 @@ _METADATA = ("config", "seeds", "ticks", "generators", "replay_generators", "rec
 
 def _holders(learner):
     """Where each array a checkpoint keeps (but weights, hashes, traces) lives:
-    {name: (object, attribute)}."""
-    holders = {name: (learner._exploration, name) for name in learner._exploration.STATE}
+    {name: (object, attribute)}, from the `STATE` of the learner and its parts."""
+    holders = {name: (learner.exploration, name) for name in learner.exploration.STATE}
+    parts = {name: (learner.trials, name) for name in learner.trials.STATE}
+    parts.update({"greedy_" + name: (learner.judgement, name)
+                  for name in learner.judgement.STATE})
+    parts.update({name: (learner, name) for name in learner.STATE})
     own = (_LEARNER + (_SARSA if learner.config.target == "sarsa" else ())
            + (_GREEDY_STARTS if learner.config.greedy_starts > 1 else ())
            + (_MIRROR if learner.config.mirror else ()))
-    holders.update({name: (learner, "_" + name) for name in own})
-    for prefix, part in (("replay_", learner._replay), ("replay_", learner._replay.stream),
-                         ("model_", learner._dyna), ("queue_", learner._queue)):
+    holders.update({name: parts[name] for name in own})
+    for prefix, part in (("replay_", learner.replay), ("replay_", learner.replay.stream),
+                         ("model_", learner.dyna), ("queue_", learner.queue)):
         holders.update({prefix + name: (part, name) for name in part.STATE})
     holders["clipped"] = (learner, "clipped")
     return holders
@@ -52,18 +57,18 @@ def _arrays(learner):
     arrays["weights"] = np.asarray(cmac_weights(learner.cmac))
     arrays["hashes"] = cmac_hashes(learner.cmac)
     arrays["clipped"] = learner.clipped
-    if learner._traces is not None:
-        arrays["traces"] = learner._traces
+    if learner.traces is not None:
+        arrays["traces"] = learner.traces
     return arrays
 
 
 def _simulators(learner):
-    return (("sim_", learner._sim), ("greedy_sim_", learner._greedy_sim))
+    return (("sim_", learner.simulator), ("greedy_sim_", learner.judgement.simulator))
 
 
 def _generators(learner):
-    return (("generators", learner._exploration.generators),
-            ("replay_generators", learner._replay.stream.generators))
+    return (("generators", learner.exploration.generators),
+            ("replay_generators", learner.replay.stream.generators))
 
 
 def save_checkpoint(learner, path):
@@ -141,7 +146,7 @@ def _check(learner, path, metadata, arrays):
                              f"got {value.dtype} {value.shape}")
         if value.dtype.kind == "f" and not np.isfinite(value).all():
             raise ValueError(f"{path}: field {name!r} holds NaN or infinite values")
-    if not np.isin(arrays["phase"], learner._PHASES).all():
+    if not np.isin(arrays["phase"], PHASES).all():
         raise ValueError(f"{path}: field 'phase' holds unknown phases")
     for name in ("cursor", "replay_cursor"):
         if ((arrays[name] < 0) | (arrays[name] > BLOCK)).any():
@@ -177,8 +182,8 @@ def _restore(learner, path, metadata, arrays):
             except (TypeError, ValueError, KeyError) as error:
                 raise ValueError(f"{path}: field {name!r}[{i}]: {error}") from None
     set_cmac_weights(learner.cmac, arrays["weights"])
-    if learner._traces is not None:
-        learner._traces[...] = arrays["traces"]
+    if learner.traces is not None:
+        learner.traces[...] = arrays["traces"]
     for name, (part, attribute) in _holders(learner).items():
         setattr(part, attribute, arrays[name].copy())
     learner.records = records

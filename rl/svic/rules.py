@@ -9,13 +9,15 @@
 `select_actions` is the first line, `svic_td_error` the bracket of the third,
 `greedy_probability` the ξ_t of a decaying exploration and `n_step_return`
 Section 4's n-step target (SVI's own, from `rl.tabular.rules`: SVIC is stochastic
-value iteration with CMACs, λ_j = 1 after a greedy action), `trace_step` the eligibility traces of Q(λ) and
-SARSA(λ), accumulating or replacing; `fold` and `unfold_actions` the cart-pole's mirror
-symmetry, one set of weights for both halves of the state space; `warp_angle` the CMAC's
-θ regions between given edges (pole.c's boxes). Beside Figure 1-3's max,
-two on-policy brackets bootstrap from the ξ-greedy policy π the learner follows:
-`sarsa_td_error` (the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
-`policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
+value iteration with CMACs; λ_j = 1 after a greedy action), `trace_step` the
+eligibility traces of Q(λ) and SARSA(λ), accumulating or replacing, and
+`trace_update` the step they weigh; `fold` and `unfold_actions` the cart-pole's
+mirror symmetry, one set of weights for both halves of the state space;
+`warp_angle` the CMAC's θ regions between given edges (pole.c's boxes). Beside
+Figure 1-3's max, two on-policy brackets bootstrap from the ξ-greedy policy π the
+learner follows: `sarsa_td_error` (the action k' it takes at x') and
+`expected_sarsa_td_error` (the mean over `policy_probabilities`, π(i|x'), the
+distribution `select_actions` draws from).
 A failure (discount 0) bootstraps nothing; a trial cut at the time limit
 (discount 1) bootstraps as usual. Every argument has a leading run axis B (one
 seed per run); `rl.svic.SVIC` holds the arrays.
@@ -28,7 +30,8 @@ from tasks.cartpole_logic import ACTION_DIRECTIONS
 
 __all__ = ["MIRRORED_ACTIONS", "expected_sarsa_td_error", "fold", "greedy_probability",
            "n_step_return", "policy_probabilities", "sarsa_td_error", "select_actions",
-           "svic_td_error", "td_target", "trace_step", "unfold_actions", "warp_angle"]
+           "svic_td_error", "td_target", "trace_step", "trace_update", "unfold_actions",
+           "warp_angle"]
 
 # the action that pushes the other way: +F <-> -F, "no force" itself
 MIRRORED_ACTIONS = np.array([int(np.flatnonzero(ACTION_DIRECTIONS == -d)[0])
@@ -132,6 +135,26 @@ def trace_step(traces, decay, addresses, k, replacing=False):
         traces[taken] = 1.0
     else:
         np.add.at(traces, taken, 1.0)
+
+
+def trace_update(weights, traces, decay, addresses, k, target, learning_rate,
+                 replacing=False):
+    """Q(λ)'s or SARSA(λ)'s step toward `target` for each run: δ = target − CMAC_k(x),
+    the traces' `trace_step`, then w ← w + β δ e. Returns (w, e), new arrays.
+
+    Args:
+      weights: w, every action's storage, float64 (B, K, M).
+      traces: e, float64 (B, K, M).
+      decay, addresses, k, replacing: as `trace_step`'s.
+      target: what CMAC_k(x) moves toward, (B,); learning_rate: β.
+    """
+    runs = np.arange(len(k))
+    taken = addresses[runs, k]                          # φ_k(x), (B, P)
+    error = target - weights[runs[:, None], k[:, None], taken].sum(axis=1) * (
+        1.0 / taken.shape[1])
+    traces = np.array(traces, dtype=float)
+    trace_step(traces, decay, addresses, k, replacing)
+    return weights + (learning_rate * error)[:, None, None] * traces, traces
 
 
 def fold(x, mirror):

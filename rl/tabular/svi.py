@@ -204,10 +204,10 @@ class SVI:
             reward=np.empty(shape), next_state=np.empty(shape, dtype=index),
             policy=np.empty(shape + self._policy.shape[1:], dtype=index))
         config = self.config
+        decay = config.exploration_decay
         settings = Settings(
-            self._xi, -1.0 if config.exploration_decay is None else float(config.exploration_decay),
-            config.discount, -1.0 if config.learning_rate is None else config.learning_rate,
-            config.trace)
+            self._xi, -1.0 if decay is None else float(decay), config.discount,
+            -1.0 if config.learning_rate is None else config.learning_rate, config.trace)
         svi_kernel(Values(self._w, self._counts, self._policy, self._state),
                    Model(self._cumulative, self._rewards, self._available), settings,
                    self._history,

@@ -244,7 +244,7 @@ def test_a_checkpoint_within_a_judgement_resumes_exactly(tmp_path):
     part = SVIC(config, [0, 7])
     for _ in range(115):
         part.step()
-    ended = part._greedy_ended.reshape(2, 3)[0]
+    ended = part.judgement.ended.reshape(2, 3)[0]
     assert part.live_state(0).greedy and ended.any() and not ended.all()
     resumed = SVIC.load(part.save(tmp_path / "ckpt"), config=config, seeds=[0, 7])
     for got, expected in zip(resumed.live_state(0), part.live_state(0)):
