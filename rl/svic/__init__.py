@@ -20,7 +20,9 @@ The modules, in reading order:
               (`trace_step`, accumulating or replacing, and `trace_update`), the
               cart-pole's mirror symmetry (`fold`, `unfold_actions`) and θ's regions
               between given edges (`warp_angle`);
-  config      `SVICConfig`, the chapter's settings as defaults;
+  config      `SVICConfig`, the chapter's settings as defaults, each group of
+              fields documented and checked beside the code it configures;
+  approximator  the CMACs one per action and their inputs (`cmac_inputs`);
   presets     named tuned settings per task and judgement, with their provenance
               (`SVICConfig.preset(name)`, files in rl/svic/presets/);
   learner     `SVIC`, which holds the arrays and advances B learners in lockstep
@@ -34,8 +36,7 @@ The modules, in reading order:
   memory      the options that remember: replay, Dyna's model, n-step queues;
   streams     each seed's random streams (`seed_streams`);
   records     `TrialRecord`, `summarize`, `LiveState`;
-  policy      `GreedyPolicy`, the CMACs' inputs from observations (`cmac_inputs`),
-              and `cmac_weights` of a learner's CMACs;
+  policy      `GreedyPolicy`, and `cmac_weights` of a learner's CMACs;
   checkpoint  `SVIC.save` / `SVIC.load` as an `rl.common.io` bundle (no pickle).
 
 Each seed has its own simulator members and its own exploration stream, so its
@@ -50,7 +51,8 @@ simulator members, lasts it (`SVICConfig.greedy_trials`).
 
 from rl.svic.config import DECAY_UNITS, MULTIRESOLUTION, NUM_ACTIONS, TARGETS, SVICConfig
 from rl.svic.learner import BACKENDS, SVIC
-from rl.svic.policy import GreedyPolicy, cmac_inputs, cmac_weights, set_cmac_weights
+from rl.svic.approximator import cmac_inputs
+from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
 from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_step_return,
                            policy_probabilities, sarsa_td_error, select_actions, svic_td_error,

@@ -21,20 +21,20 @@ The judgement fields of `SVICConfig` and their checks (`check_judgement`):
 
 import numpy as np
 
-from rl.svic.policy import cmac_inputs
+from rl.svic.approximator import cmac_inputs
 from rl.svic.rules import unfold_actions
 from tasks.cartpole_logic import initial_angle
 from tasks.checks import check_count
 
 
-def check_judgement(max_trials, stop_when_balanced, greedy_trials, greedy_starts):
-    """The judgement fields checked (module docstring): returns (max_trials,
-    greedy_starts) as ints; the bools are checked with the config's others."""
-    max_trials = check_count("max_trials", max_trials)
-    greedy_starts = check_count("greedy_starts", greedy_starts, 1, 1000)
-    if greedy_starts > 1 and not greedy_trials:
+def check_judgement(config):
+    """Checks `config`'s judgement fields (module docstring); returns max_trials and
+    greedy_starts as ints."""
+    checked = {"max_trials": check_count("max_trials", config.max_trials),
+               "greedy_starts": check_count("greedy_starts", config.greedy_starts, 1, 1000)}
+    if checked["greedy_starts"] > 1 and not config.greedy_trials:
         raise ValueError("greedy_starts > 1 counts greedy trials: it needs greedy_trials")
-    return max_trials, greedy_starts
+    return checked
 
 
 class GreedyJudgement:

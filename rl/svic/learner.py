@@ -5,11 +5,12 @@ import functools
 import numpy as np
 
 import tasks
+from rl.svic.approximator import cmac_inputs
 from rl.svic.checkpoint import load_checkpoint, save_checkpoint
 from rl.svic.config import SVICConfig
 from rl.svic.judgement import GreedyJudgement
 from rl.svic.memory import Dyna, ReplayMemory, ReturnQueue
-from rl.svic.policy import GreedyPolicy, cmac_inputs, cmac_weights
+from rl.svic.policy import GreedyPolicy, cmac_weights
 from rl.svic.records import LiveState, summarize
 from rl.svic.rules import select_actions, td_target, unfold_actions
 from rl.svic.streams import Draws, seed_streams

@@ -12,6 +12,35 @@ import numpy as np
 from rl.svic.rules import n_step_return
 from rl.svic.streams import Draws
 from tasks import cartpole_logic as logic
+from tasks.checks import check_count
+
+
+def check_memory(config):
+    """Checks `config`'s memory fields and how they fit its others; returns them as ints.
+
+      replay_size: 0 (off), or the past transitions (x, k, r, γ·discount, x') each
+        seed keeps for experience replay (Lin 1991, `ReplayMemory`): after each
+        step, replay_updates updates on transitions drawn uniformly from them (the
+        seed's own replay stream). Needs trace = 0 and a target of (x, k, r, x')
+        alone ("max" or "expected_sarsa").
+      planning_updates: 0 (off), or Dyna's (Sutton 1990) planning updates after
+        each step, on simulated transitions (`Dyna`): a remembered state, a random
+        action, x' from the seed's learned model and r, discount from the balance
+        task's failure rule at x'. Needs replay_size > 0 and the balance task;
+        replay_updates may then be 0.
+    """
+    checked = {name: check_count(name, getattr(config, name), 0)
+               for name in ("replay_size", "replay_updates", "planning_updates")}
+    if checked["planning_updates"] and not (checked["replay_size"] and config.task == "balance"):
+        raise ValueError("planning_updates (Dyna) needs replay_size > 0 (its memory of "
+                         "states) and the balance task (its failure rule)")
+    if checked["replay_size"] and config.trace > 0:
+        raise ValueError("replay (replay_size > 0) needs the one-step rule (trace = 0)")
+    if config.target == "sarsa" and checked["replay_size"]:
+        raise ValueError("SARSA's target needs the next action taken, unknown for "
+                         "remembered or simulated transitions: replay and Dyna need "
+                         "target='max' or 'expected_sarsa'")
+    return checked
 
 
 class ReplayMemory:

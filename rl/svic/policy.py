@@ -1,13 +1,13 @@
-"""SVIC's greedy policy η(x) = argmax_i CMAC_i(x) as a value (`GreedyPolicy`), the CMACs'
-inputs from cart-pole observations (`cmac_inputs`), and the storage of a learner's CMACs
-read and written as one array (`cmac_weights`)."""
+"""SVIC's greedy policy η(x) = argmax_i CMAC_i(x) as a value (`GreedyPolicy`), and the
+storage of a learner's CMACs read and written as one array (`cmac_weights`)."""
 
 import dm_env
 import numpy as np
 
 from rl.cmac import CMAC
+from rl.svic.approximator import cmac_inputs
 from rl.svic.config import SVICConfig
-from rl.svic.rules import MIRRORED_ACTIONS, fold, unfold_actions, warp_angle
+from rl.svic.rules import MIRRORED_ACTIONS, unfold_actions
 
 
 class GreedyPolicy:
@@ -46,19 +46,6 @@ class GreedyPolicy:
             batch["cart_position"] = np.asarray(observation["cart_position"], float).reshape(1)
         x, flipped = cmac_inputs(self.config, batch)
         return self._cmac.predict(x)[0], bool(flipped[0])
-
-
-def cmac_inputs(config, observation):
-    """The CMACs' inputs of a batch of cart-pole observations: x = (θ, θ̇, ẋ), with the
-    cart position appended if `config` has it, folded with its mirror (`fold`), θ's
-    regions between its angle_edges (`warp_angle`).
-    Returns (x, flipped): float64 (B, d), C-contiguous, and bool (B,)."""
-    state = observation["state"]
-    if config.include_cart_position:
-        state = np.concatenate([state, observation["cart_position"][:, None]], axis=1)
-    x, flipped = fold(state, config.mirror)
-    x = warp_angle(x, config.angle_edges, config.lower[0], config.upper[0])
-    return np.ascontiguousarray(x, dtype=float), flipped
 
 
 def cmac_weights(approximator):

@@ -23,15 +23,21 @@ A failure (discount 0) bootstraps nothing; a trial cut at the time limit
 seed per run); `rl.svic.SVIC` holds the arrays.
 """
 
+import math
+
 import numpy as np
 
 from rl.tabular.rules import greedy_probability, n_step_return
 from tasks.cartpole_logic import ACTION_DIRECTIONS
+from tasks.checks import check_count, is_real
 
-__all__ = ["MIRRORED_ACTIONS", "expected_sarsa_td_error", "fold", "greedy_probability",
+__all__ = ["DECAY_UNITS", "MIRRORED_ACTIONS", "TARGETS", "check_exploration", "check_target", "expected_sarsa_td_error", "fold", "greedy_probability",
            "n_step_return", "policy_probabilities", "sarsa_td_error", "select_actions",
            "svic_td_error", "td_target", "trace_step", "trace_update", "unfold_actions",
            "warp_angle"]
+
+DECAY_UNITS = ("steps", "trials")
+TARGETS = ("max", "sarsa", "expected_sarsa")
 
 # the action that pushes the other way: +F <-> -F, "no force" itself
 MIRRORED_ACTIONS = np.array([int(np.flatnonzero(ACTION_DIRECTIONS == -d)[0])
@@ -220,3 +226,77 @@ def select_actions(q, xi, draws):
     explore = np.minimum((draws[:, 1] * num_actions).astype(np.int64), num_actions - 1)
     actions = np.where(draws[:, 0] <= xi, best, explore)
     return actions, tied[np.arange(q.shape[0]), actions]
+
+
+def check_exploration(config):
+    """Checks `config`'s exploration fields, Figure 1-3's first line and Section 4's
+    schedule (`select_actions`, `greedy_probability`); returns {field: value} of
+    those it normalizes.
+
+      greedy_probability: ξ (the chapter's 0.85: 15% exploration).
+      exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
+      decay_unit: what t counts: "steps" (learning steps) or "trials".
+    """
+    checked = {}
+    if config.exploration_decay is not None:
+        if not is_real(config.exploration_decay):
+            raise TypeError(f"exploration_decay τ must be None or a real number, "
+                            f"got {config.exploration_decay!r}")
+        if not 0 < config.exploration_decay < math.inf:
+            raise ValueError(f"exploration_decay τ must be positive and finite, "
+                             f"got {config.exploration_decay!r}")
+        checked["exploration_decay"] = float(config.exploration_decay)
+    if config.decay_unit not in DECAY_UNITS:
+        raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {config.decay_unit!r}")
+    return checked
+
+
+def check_target(config):
+    """Checks `config`'s fields of the update, Figure 1-3's third line and its options
+    (`td_target`, `n_step_return`, `trace_step`); returns {field: value} of those it
+    normalizes.
+
+      learning_rate: β; discount: γ.
+      target: what CMAC_k(x) moves toward, δ = target − CMAC_k(x), with
+        d = γ·discount (0 after a failure) and π the ξ_t-greedy policy:
+          "max" (Figure 1-3, off-policy): r + d · max_i CMAC_i(x');
+          "sarsa": r + d · CMAC_k'(x'), k' the action the policy then takes at x'
+            (chosen, from the seed's exploration stream, before the update; where
+            no k' follows, at a trial cut by the time limit, the expectation
+            below stands in);
+          "expected_sarsa": r + d · Σ_i π(i|x') CMAC_i(x'), with
+            π(i|x') = ξ_{t+1} [i greedy]/|argmax ties| + (1 − ξ_{t+1})/K, the
+            distribution of Figure 1-3's choice at x' (`policy_probabilities`).
+        Replay and Dyna need a target of (x, k, r, x') alone: "max" or
+        "expected_sarsa"; multiresolution CMACs take every target.
+      trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
+        action); with target "sarsa", SARSA(λ), whose traces decay by γλ after
+        every action, never cut, as the target follows the behaviour policy;
+        "expected_sarsa" refuses traces (its target follows no one action). 0 is
+        Figure 1-3's one-step rule.
+      replacing_traces: the traces replace instead of accumulating (Singh and
+        Sutton 1996): after k at x, e_i[φ_i(x)] = 0 for every action i and
+        e_k[φ_k(x)] = 1, so a state visited over and over cannot build a trace
+        past 1 and overshoot with a large β. Needs trace > 0.
+      return_steps: n of Section 4's n-step return with Watkins' cut (1 is
+        Figure 1-3's rule): the update of (x_t, k_t) waits n steps and moves
+        CMAC_k(x_t) toward G = r_t + γ B_{t+1}, B_j = r_j + γ B_{j+1} after a
+        greedy action at x_j and B_j = max_i CMAC_i(x_j) after an exploratory one
+        (the cut), B_{t+n} = max_i CMAC_i(x_{t+n}); a trial's end updates what it
+        holds at once, a failure bootstrapping nothing. The on-policy targets
+        take it without cuts, B_{t+n} = CMAC_k(x_{t+n}) of the action taken there
+        (SARSA) or its expectation under π. It is the forward view of the
+        traces' backward one, so it needs trace = 0.
+    """
+    return_steps = check_count("return_steps", config.return_steps, 1, 1000)
+    if config.replacing_traces and not config.trace > 0:
+        raise ValueError("replacing_traces needs traces (trace λ > 0)")
+    if return_steps > 1 and config.trace > 0:
+        raise ValueError("n-step returns (return_steps > 1) and Q(λ) traces (trace > 0) "
+                         "are the forward and backward views of one idea: choose one")
+    if config.target not in TARGETS:
+        raise ValueError(f"target must be one of {TARGETS}, got {config.target!r}")
+    if config.target == "expected_sarsa" and config.trace > 0:
+        raise ValueError("expected SARSA's target averages over the next action, so no "
+                         "trace follows it: use target='sarsa' for SARSA(λ), or trace = 0")
+    return {"return_steps": return_steps}
