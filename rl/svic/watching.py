@@ -4,13 +4,12 @@
         stream = SeedStream(view, learner, seed=3)
         training.train(run_dir, learner, log, on_tick=stream)
 
-Learning runs many times faster than real time (a tick of 16 seeds takes about
-0.4 ms against the 20 ms it simulates), so the stream shows the seed's latest
-state at a steady frame rate, not every step: every step would hold learning to
-real time, and a browser draws at most 60 frames a second anyway. A tick costs
-one clock read (0.17 µs) and a due frame about 23 µs (its state and caption
-written to a `ViewProcess`), so at 30 frames a second watching takes about 0.1%
-of the learner's time. Where a tick takes longer than a frame (very large
+Learning runs many times faster than real time (a tick of all seeds takes far
+less than the 20 ms it simulates), so the stream shows the seed's latest state at
+a steady frame rate, not every step: every step would hold learning to real time,
+and a browser draws at most 60 frames a second anyway. A tick costs one clock
+read and a due frame one state and caption written to a `ViewProcess`, a small
+share of the learner's time. Where a tick takes longer than a frame (very large
 batches), every tick's state is shown.
 """
 
