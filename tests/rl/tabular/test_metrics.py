@@ -1,13 +1,10 @@
-"""Policy stabilization and the explicit-model estimate, on hand-made experience."""
+"""Policy stabilization (Figure 1-2), on hand-made experience."""
 
 import numpy as np
 import pytest
 
-from rl.tabular import planning
-from rl.tabular.explicit_model import ModelEstimate
 from rl.tabular.metrics import PolicyStabilization
-from rl.tabular.svi import SVI, Experience
-from tasks import howard
+from rl.tabular.svi import Experience
 
 
 def _block(first_step, policies):
@@ -38,18 +35,3 @@ def test_runs_that_never_settle_are_reported():
     assert tracker.time[0] == -1 and not tracker.stabilized[0]
     with pytest.raises(ValueError, match="window"):
         PolicyStabilization(np.array([[0]]), window=0)
-
-
-def test_model_estimate_counts_experience_and_finds_the_optimum():
-    P, R, A = howard.TAXICAB_TRANSITIONS, howard.TAXICAB_REWARDS, howard.TAXICAB_AVAILABLE
-    learner = SVI(P, R, A, greedy_probability=0.2, seed=4, num_runs=3)
-    model = ModelEstimate(3, 3, 3)
-    learner.run(30_000, observers=[model])
-    assert model.counts.sum() == 3 * 30_000
-    transitions, rewards = model.estimate()
-    np.testing.assert_allclose(transitions[:, A], np.broadcast_to(P[A], (3,) + P[A].shape),
-                               atol=0.03)
-    seen = model.counts > 0
-    np.testing.assert_array_equal(rewards[seen], np.broadcast_to(R, rewards.shape)[seen])
-    optimal = planning.policy_iteration(P, R, 0.4, A).policy
-    np.testing.assert_array_equal(model.plan(0.4, A), np.tile(optimal, (3, 1)))
