@@ -1,4 +1,5 @@
-"""An `SVIC` learner saved and resumed exactly, as one `rl.common.io` bundle (JSON and .npz, no pickle).
+"""An `SVIC` learner saved and resumed exactly, as one `rl.common.io` bundle (JSON and
+.npz, no pickle), through the learner's public state (`SVIC`'s and its parts' `STATE`).
 
 The arrays: "weights" (`cmac_weights`), "hashes" (the CMACs' address tables, checked on
 load), "traces" (with Q(λ) or SARSA(λ)), "clipped", each seed's phase, counters, current
