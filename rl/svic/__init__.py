@@ -49,14 +49,15 @@ learning trial a trial with exploration and learning off, on separate
 simulator members, lasts it (`SVICConfig.greedy_trials`).
 """
 
-from rl.svic.config import DECAY_UNITS, MULTIRESOLUTION, NUM_ACTIONS, TARGETS, SVICConfig
+from rl.svic.config import NUM_ACTIONS, SVICConfig
 from rl.svic.learner import BACKENDS, SVIC
-from rl.svic.approximator import cmac_inputs
+from rl.svic.approximator import MULTIRESOLUTION, cmac_inputs
 from rl.svic.policy import GreedyPolicy, cmac_weights, set_cmac_weights
 from rl.svic.records import LiveState, TrialRecord, summarize
-from rl.svic.rules import (expected_sarsa_td_error, fold, greedy_probability, n_step_return,
-                           policy_probabilities, sarsa_td_error, select_actions, svic_td_error,
-                           td_target, trace_step, trace_update, unfold_actions, warp_angle)
+from rl.svic.rules import (DECAY_UNITS, TARGETS, expected_sarsa_td_error, fold,
+                           greedy_probability, n_step_return, policy_probabilities,
+                           sarsa_td_error, select_actions, svic_td_error, td_target, trace_step,
+                           trace_update, unfold_actions, warp_angle)
 from rl.svic.streams import seed_streams
 
 __all__ = ["BACKENDS", "DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SVIC", "TARGETS",

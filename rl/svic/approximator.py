@@ -141,7 +141,7 @@ def level_schedule(config):
     return Parallel(config.learning_rate, config.level_ratio)
 
 
-def approximator(config, num_runs):
+def build(config, num_runs):
     """Fresh CMACs, one per action: a `CMAC`, or a `MultiresolutionCMAC`."""
     if config.multiresolution is None:
         return CMAC(cmac_config(config), num_runs=num_runs, num_outputs=config.num_actions,

@@ -7,17 +7,14 @@ import math
 import numpy as np
 
 from rl.common.fields import known_fields
-from rl.svic import approximator, presets
-from rl.svic.approximator import MULTIRESOLUTION, SYMMETRIC_TASKS
+from rl.svic import approximator as cmacs
+from rl.svic import presets
 from rl.svic.judgement import check_judgement
 from rl.svic.memory import check_memory
-from rl.svic.rules import DECAY_UNITS, TARGETS, check_exploration, check_target
+from rl.svic.rules import check_exploration, check_target
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import INTEGRATORS
 from tasks.checks import is_real
-
-__all__ = ["DECAY_UNITS", "MULTIRESOLUTION", "NUM_ACTIONS", "SYMMETRIC_TASKS", "TARGETS",
-           "SVICConfig"]
 
 NUM_ACTIONS = logic.NUM_ACTIONS
 _UNIT = ("greedy_probability", "learning_rate", "discount", "trace")     # reals in [0, 1]
@@ -116,7 +113,7 @@ class SVICConfig:
             object.__setattr__(self, name, tuple(value))
         # each concern's checks, in this order: a later one reads the fields checked before
         for check in (check_judgement, check_target, check_exploration, check_memory,
-                      approximator.check_approximator, _check_task):
+                      cmacs.check_approximator, _check_task):
             for name, value in check(self).items():
                 object.__setattr__(self, name, value)
 
@@ -137,19 +134,19 @@ class SVICConfig:
 
     def cmac_config(self):
         """The `CMACConfig` of every action's CMAC (`rl.svic.approximator.cmac_config`)."""
-        return approximator.cmac_config(self)
+        return cmacs.cmac_config(self)
 
     def multiresolution_config(self):
         """The levels of each action's multiresolution CMAC (`rl.svic.approximator`)."""
-        return approximator.multiresolution_config(self)
+        return cmacs.multiresolution_config(self)
 
     def level_schedule(self):
         """The `rl.cmac.multiresolution` schedule of per-level rates, Staged or Parallel."""
-        return approximator.level_schedule(self)
+        return cmacs.level_schedule(self)
 
     def approximator(self, num_runs):
         """Fresh CMACs, one per action: a `CMAC`, or a `MultiresolutionCMAC`."""
-        return approximator.approximator(self, num_runs)
+        return cmacs.build(self, num_runs)
 
     def to_dict(self) -> dict:
         """The fields as JSON values, but `target`, `replacing_traces`, `greedy_starts`,

@@ -163,19 +163,19 @@ class SVIC:
         config = self.config
         x_next, flipped = cmac_inputs(config, step.observation)
         discount = config.discount * step.discount
-        xi_next = self.trials.greedy_probabilities(config, ahead=True)
         next_actions = q_next = None
         if config.target == "sarsa":
             # k' from the CMACs before the update, for the seeds whose trial goes on
             going = learning & ~step.last()
             q_next = self.cmac.predict(x_next)
-            self._choose(going, q_next, xi_next)
+            self._choose(going, q_next, self.trials.greedy_probabilities(config, ahead=True))
             next_actions = np.where(going, self.next_action, -1)
         if config.return_steps > 1:
             self.queue.push(np.flatnonzero(learning), self.x, actions, step.reward, discount,
                             was_greedy)
+            xi = self.trials.greedy_probabilities(config, ahead=True)
             value = functools.partial(td_target, config.target, 0.0, 1.0,
-                                      greedy_probability=xi_next, a_t=next_actions)
+                                      greedy_probability=xi, a_t=next_actions)
             self.queue.update(learning, learning & step.last(), x_next, self.cmac.predict,
                               self.update.move_toward, value)
             q_next, clipped = self.cmac.predict(x_next), self.update.clipped(x_next)

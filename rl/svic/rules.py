@@ -20,7 +20,8 @@ learner follows: `sarsa_td_error` (the action k' it takes at x') and
 distribution `select_actions` draws from).
 A failure (discount 0) bootstraps nothing; a trial cut at the time limit
 (discount 1) bootstraps as usual. Every argument has a leading run axis B (one
-seed per run); `rl.svic.SVIC` holds the arrays.
+seed per run); `rl.svic.SVIC` holds the arrays. `check_exploration` and
+`check_target` document and check the `SVICConfig` fields of these rules.
 """
 
 import math
@@ -31,10 +32,10 @@ from rl.tabular.rules import greedy_probability, n_step_return
 from tasks.cartpole_logic import ACTION_DIRECTIONS
 from tasks.checks import check_count, is_real
 
-__all__ = ["DECAY_UNITS", "MIRRORED_ACTIONS", "TARGETS", "check_exploration", "check_target", "expected_sarsa_td_error", "fold", "greedy_probability",
-           "n_step_return", "policy_probabilities", "sarsa_td_error", "select_actions",
-           "svic_td_error", "td_target", "trace_step", "trace_update", "unfold_actions",
-           "warp_angle"]
+__all__ = ["DECAY_UNITS", "MIRRORED_ACTIONS", "TARGETS", "check_exploration", "check_target",
+           "expected_sarsa_td_error", "fold", "greedy_probability", "n_step_return",
+           "policy_probabilities", "sarsa_td_error", "select_actions", "svic_td_error",
+           "td_target", "trace_step", "trace_update", "unfold_actions", "warp_angle"]
 
 DECAY_UNITS = ("steps", "trials")
 TARGETS = ("max", "sarsa", "expected_sarsa")
