@@ -7,22 +7,38 @@
       x = x'
 
 `select_actions` is the first line, `svic_td_error` the bracket of the third,
-`greedy_probability` the ξ_t of a decaying exploration, `n_step_return`
-Section 4's n-step target and `trace_step` the eligibility traces of Q(λ) and
-SARSA(λ), accumulating or replacing; `fold` and `unfold_actions` the cart-pole's mirror
-symmetry, one set of weights for both halves of the state space; `warp_angle` the CMAC's
-θ regions between given edges (pole.c's boxes). Beside Figure 1-3's max,
-two on-policy brackets bootstrap from the ξ-greedy policy π the learner follows:
-`sarsa_td_error` (the action k' it takes at x') and `expected_sarsa_td_error` (the mean over
-`policy_probabilities`, π(i|x'), the distribution `select_actions` draws from).
+`greedy_probability` the ξ_t of a decaying exploration and `n_step_return`
+Section 4's n-step target (SVI's own, from `rl.tabular.rules`: SVIC is stochastic
+value iteration with CMACs; λ_j = 1 after a greedy action), `trace_step` the
+eligibility traces of Q(λ) and SARSA(λ), accumulating or replacing, and
+`trace_update` the step they weigh; `fold` and `unfold_actions` the cart-pole's
+mirror symmetry, one set of weights for both halves of the state space;
+`warp_angle` the CMAC's θ regions between given edges (pole.c's boxes). Beside
+Figure 1-3's max, two on-policy brackets bootstrap from the ξ-greedy policy π the
+learner follows: `sarsa_td_error` (the action k' it takes at x') and
+`expected_sarsa_td_error` (the mean over `policy_probabilities`, π(i|x'), the
+distribution `select_actions` draws from).
 A failure (discount 0) bootstraps nothing; a trial cut at the time limit
 (discount 1) bootstraps as usual. Every argument has a leading run axis B (one
-seed per run); `rl.svic.SVIC` holds the arrays.
+seed per run); `rl.svic.SVIC` holds the arrays. `check_exploration` and
+`check_target` document and check the `SVICConfig` fields of these rules.
 """
+
+import math
 
 import numpy as np
 
+from rl.tabular.rules import greedy_probability, n_step_return
 from tasks.cartpole_logic import ACTION_DIRECTIONS
+from tasks.checks import check_count, is_real
+
+__all__ = ["DECAY_UNITS", "MIRRORED_ACTIONS", "TARGETS", "check_exploration", "check_target",
+           "expected_sarsa_td_error", "fold", "greedy_probability", "n_step_return",
+           "policy_probabilities", "sarsa_td_error", "select_actions", "svic_td_error",
+           "td_target", "trace_step", "trace_update", "unfold_actions", "warp_angle"]
+
+DECAY_UNITS = ("steps", "trials")
+TARGETS = ("max", "sarsa", "expected_sarsa")
 
 # the action that pushes the other way: +F <-> -F, "no force" itself
 MIRRORED_ACTIONS = np.array([int(np.flatnonzero(ACTION_DIRECTIONS == -d)[0])
@@ -105,30 +121,6 @@ def td_target(target, r_t, discount_t, q_t, greedy_probability, a_t=None):
                     expected)
 
 
-def n_step_return(rewards, discounts, greedy, values, bootstrap, count):
-    """Section 4's n-step return with Watkins' cut, of each run's oldest transition.
-
-    With the run's `count` transitions queued oldest first (x_j, k_j, r_j, x_{j+1}):
-    B_count = bootstrap, B_j = r_j + discount_j · B_{j+1} if k_j was greedy at x_j
-    and B_j = values_j if it was exploratory (the cut), and G = r_0 + discount_0 · B_1.
-
-    Args:
-      rewards, discounts: r_j and γ·discount_j, (B, n).
-      greedy: whether k_j was a greedy action, bool (B, n) (k_0's is not used).
-      values: max_i CMAC_i(x_j), (B, n).
-      bootstrap: max_i CMAC_i(x') after the newest transition, (B,).
-      count: the transitions queued, int (B,), each in [1, n].
-
-    Returns:
-      G, float64 (B,).
-    """
-    backup = np.asarray(bootstrap, dtype=float)
-    for j in range(np.shape(rewards)[1] - 1, 0, -1):
-        through = rewards[:, j] + discounts[:, j] * backup
-        backup = np.where(j < count, np.where(greedy[:, j], through, values[:, j]), backup)
-    return rewards[:, 0] + discounts[:, 0] * backup
-
-
 def trace_step(traces, decay, addresses, k, replacing=False):
     """Eligibility traces after an action k at x, in place, for each run:
     e ← decay · e, then e_k[φ_k(x)] += 1 (accumulating traces), or, replacing
@@ -150,6 +142,26 @@ def trace_step(traces, decay, addresses, k, replacing=False):
         traces[taken] = 1.0
     else:
         np.add.at(traces, taken, 1.0)
+
+
+def trace_update(weights, traces, decay, addresses, k, target, learning_rate,
+                 replacing=False):
+    """Q(λ)'s or SARSA(λ)'s step toward `target` for each run: δ = target − CMAC_k(x),
+    the traces' `trace_step`, then w ← w + β δ e. Returns (w, e), new arrays.
+
+    Args:
+      weights: w, every action's storage, float64 (B, K, M).
+      traces: e, float64 (B, K, M).
+      decay, addresses, k, replacing: as `trace_step`'s.
+      target: what CMAC_k(x) moves toward, (B,); learning_rate: β.
+    """
+    runs = np.arange(len(k))
+    taken = addresses[runs, k]                          # φ_k(x), (B, P)
+    error = target - weights[runs[:, None], k[:, None], taken].sum(axis=1) * (
+        1.0 / taken.shape[1])
+    traces = np.array(traces, dtype=float)
+    trace_step(traces, decay, addresses, k, replacing)
+    return weights + (learning_rate * error)[:, None, None] * traces, traces
 
 
 def fold(x, mirror):
@@ -196,14 +208,6 @@ def unfold_actions(actions, flipped):
     return np.where(flipped, MIRRORED_ACTIONS[actions], actions)
 
 
-def greedy_probability(xi, decay, t):
-    """ξ_t: ξ itself without decay, else 1 − ξ_t = (1 − ξ) τ / (τ + t) (τ = `decay`)."""
-    t = np.asarray(t, dtype=float)
-    if decay is None:
-        return np.full(t.shape, float(xi))
-    return 1.0 - (1.0 - xi) * decay / (decay + t)
-
-
 def select_actions(q, xi, draws):
     """Figure 1-3's choice for each run: returns (actions, greedy), int64 and bool (B,).
 
@@ -223,3 +227,77 @@ def select_actions(q, xi, draws):
     explore = np.minimum((draws[:, 1] * num_actions).astype(np.int64), num_actions - 1)
     actions = np.where(draws[:, 0] <= xi, best, explore)
     return actions, tied[np.arange(q.shape[0]), actions]
+
+
+def check_exploration(config):
+    """Checks `config`'s exploration fields, Figure 1-3's first line and Section 4's
+    schedule (`select_actions`, `greedy_probability`); returns {field: value} of
+    those it normalizes.
+
+      greedy_probability: ξ (the chapter's 0.85: 15% exploration).
+      exploration_decay: None for constant ξ, else τ of 1 − ξ_t = (1 − ξ) τ/(τ + t).
+      decay_unit: what t counts: "steps" (learning steps) or "trials".
+    """
+    checked = {}
+    if config.exploration_decay is not None:
+        if not is_real(config.exploration_decay):
+            raise TypeError(f"exploration_decay τ must be None or a real number, "
+                            f"got {config.exploration_decay!r}")
+        if not 0 < config.exploration_decay < math.inf:
+            raise ValueError(f"exploration_decay τ must be positive and finite, "
+                             f"got {config.exploration_decay!r}")
+        checked["exploration_decay"] = float(config.exploration_decay)
+    if config.decay_unit not in DECAY_UNITS:
+        raise ValueError(f"decay_unit must be one of {DECAY_UNITS}, got {config.decay_unit!r}")
+    return checked
+
+
+def check_target(config):
+    """Checks `config`'s fields of the update, Figure 1-3's third line and its options
+    (`td_target`, `n_step_return`, `trace_step`); returns {field: value} of those it
+    normalizes.
+
+      learning_rate: β; discount: γ.
+      target: what CMAC_k(x) moves toward, δ = target − CMAC_k(x), with
+        d = γ·discount (0 after a failure) and π the ξ_t-greedy policy:
+          "max" (Figure 1-3, off-policy): r + d · max_i CMAC_i(x');
+          "sarsa": r + d · CMAC_k'(x'), k' the action the policy then takes at x'
+            (chosen, from the seed's exploration stream, before the update; where
+            no k' follows, at a trial cut by the time limit, the expectation
+            below stands in);
+          "expected_sarsa": r + d · Σ_i π(i|x') CMAC_i(x'), with
+            π(i|x') = ξ_{t+1} [i greedy]/|argmax ties| + (1 − ξ_{t+1})/K, the
+            distribution of Figure 1-3's choice at x' (`policy_probabilities`).
+        Replay and Dyna need a target of (x, k, r, x') alone: "max" or
+        "expected_sarsa"; multiresolution CMACs take every target.
+      trace: λ of Watkins' Q(λ) (accumulating traces, cut after an exploratory
+        action); with target "sarsa", SARSA(λ), whose traces decay by γλ after
+        every action, never cut, as the target follows the behaviour policy;
+        "expected_sarsa" refuses traces (its target follows no one action). 0 is
+        Figure 1-3's one-step rule.
+      replacing_traces: the traces replace instead of accumulating (Singh and
+        Sutton 1996): after k at x, e_i[φ_i(x)] = 0 for every action i and
+        e_k[φ_k(x)] = 1, so a state visited over and over cannot build a trace
+        past 1 and overshoot with a large β. Needs trace > 0.
+      return_steps: n of Section 4's n-step return with Watkins' cut (1 is
+        Figure 1-3's rule): the update of (x_t, k_t) waits n steps and moves
+        CMAC_k(x_t) toward G = r_t + γ B_{t+1}, B_j = r_j + γ B_{j+1} after a
+        greedy action at x_j and B_j = max_i CMAC_i(x_j) after an exploratory one
+        (the cut), B_{t+n} = max_i CMAC_i(x_{t+n}); a trial's end updates what it
+        holds at once, a failure bootstrapping nothing. The on-policy targets
+        take it without cuts, B_{t+n} = CMAC_k(x_{t+n}) of the action taken there
+        (SARSA) or its expectation under π. It is the forward view of the
+        traces' backward one, so it needs trace = 0.
+    """
+    return_steps = check_count("return_steps", config.return_steps, 1, 1000)
+    if config.replacing_traces and not config.trace > 0:
+        raise ValueError("replacing_traces needs traces (trace λ > 0)")
+    if return_steps > 1 and config.trace > 0:
+        raise ValueError("n-step returns (return_steps > 1) and Q(λ) traces (trace > 0) "
+                         "are the forward and backward views of one idea: choose one")
+    if config.target not in TARGETS:
+        raise ValueError(f"target must be one of {TARGETS}, got {config.target!r}")
+    if config.target == "expected_sarsa" and config.trace > 0:
+        raise ValueError("expected SARSA's target averages over the next action, so no "
+                         "trace follows it: use target='sarsa' for SARSA(λ), or trace = 0")
+    return {"return_steps": return_steps}
