@@ -22,16 +22,13 @@ The idea, after Sutton's tile coder `tiles3`:
 LMS update adds β·ε to each of them (see `CMAC.update`).
 
 Because h_t is a sum over dimensions and c_{t,i} depends on x only through q_i,
-the terms a_{t,i}·c_{t,i}(q_i) are tabulated once per (q_i, t); addressing an
-input is then one table look-up and one add per dimension. Addressing,
-prediction and the LMS step are compiled loops (numba, `rl.cmac.kernels`, with
-the table) over runs and inputs: the same step in numpy array operations
-reached about half their rate at B = 1024 (scripts/benchmarks/cmac.py) and was
-dominated by per-call overhead at the small batches SVIC uses. Arguments are
-checked in `rl.cmac.checks`, files read and checked in `rl.cmac.files`. What stays here,
-about 500 lines, is the idea itself, kept on one page on purpose: the config and its
-offsets, the hash keys, and the CMAC's addressing, prediction, LMS and TD steps with thin
-save and load over `rl.cmac.files`.
+the terms a_{t,i}·c_{t,i}(q_i) are tabulated once per (q_i, t): the CMAC's
+`address_table` (`rl.cmac.kernels.address_table`, built once from the config's
+quantization and offsets and the hash keys here). Addressing an input is then one table
+look-up and one add per dimension. Addressing, prediction and the LMS and TD steps are
+compiled loops over runs and inputs (numba, `rl.cmac.kernels`), so that small batches
+pay no per-sample overhead; their arguments are checked in `rl.cmac.checks`, and
+`rl.cmac.files` reads saved CMACs back.
 
 Batching: a `CMAC` holds B runs (independent weight sets, one per seed) and
 optionally K outputs per run (one CMAC per action, each with its own storage
@@ -53,19 +50,16 @@ import math
 
 import numpy as np
 
-from tasks.checks import is_integer, is_real
-from rl.cmac.checks import (bool_array, check_inputs, check_output, check_runs,
-                             check_traces, check_weights, float_tuple, unit_array)
-from rl.cmac.files import (blame, bundle_path, expect_names, expect_shape, read_bundle,
-                        weights_shape)
-from rl.cmac.kernels import (address_kernel, address_table, lms_kernel, mapping,
-                             predict_kernel, restore_kernel, td_kernel, check_size)
+from rl.cmac.checks import (check_counts, check_initial_value, check_inputs, check_layout,
+                            check_runs, check_samples, check_size, check_traces,
+                            check_transition, check_weights)
+from rl.cmac.files import bundle_path, load_model
+from rl.cmac.kernels import (address_kernel, address_table, lms_kernel,
+                             predict_kernel, restore_kernel, td_kernel)
 from rl.common.fields import known_fields
 from rl.common.io import save_bundle
-from rl.cmac.lms import check_learning_rate, check_targets
 
 OFFSETS = ("asymmetric", "uniform")
-_MAX_STORAGE = 1 << 31
 _FLOAT_MAX = float(np.finfo(np.float64).max)
 
 
@@ -96,54 +90,7 @@ class CMACConfig:
     hash_per_run: bool = False
 
     def __post_init__(self):
-        lower = float_tuple("lower", self.lower)
-        upper = float_tuple("upper", self.upper)
-        if len(lower) != len(upper):
-            raise ValueError(
-                "lower and upper must have one bound per dimension; "
-                f"got {len(lower)} and {len(upper)}"
-            )
-        bad = [i for i, (lo, hi) in enumerate(zip(lower, upper)) if not lo < hi]
-        if bad:
-            raise ValueError(f"need lower < upper in every dimension; not so in dimensions {bad}")
-        resolution = self.resolution
-        if is_integer(resolution):
-            resolution = (resolution,) * len(lower)
-        if not isinstance(resolution, (tuple, list)) or not all(is_integer(r) for r in resolution):
-            raise TypeError(f"resolution must be an int or a sequence of ints, got {resolution!r}")
-        resolution = tuple(int(r) for r in resolution)
-        if len(resolution) != len(lower) or min(resolution) < 1:
-            raise ValueError(
-                f"resolution must hold {len(lower)} integers >= 1 (one per dimension), "
-                f"got {resolution}"
-            )
-        for name in ("num_partitions", "num_storage", "hash_seed"):
-            if not is_integer(getattr(self, name)):
-                raise TypeError(f"{name} must be an int, got {getattr(self, name)!r}")
-        if self.num_partitions < 1:
-            raise ValueError(f"num_partitions must be >= 1, got {self.num_partitions}")
-        if not 1 <= self.num_storage <= _MAX_STORAGE:
-            raise ValueError(f"num_storage must be in [1, 2**31], got {self.num_storage}")
-        if self.hash_seed < 0:
-            raise ValueError(f"hash_seed must be >= 0, got {self.hash_seed}")
-        if self.offsets not in OFFSETS:
-            raise ValueError(f"offsets must be one of {OFFSETS}, got {self.offsets!r}")
-        if not isinstance(self.hash_per_run, (bool, np.bool_)):
-            raise TypeError(f"hash_per_run must be a bool, got {self.hash_per_run!r}")
-        spans = [hi - lo for lo, hi in zip(lower, upper)]
-        bad = [i for i, (span, r) in enumerate(zip(spans, resolution))
-               if not (math.isfinite(span) and math.isfinite(self.num_partitions * r / span))]
-        if bad:
-            raise ValueError(
-                "upper − lower must be finite, and not so small that num_partitions · "
-                f"resolution / (upper − lower) overflows; not so in dimensions {bad} "
-                f"(lower {lower}, upper {upper})"
-            )
-        for name, value in (("lower", lower), ("upper", upper), ("resolution", resolution),
-                            ("num_partitions", int(self.num_partitions)),
-                            ("num_storage", int(self.num_storage)),
-                            ("hash_seed", int(self.hash_seed)),
-                            ("hash_per_run", bool(self.hash_per_run))):
+        for name, value in check_layout(self, OFFSETS).items():
             object.__setattr__(self, name, value)
 
     @property
@@ -160,6 +107,13 @@ class CMACConfig:
     def collision_free(self) -> bool:
         """Whether every region has a storage element of its own (M ≥ `num_regions`)."""
         return self.num_storage >= self.num_regions
+
+    def quantization(self):
+        """Step 1's (lower, scale, top), float64 (d,) each: P·u_i = (x_i − lower_i)·scale_i,
+        clipped to [0, top_i], top_i = P·resolution_i; its floor is the level q_i."""
+        lower = np.asarray(self.lower)
+        top = self.num_partitions * np.asarray(self.resolution, dtype=float)
+        return lower, top / (np.asarray(self.upper) - lower), top
 
     def partition_offsets(self) -> np.ndarray:
         """k_{t,i}, shape (P, d): partition t is displaced by k_{t,i}/P of a region along i."""
@@ -189,22 +143,14 @@ def hash_keys(config: CMACConfig, run: int, output: int) -> np.ndarray:
     return seed.generate_state(size, dtype=np.uint64).reshape(config.num_partitions, -1)
 
 
-def _quantization(config):
-    """Step 1's (lower, scale, top), (d,) each: P·u_i = (x_i − lower_i)·scale_i ∈ [0, top_i]."""
-    lower = np.asarray(config.lower)
-    top = config.num_partitions * np.asarray(config.resolution, dtype=float)
-    return lower, top / (np.asarray(config.upper) - lower), top
-
-
-def _region_inputs(config):
+def _region_inputs(config, addresses):
     """An input in each region (t, c), the middle of the quantum q_i = max(c_i·P − k_{t,i}, 0):
     float64 (P·G, d) for the G regions of each partition, and each one's partition t."""
-    lower, scale, _ = _quantization(config)
     grids = np.meshgrid(*[np.arange(r + 1) for r in config.resolution], indexing="ij")
     coords = np.stack([g.ravel() for g in grids], axis=-1)  # (G, d)
     levels = np.maximum(coords * config.num_partitions
                         - config.partition_offsets()[:, None, :], 0)  # (P, G, d)
-    inputs = lower + (levels.reshape(-1, config.num_dims) + 0.5) / scale
+    inputs = addresses.lower + (levels.reshape(-1, config.num_dims) + 0.5) / addresses.scale
     return inputs, np.repeat(np.arange(config.num_partitions), coords.shape[0])
 
 
@@ -222,44 +168,32 @@ class CMAC:
     Attributes:
       config, num_runs, num_outputs: as given.
       weights: the storage, (B, M), or (B, K, M) with outputs; assignable.
+      address_table: the tabulated addressing the kernels read; read-only.
     """
 
     def __init__(self, config: CMACConfig, num_runs: int = 1, num_outputs=None,
                  initial_value: float = 0.0):
         if not isinstance(config, CMACConfig):
             raise TypeError(f"config must be a CMACConfig, got {type(config).__name__}")
-        if not is_integer(num_runs) or num_runs < 1:
-            raise ValueError(f"num_runs must be an int >= 1, got {num_runs!r}")
-        if num_outputs is not None and (not is_integer(num_outputs) or num_outputs < 1):
-            raise ValueError(f"num_outputs must be None or an int >= 1, got {num_outputs!r}")
-        if not is_real(initial_value):
-            raise TypeError(f"initial_value must be a real number, got {initial_value!r}")
+        self.config = config
+        self.num_runs, self.num_outputs = check_counts(num_runs, num_outputs)
         # |w| <= max float / P: the sum of any P elements, and so every prediction, is finite.
         self._limit = _FLOAT_MAX / config.num_partitions
-        if not abs(initial_value) <= self._limit:
-            raise ValueError(f"initial_value must be finite with |value| <= {self._limit:.4g} "
-                             f"(max float / num_partitions), got {initial_value!r}")
-        self.config = config
-        self.num_runs = int(num_runs)
-        self.num_outputs = None if num_outputs is None else int(num_outputs)
+        initial_value = check_initial_value(initial_value, self._limit)
         k = self.num_outputs or 1
         hashes = check_size(config, self.num_runs, self.num_outputs)
-        # Step 3's keys (hash set r, output j) and their terms, tabulated per level.
+        # Step 3's keys (hash set r, output j), tabulated with step 1's scale per level.
         keys = None if config.collision_free else np.stack(
             [np.stack([hash_keys(config, r, j) for j in range(k)]) for r in range(hashes)])
-        self._table, self._columns = address_table(config, keys, k)
-        self._lower, self._scale, self._top = _quantization(config)
-        # What the kernels need to address an input, in their argument order.
-        self._addressing = (self._lower, self._scale, self._top, self._table, self._columns,
-                            *mapping(config), np.uint64(config.num_storage))
-        self._weights = np.full((self.num_runs, k, config.num_storage), float(initial_value))
-        self._flat = self._weights.reshape(-1)
-        # (B, K): where each run's and output's storage starts in `_flat`.
-        self._base = (np.arange(self.num_runs)[:, None] * k + np.arange(k)) * config.num_storage
+        self._addresses = address_table(config, keys, self.num_runs, k)
+        self._fields = tuple(self._addresses)  # as the kernels take it (rl.cmac.kernels)
+        self._table = self._addresses.table  # read by rl.svic.policy.cmac_hashes
+        self._weights = np.full((self.num_runs, k, config.num_storage), initial_value)
+        self._flat = self._weights.reshape(-1)  # as the kernels address it
         self._runs = np.arange(self.num_runs)
         # The undo log: `update` saves the values it overwrites in `_saved` (as `lms_kernel`
-        # steps), to restore them if it fails, or later with `_undo_update` (the last
-        # successful update's rows and outputs are `_last`).
+        # steps), to restore them if it fails, or later with `undo_update` (the last
+        # successful update's samples are `_last`).
         self._saved = np.empty(0)
         self._last = None
 
@@ -271,11 +205,18 @@ class CMAC:
     def weights(self, value):
         self.weights[...] = check_weights(value, self.weights.shape, self._limit)
 
+    @property
+    def address_table(self):
+        """The `rl.cmac.kernels.AddressTable` the kernels address inputs with: the box,
+        step 1's scale and step 3's hash terms per level. Read-only: its arrays are this
+        CMAC's own."""
+        return self._addresses
+
     # -- addressing -------------------------------------------------------
 
     def _check(self, x, runs=None):
         return check_inputs(x, self.num_runs if runs is None else runs.size,
-                             self.config.num_dims)
+                            self.config.num_dims)
 
     def _rows(self, x, runs=None):
         """Checked x (B, ..., d), or (R, ..., d) of runs `runs` (R,), → rows (N, d)
@@ -298,7 +239,7 @@ class CMAC:
         rows, runs = self._rows(x)
         out = np.empty((rows.shape[0], self._weights.shape[1], self.config.num_partitions),
                        dtype=np.int64)
-        address_kernel(rows, runs, *self._addressing, out)
+        address_kernel(self._fields, rows, runs, out)
         out = out.reshape(x.shape[:-1] + out.shape[1:])
         return out if self.num_outputs else out[..., 0, :]
 
@@ -317,7 +258,7 @@ class CMAC:
         x = self._check(x, runs)
         rows, runs = self._rows(x, runs)
         out = np.empty((rows.shape[0], self._weights.shape[1]))
-        predict_kernel(rows, runs, *self._addressing, self._flat, self._base, out)
+        predict_kernel(self._fields, self._flat, rows, runs, out)
         out = out.reshape(x.shape[:-1] + out.shape[1:])
         return out if self.num_outputs else out[..., 0]
 
@@ -350,41 +291,38 @@ class CMAC:
         Raises:
           ValueError, TypeError: for bad shapes or values; nothing is changed then.
         """
-        x = self._check(x)
-        if x.ndim > 3:
-            raise ValueError(
-                f"x must have shape (B={self.num_runs}, d={self.config.num_dims}) or "
-                f"(B, N, d); got {x.shape}"
-            )
-        samples = x.shape[:-1]
-        target = check_targets(target, samples)
-        rate = check_learning_rate(learning_rate, self.num_runs)
-        output = check_output(output, samples, self.num_outputs)
-        error = np.empty(samples)
-        rows = np.ascontiguousarray(x, dtype=float).reshape(-1, x.shape[-1])
-        output = output.reshape(-1)
-        size = rows.shape[0] * self.config.num_partitions
+        samples, shape = check_samples(self._check(x), target, learning_rate, output,
+                                       self.config.num_dims, self.num_outputs)
+        error = np.empty(shape)
+        size = samples.x.shape[0] * self.config.num_partitions
         if self._saved.size < size:
             self._saved = np.empty(size)
         self._last = None
-        failed = lms_kernel(rows, *self._addressing, output, self._flat, self._base,
-                             np.ascontiguousarray(target).reshape(-1), rate, error.reshape(-1),
-                             self._saved, self._limit)
+        failed = lms_kernel(self._fields, self._flat, tuple(samples), error.reshape(-1),
+                            self._saved, self._limit)
         if failed >= 0:
-            run, sample = divmod(failed, rows.shape[0] // self.num_runs)
+            run, sample = divmod(failed, samples.x.shape[0] // self.num_runs)
             raise ValueError(
                 f"update refused: sample {sample} of run {run} (target "
-                f"{target.reshape(-1)[failed]:.4g}, learning_rate {rate[run]:.4g}) would take "
-                f"its error or weights beyond the float range (|w| <= {self._limit:.4g}); "
+                f"{samples.target[failed]:.4g}, learning_rate {samples.rate[run]:.4g}) would "
+                f"take its error or weights beyond the float range (|w| <= {self._limit:.4g}); "
                 "nothing was changed")
-        self._last = (rows, output)
+        self._last = samples
         return error
 
-    def _undo_update(self):
-        """Restores the weights as they were before the last successful `update`."""
-        rows, output = self._last
-        restore_kernel(rows, *self._addressing, output, self._flat, self._base, self._saved,
-                        rows.shape[0], self.num_runs)
+    def undo_update(self):
+        """Restores the weights as they were before the last successful `update` (a
+        multiresolution stack undoes its coarser levels so when a finer one refuses).
+
+        Raises:
+          ValueError: if no successful `update` is there to undo (none since the last
+            undo, or the last update refused).
+        """
+        if self._last is None:
+            raise ValueError("no update to undo: undo_update restores the last successful "
+                             "update, once")
+        restore_kernel(self._fields, self._flat, tuple(self._last), self._saved,
+                       self._last.x.shape[0])
         self._last = None
 
     # -- SVIC's step, fused ----------------------------------------------------
@@ -398,7 +336,7 @@ class CMAC:
         """
         x = self._check(x)
         rows, runs = self._rows(x)
-        outside = ((rows < self._lower) | (rows > np.asarray(self.config.upper))).any(axis=1)
+        outside = ((rows < self._addresses.lower) | (rows > self._addresses.upper)).any(axis=1)
         return np.bincount(runs[outside], minlength=self.num_runs).astype(np.int64)
 
     def td_update(self, x, output, reward, discount, x_next, learning_rate, active=None,
@@ -440,25 +378,14 @@ class CMAC:
         """
         if self.num_outputs is None:
             raise ValueError("td_update needs a CMAC with outputs (one per action)")
-        x, x_next = self._check(x), self._check(x_next)
-        shape = (self.num_runs, self.config.num_dims)
-        if x.shape != shape or x_next.shape != shape:
-            raise ValueError(f"x and x_next must have shape {shape}; got {x.shape} and "
-                             f"{x_next.shape}")
-        runs = (self.num_runs,)
-        output = check_output(output, runs, self.num_outputs)
-        reward = check_targets(reward, runs, "reward")
-        discount = unit_array("discount", discount, self.num_runs)
-        rate = check_learning_rate(learning_rate, self.num_runs)
-        active = (np.ones(runs, bool) if active is None
-                  else bool_array("active", active, self.num_runs))
+        step = check_transition((self.num_runs, self.config.num_dims), self.num_outputs,
+                                x, output, reward, discount, x_next, learning_rate, active)
         traces, decay = check_traces(traces, trace_decay, self._weights.shape)
         error = np.zeros(self.num_runs)
         q_next = np.zeros((self.num_runs, self.num_outputs))
         clipped = np.zeros(self.num_runs, bool)
-        td_kernel(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(x_next, dtype=float),
-                   *self._addressing, np.asarray(self.config.upper), self._flat, self._base,
-                   output, reward, discount, rate, active, traces, decay, error, q_next, clipped)
+        td_kernel(self._fields, self._flat, tuple(step), traces, decay, error, q_next,
+                  clipped)
         return error, q_next, clipped
 
     # -- collisions and persistence ------------------------------------------
@@ -473,13 +400,13 @@ class CMAC:
         """
         config = self.config
         k = self._weights.shape[1]
-        counts = np.zeros((self._columns.shape[1], k), dtype=np.int64)
+        hashes = self._addresses.columns.shape[1]
+        counts = np.zeros((hashes, k), dtype=np.int64)
         if not config.collision_free:
-            inputs, partition = _region_inputs(config)
+            inputs, partition = _region_inputs(config, self._addresses)
             elements = np.empty((inputs.shape[0], k, config.num_partitions), dtype=np.int64)
-            for r in range(self._columns.shape[1]):
-                runs = np.full(inputs.shape[0], r)
-                address_kernel(inputs, runs, *self._addressing, elements)
+            for r in range(hashes):
+                address_kernel(self._fields, inputs, np.full(inputs.shape[0], r), elements)
                 for j in range(k):
                     per_element = np.bincount(elements[np.arange(inputs.shape[0]), j, partition],
                                               minlength=config.num_storage)
@@ -504,12 +431,9 @@ class CMAC:
     @classmethod
     def load(cls, path) -> "CMAC":
         """Reads a CMAC written by `save`; any fault is a ValueError naming the file."""
-        data, arrays, json_path = read_bundle(path, "CMAC")
-        with blame(json_path):
-            expect_names(arrays, ["weights"])
-            config = CMACConfig.from_dict(data["config"])
-            expect_shape("weights", arrays["weights"],
-                          weights_shape(config, data["num_runs"], data["num_outputs"]))
-            cmac = cls(config, data["num_runs"], data["num_outputs"])
+        def build(config, num_runs, num_outputs, arrays):
+            cmac = cls(config, num_runs, num_outputs)
             cmac.weights = arrays["weights"]
-        return cmac
+            return cmac
+        return load_model(path, "CMAC", CMACConfig.from_dict,
+                          lambda config: {"weights": config}, build)

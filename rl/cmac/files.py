@@ -1,12 +1,11 @@
-"""Reading CMAC files: the checks `rl.cmac.CMAC.load` and
-`rl.cmac.multiresolution.MultiresolutionCMAC.load` share.
+"""Reading CMAC files back: `rl.cmac.CMAC.load` and
+`rl.cmac.multiresolution.MultiresolutionCMAC.load` are each one `load_model`.
 
 A CMAC is saved as one bundle (`rl.common.io.save_bundle`): `<path>.json`, holding its
 kind, configuration, number of runs and outputs, and naming `<path>.<digest>.npz`,
-its weights. A loader reads the bundle (`read_bundle`), checks the arrays' names and
-shapes against the configuration before building anything (`expect_names`,
-`weights_shape`, `expect_shape`), and, inside `blame`, reports any fault as a
-ValueError naming the file.
+its weights. `load_model` reads the bundle, checks the arrays' names and shapes against
+the configuration before building anything, and reports any fault as a ValueError
+naming the file.
 """
 
 import contextlib
@@ -16,14 +15,39 @@ from tasks.checks import is_integer
 from rl.common.io import load_bundle
 
 
-
 def bundle_path(path):
     """`path` without a trailing .json or .npz: the name of its bundle."""
     path = pathlib.Path(path)
     return path.with_name(path.stem) if path.suffix in (".json", ".npz") else path
 
 
-def read_bundle(path, kind):
+def load_model(path, kind, read_config, levels, build):
+    """The model a bundle at `path` describing a `kind` holds; any fault is a ValueError
+    naming the file.
+
+    Args:
+      path: the bundle's name, with or without .json or .npz.
+      kind: the model's kind as its `to_dict` writes it ("CMAC", ...).
+      read_config: the configuration from its dict (a config class's `from_dict`).
+      levels: config -> {array name: the `rl.cmac.CMACConfig` of the weights it holds},
+        the arrays the file must hold.
+      build: (config, num_runs, num_outputs, arrays) -> the model with those weights.
+    """
+    data, arrays, json_path = _read_bundle(path, kind)
+    with _blame(json_path):
+        config = read_config(data["config"])
+        configs = levels(config)
+        if sorted(arrays) != sorted(configs):
+            raise ValueError(f"the arrays must be {sorted(configs)}, got {sorted(arrays)}")
+        for name, level in configs.items():
+            shape = _weights_shape(level, data["num_runs"], data["num_outputs"])
+            if arrays[name].shape != shape:
+                raise ValueError(
+                    f"array {name!r} must have shape {shape}, got {arrays[name].shape}")
+        return build(config, data["num_runs"], data["num_outputs"], arrays)
+
+
+def _read_bundle(path, kind):
     """Loads the bundle at `path`, checking that it describes a `kind`; returns
     (metadata, arrays, the JSON's path)."""
     path = bundle_path(path)
@@ -36,7 +60,7 @@ def read_bundle(path, kind):
 
 
 @contextlib.contextmanager
-def blame(json_path):
+def _blame(json_path):
     """Re-raises a TypeError, ValueError or OverflowError as a ValueError naming the file."""
     try:
         yield
@@ -44,7 +68,7 @@ def blame(json_path):
         raise ValueError(f"{json_path} does not describe a valid model: {error}") from None
 
 
-def weights_shape(config, num_runs, num_outputs):
+def _weights_shape(config, num_runs, num_outputs):
     """The weights' shape for these settings (checked first, so nothing big is allocated
     for a file that does not fit)."""
     for name, value in (("num_runs", num_runs), ("num_outputs", num_outputs)):
@@ -53,13 +77,3 @@ def weights_shape(config, num_runs, num_outputs):
     if num_runs is None:
         raise ValueError("num_runs must be an int >= 1, got None")
     return (num_runs,) + (() if num_outputs is None else (num_outputs,)) + (config.num_storage,)
-
-
-def expect_names(arrays, names):
-    if sorted(arrays) != sorted(names):
-        raise ValueError(f"the arrays must be {sorted(names)}, got {sorted(arrays)}")
-
-
-def expect_shape(name, array, shape):
-    if array.shape != shape:
-        raise ValueError(f"array {name!r} must have shape {shape}, got {array.shape}")

@@ -1,24 +1,93 @@
-"""The CMAC's compiled loops (numba) and the address table they read; `rl.cmac` explains both.
+"""The CMAC's compiled loops (numba) and the address table they read; `rl.cmac.core` explains both.
 
-The table holds, per partition t, the hash terms a_{t,i}·c_{t,i}(q) for every
-quantized level q of every dimension i (`address_table`; `check_size` bounds
-it); `_locate` picks x's column in each dimension and `_element` sums the picked
-terms into h_t and maps it onto the M storage elements (`mapping`). The kernels
-loop over runs and inputs with those two: addresses, predictions, the LMS step
-(with the undo it needs), and the fused Q-learning step. Every kernel takes the
-addressing arguments in one order, `CMAC._addressing`'s: lower, scale, top,
-table, columns, mode, shift, storage.
+`address_table` tabulates steps 1 and 3 of `rl.cmac.core` once per CMAC: per partition t,
+the hash term a_{t,i}·c_{t,i}(q) for every quantized level q of every dimension i, beside
+the constants that scale x to its levels and map h_t onto the M storage elements. That
+`AddressTable` goes whole into every kernel beside the flat weights; a step's arrays come
+grouped too (`Samples` for the LMS step, `Transition` for the Q-learning step).
+
+A kernel takes each of these named tuples as it is or as a plain tuple of its fields in
+order (`tuple(table)`), which is how `rl.cmac.CMAC` passes them: numba types a plain tuple
+at each call in compiled code and a named one in Python, a few µs a call. Either way the
+kernel unpacks it by position at its top, outside its loops, since reading a tuple's
+array inside a loop would count a reference to it at every read.
+
+Inside, `_locate` picks x's column in each dimension and `_element` sums the picked terms
+into h_t and maps it onto an element. The kernels loop over runs and inputs with those
+two: addresses, predictions, the LMS step (with the undo it needs) and the fused
+Q-learning step. Each kernel that implements a rule names the pure function it agrees
+with; tests/rl/cmac/test_cmac_kernels.py pins the two equal.
 """
+
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-_MAX_TABLE_BYTES = 1 << 28
-_MAX_WEIGHT_BYTES = 1 << 32
 _COLLISION_FREE, _SHIFT, _FASTRANGE = 0, 1, 2
 
 
-def mapping(config):
+class AddressTable(NamedTuple):
+    """What addressing an input needs: steps 1 and 3 of `rl.cmac.core`, tabulated, and where
+    each run's and output's storage lies in the flat weights.
+
+    Fields:
+      lower, upper: the box's corners, float64 (d,) each.
+      scale, top: step 1's constants, float64 (d,) each: P·u_i = (x_i − lower_i)·scale_i,
+        clipped to [0, top_i], top_i = P·resolution_i (`CMACConfig.quantization`).
+      table: T, uint64 (P, columns): column columns[i, r, k] + q holds, for each
+        partition t, the term a_{t,i}·c_{t,i}(q) of hash set r's and output k's hash.
+      columns: int64 (d, H, K), H hash sets (one, or one per run with `hash_per_run`).
+      mode, shift, storage: how h_t maps onto the M = storage elements (`_element`).
+      base: int64 (B, K): where run b's output k's M elements start in the flat weights,
+        float64 (B·K·M,), that the kernels take beside the table.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    scale: np.ndarray
+    top: np.ndarray
+    table: np.ndarray
+    columns: np.ndarray
+    mode: int
+    shift: np.uint64
+    storage: np.uint64
+    base: np.ndarray
+
+
+class Samples(NamedTuple):
+    """N LMS samples of each of B runs (`lms_kernel`).
+
+    Fields:
+      x: inputs (B·N, d), float64, run by run; output: the output each updates, int64 (B·N,);
+      target: float64 (B·N,); rate: β of each run, float64 (B,).
+    """
+
+    x: np.ndarray
+    output: np.ndarray
+    target: np.ndarray
+    rate: np.ndarray
+
+
+class Transition(NamedTuple):
+    """One transition of each of B runs (`td_kernel`).
+
+    Fields:
+      x, x_next: x_t and x_{t+1}, float64 (B, d); output: k, the action taken, int64 (B,);
+      reward: r, (B,); discount: γ·discount_t, (B,); rate: β, (B,);
+      active: the runs that step, bool (B,).
+    """
+
+    x: np.ndarray
+    output: np.ndarray
+    reward: np.ndarray
+    discount: np.ndarray
+    x_next: np.ndarray
+    rate: np.ndarray
+    active: np.ndarray
+
+
+def _mapping(config):
     """How `_element` maps h_t onto the M elements: (mode, shift).
 
     Collision-free, h_t is the element; for M = 2^m (m ≤ 32) it is h_t's top m
@@ -34,42 +103,19 @@ def mapping(config):
     return mode, np.uint64(64 - m if mode == _SHIFT else 32)
 
 
-def check_size(config, num_runs: int = 1, num_outputs=None) -> int:
-    """Raises ValueError if a `CMAC` of these settings (`config` a `rl.cmac.CMACConfig`)
-    would need address tables over 256 MiB or weights over 4 GiB; returns the number
-    of hash sets it holds (H, the key sets `address_table` tabulates)."""
-    k = num_outputs or 1
-    hashes = num_runs if config.hash_per_run and not config.collision_free else 1
-    table_bytes = (8 * hashes * k * config.num_partitions
-                   * sum(config.num_partitions * r + 1 for r in config.resolution))
-    if table_bytes > _MAX_TABLE_BYTES:
-        raise ValueError(
-            f"address tables would take {table_bytes / 2**20:.0f} MiB (limit "
-            f"{_MAX_TABLE_BYTES / 2**20:.0f}); share the hash across runs "
-            "(hash_per_run=False), or use fewer partitions or a coarser resolution"
-        )
-    weight_bytes = 8 * num_runs * k * config.num_storage
-    if weight_bytes > _MAX_WEIGHT_BYTES:
-        raise ValueError(f"weights would take {weight_bytes / 2**30:.1f} GiB (limit "
-                         f"{_MAX_WEIGHT_BYTES / 2**30:.0f}); use fewer runs, outputs or "
-                         "storage elements")
-    return hashes
-
-
 def _coordinates(config, dim):
     """c_{t,i}(q) for every quantized level q of dimension `dim`: int64 (P, Q_i)."""
     levels = np.arange(config.num_partitions * config.resolution[dim] + 1)
     return (levels + config.partition_offsets()[:, dim, None]) // config.num_partitions
 
 
-def address_table(config, keys, k):
-    """The address table T (P, columns), uint64, and column offsets (d, H, K), int64.
+def _terms(config, keys, k):
+    """The table T (P, columns), uint64, and its column offsets (d, H, K), int64.
 
-    Column columns[i, r, k] + q of T holds, for each partition t, the term
-    a_{t,i}·c_{t,i}(q) of hash set r's and output k's hash, from keys a (H, K, P,
-    d+1) (dimension 0's terms also hold a_{t,0}), so summing the d columns that
-    x's levels pick gives h_t(c). Collision-free, the terms number the regions
-    instead, shared by all runs and outputs, and `keys` is None.
+    From keys a (H, K, P, d+1), dimension i's columns hold a_{t,i}·c_{t,i}(q) (dimension
+    0's also a_{t,0}), so summing the d columns that x's levels pick gives h_t(c).
+    Collision-free, the terms number the regions instead, shared by all runs and
+    outputs, and `keys` is None.
     """
     coordinates = [_coordinates(config, i) for i in range(config.num_dims)]  # (P, Q_i)
     widths = [c.shape[1] for c in coordinates]
@@ -93,6 +139,21 @@ def address_table(config, keys, k):
     columns = (starts[:, None, None]
                + np.arange(hashes * k).reshape(1, hashes, k) * np.asarray(widths)[:, None, None])
     return table, columns
+
+
+def address_table(config, keys, num_runs: int, num_outputs: int) -> AddressTable:
+    """The `AddressTable` of a CMAC of `config` (a `rl.cmac.CMACConfig`) with `num_runs`
+    runs and `num_outputs` outputs per run (1 without outputs), from its hash keys a
+    (H, K, P, d+1), uint64 (`rl.cmac.hash_keys` of each hash set and output); None when
+    collision-free. Its arrays are read-only."""
+    table, columns = _terms(config, keys, num_outputs)
+    lower, scale, top = config.quantization()
+    base = ((np.arange(num_runs)[:, None] * num_outputs + np.arange(num_outputs))
+            * config.num_storage)
+    arrays = (lower, np.asarray(config.upper), scale, top, table, columns, base)
+    for array in arrays:
+        array.flags.writeable = False
+    return AddressTable(*arrays[:6], *_mapping(config), np.uint64(config.num_storage), base)
 
 
 @numba.njit(cache=True, inline="always")
@@ -119,9 +180,20 @@ def _element(table, column, t, mode, shift, storage):
     return np.int64(h)
 
 
+@numba.njit(cache=True, inline="always")
+def _average(weights, start, table, column, mode, shift, storage):
+    """The average of the P elements from `start` that `column` addresses, summed in
+    partition order: CMAC_k(x) = Σ_t w[φ_t(x)] · (1/P)."""
+    total = 0.0
+    for t in range(table.shape[0]):
+        total += weights[start + _element(table, column, t, mode, shift, storage)]
+    return total * (1.0 / table.shape[0])
+
+
 @numba.njit(cache=True)
-def address_kernel(x, runs, lower, scale, top, table, columns, mode, shift, storage, out):
+def address_kernel(addresses, x, runs, out):
     """out[n, k, t]: the element partition t of output k addresses for x[n] of run runs[n]."""
+    lower, _, scale, top, table, columns, mode, shift, storage, _ = addresses
     column = np.empty(x.shape[1], np.int64)
     per_run = columns.shape[1] > 1
     for n in range(x.shape[0]):
@@ -133,39 +205,35 @@ def address_kernel(x, runs, lower, scale, top, table, columns, mode, shift, stor
 
 
 @numba.njit(cache=True)
-def predict_kernel(x, runs, lower, scale, top, table, columns, mode, shift, storage,
-                    weights, base, out):
-    """out[n, k]: the average of the P elements output k of run runs[n] addresses for x[n]."""
+def predict_kernel(addresses, weights, x, runs, out):
+    """out[n, k]: the average of the P elements output k of run runs[n] addresses for x[n],
+    as numpy's mean of the weights at `address_kernel`'s elements."""
+    lower, _, scale, top, table, columns, mode, shift, storage, base = addresses
     column = np.empty(x.shape[1], np.int64)
-    num_partitions = table.shape[0]
-    inverse = 1.0 / num_partitions
     per_run = columns.shape[1] > 1
     for n in range(x.shape[0]):
         r = runs[n] if per_run else 0
         for k in range(out.shape[1]):
             _locate(x[n], lower, scale, top, columns, r, k, column)
-            start = base[runs[n], k]
-            total = 0.0
-            for t in range(num_partitions):
-                total += weights[start + _element(table, column, t, mode, shift, storage)]
-            out[n, k] = total * inverse
+            out[n, k] = _average(weights, base[runs[n], k], table, column, mode, shift, storage)
 
 
 @numba.njit(cache=True)
-def lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
-                weights, base, target, rate, error, saved, limit):
-    """`CMAC.update` on N samples of each of B runs, x (B·N, d) run by run: per run b,
-    sample after sample, ε = target − prediction, then each addressed element += β_b ε.
+def lms_kernel(addresses, weights, samples, error, saved, limit):
+    """`CMAC.update` on N samples of each of B runs, run by run: per run b, sample after
+    sample, ε = target − prediction, then each addressed element += β_b ε.
 
-    The elements are moved one partition after another, as `rl.cmac.lms.sparse_lms` does;
-    their values before sample n are saved at saved[n·P:(n+1)·P]. If ε or a moved
-    element leaves [−limit, limit], every sample so far is undone and the kernel
-    returns the sample's index; otherwise −1.
+    The rule is `rl.cmac.lms.sparse_lms` on the sample's addresses, with ε from
+    `predict_kernel`'s prediction: the elements move one partition after another, their
+    values before sample n saved at saved[n·P:(n+1)·P]. If ε or a moved element
+    leaves [−limit, limit], every sample so far is undone and the kernel returns the
+    sample's index; otherwise −1.
     """
-    num_dims = x.shape[1]
+    lower, _, scale, top, table, columns, mode, shift, storage, base = addresses
+    x, output, target, rate = samples
     num_samples = x.shape[0] // rate.shape[0]
     num_partitions = table.shape[0]
-    column = np.empty(num_dims, np.int64)
+    column = np.empty(x.shape[1], np.int64)
     element = np.empty(num_partitions, np.int64)
     inverse = 1.0 / num_partitions
     per_run = columns.shape[1] > 1
@@ -189,17 +257,17 @@ def lms_kernel(x, lower, scale, top, table, columns, mode, shift, storage, outpu
         for t in range(num_partitions):
             bad |= not abs(weights[element[t]]) <= limit
         if bad:
-            restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage,
-                            output, weights, base, saved, n + 1, rate.shape[0])
+            restore_kernel(addresses, weights, samples, saved, n + 1)
             return n
     return -1
 
 
 @numba.njit(cache=True)
-def restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage, output,
-                    weights, base, saved, count, num_runs):
+def restore_kernel(addresses, weights, samples, saved, count):
     """Undoes samples count − 1, …, 0 of `lms_kernel`, last first, from `saved`."""
-    num_samples = x.shape[0] // num_runs
+    lower, _, scale, top, table, columns, mode, shift, storage, base = addresses
+    x, output, _, rate = samples
+    num_samples = x.shape[0] // rate.shape[0]
     num_partitions = table.shape[0]
     column = np.empty(x.shape[1], np.int64)
     per_run = columns.shape[1] > 1
@@ -213,22 +281,18 @@ def restore_kernel(x, lower, scale, top, table, columns, mode, shift, storage, o
                 saved[n * num_partitions + t]
 
 
-@numba.njit(cache=True, inline="always")
-def _value(x, lower, scale, top, table, columns, r, k, column, mode, shift, storage,
-           weights, start):
-    """CMAC_k(x) of one run: the average of the P elements from `start` that x addresses."""
-    _locate(x, lower, scale, top, columns, r, k, column)
-    total = 0.0
-    for t in range(table.shape[0]):
-        total += weights[start + _element(table, column, t, mode, shift, storage)]
-    return total * (1.0 / table.shape[0])
-
-
 @numba.njit(cache=True)
-def td_kernel(x, x_next, lower, scale, top, table, columns, mode, shift, storage, upper,
-               weights, base, output, reward, discount, rate, active, traces, decay,
-               error, q_next, clipped):
-    """`CMAC.td_update`: per active run, q' at x', δ, the step on output k at x, q' again."""
+def td_kernel(addresses, weights, step, traces, decay, error, q_next, clipped):
+    """`CMAC.td_update` on a `Transition` `step`: per active run, q' at x', δ, the step on
+    output k at x, q' again.
+
+    The rules are `rl.svic.rules.svic_td_error` for δ = r + discount·max_i q'_i − CMAC_k(x)
+    (each value `predict_kernel`'s); without traces (`traces` empty) `rl.cmac.lms.sparse_lms`
+    of β δ on φ_k(x); with them `rl.svic.rules.trace_step`'s accumulating traces (e ← decay·e,
+    e_k[φ_k(x)] += 1, decay (B,)) and w += β δ e over the run's storage.
+    """
+    lower, upper, scale, top, table, columns, mode, shift, storage, base = addresses
+    x, output, reward, discount, x_next, rate, active = step
     num_dims = x.shape[1]
     num_outputs = q_next.shape[1]
     num_partitions = table.shape[0]
@@ -248,8 +312,8 @@ def td_kernel(x, x_next, lower, scale, top, table, columns, mode, shift, storage
         clipped[b] = outside
         best = -np.inf
         for k in range(num_outputs):
-            v = _value(x_next[b], lower, scale, top, table, columns, r, k, column, mode, shift,
-                       storage, weights, base[b, k])
+            _locate(x_next[b], lower, scale, top, columns, r, k, column)
+            v = _average(weights, base[b, k], table, column, mode, shift, storage)
             if v > best:
                 best = v
         k = output[b]
@@ -261,7 +325,7 @@ def td_kernel(x, x_next, lower, scale, top, table, columns, mode, shift, storage
             total += weights[element[t]]
         delta = reward[b] + discount[b] * best - total * inverse
         error[b] = delta
-        step = rate[b] * delta
+        change = rate[b] * delta
         if traces.shape[0] > 0:
             first = b * span
             for m in range(first, first + span):
@@ -269,10 +333,10 @@ def td_kernel(x, x_next, lower, scale, top, table, columns, mode, shift, storage
             for t in range(num_partitions):
                 traces[element[t]] += 1.0
             for m in range(first, first + span):
-                weights[m] += step * traces[m]
+                weights[m] += change * traces[m]
         else:
             for t in range(num_partitions):
-                weights[element[t]] += step
+                weights[element[t]] += change
         for k in range(num_outputs):
-            q_next[b, k] = _value(x_next[b], lower, scale, top, table, columns, r, k, column,
-                                  mode, shift, storage, weights, base[b, k])
+            _locate(x_next[b], lower, scale, top, columns, r, k, column)
+            q_next[b, k] = _average(weights, base[b, k], table, column, mode, shift, storage)

@@ -22,8 +22,7 @@ import numpy as np
 
 from tasks.checks import is_integer, is_real
 from rl.cmac import CMAC, CMACConfig
-from rl.cmac.files import (blame, bundle_path, expect_names, expect_shape,
-                     read_bundle, weights_shape)
+from rl.cmac.files import bundle_path, load_model
 from rl.common.fields import known_fields
 from rl.common.io import save_bundle
 from rl.cmac.lms import check_learning_rate
@@ -239,7 +238,7 @@ class MultiresolutionCMAC:
                 if index == 0:
                     raise
                 for done in reversed(self.levels[:index]):
-                    done._undo_update()
+                    done.undo_update()
                 raise ValueError(f"level {index}: {refusal} (levels 0 to {index - 1} were restored)") from None
         return error
 
@@ -257,15 +256,11 @@ class MultiresolutionCMAC:
     def load(cls, path) -> "MultiresolutionCMAC":
         """Reads a multiresolution CMAC written by `save`; any fault is a ValueError
         naming the file."""
-        data, arrays, json_path = read_bundle(path, "MultiresolutionCMAC")
-        with blame(json_path):
-            config = MultiresolutionConfig.from_dict(data["config"])
-            names = [f"level_{index}" for index in range(len(config.levels))]
-            expect_names(arrays, names)
-            for name, level in zip(names, config.levels):
-                expect_shape(name, arrays[name],
-                              weights_shape(level, data["num_runs"], data["num_outputs"]))
-            model = cls(config, data["num_runs"], data["num_outputs"])
-            for name, level in zip(names, model.levels):
-                level.weights = arrays[name]
-        return model
+        def build(config, num_runs, num_outputs, arrays):
+            model = cls(config, num_runs, num_outputs)
+            for index, level in enumerate(model.levels):
+                level.weights = arrays[f"level_{index}"]
+            return model
+        return load_model(path, "MultiresolutionCMAC", MultiresolutionConfig.from_dict,
+                          lambda config: {f"level_{index}": level
+                                          for index, level in enumerate(config.levels)}, build)
