@@ -1,56 +1,16 @@
-"""Vanilla CMAC: addressing, generalization, batching, collisions, validation, persistence."""
+"""Vanilla CMAC: addressing, generalization, batching, collisions, clipping, the undo."""
 
 import json
 import os
-import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from cmac_helpers import CONFIGS, TD_CONFIG, dense, hashed, level_centres, uniform_inputs
 from rl.cmac import CMAC, CMACConfig
-from rl.common.io import save_bundle
 from rl.cmac.lms import sparse_lms
-
-BOX = dict(lower=(-1.0, 0.0, 2.0), upper=(1.0, 5.0, 3.0))
-
-
-def hashed(**fields):
-    return CMACConfig(**{**BOX, "resolution": (4, 6, 3), "num_partitions": 8,
-                         "num_storage": 64, **fields})
-
-
-def dense(**fields):
-    """A 2-D CMAC with room for every region: no collisions."""
-    config = CMACConfig(**{"lower": (0.0, 0.0), "upper": (1.0, 1.0), "resolution": 8,
-                           "num_partitions": 8, "num_storage": 8 * 9 * 9, **fields})
-    assert config.collision_free
-    return config
-
-
-def uniform_inputs(config, shape, seed=0, margin=0.0):
-    rng = np.random.default_rng(seed)
-    lower, upper = np.asarray(config.lower), np.asarray(config.upper)
-    span = upper - lower
-    return rng.uniform(lower - margin * span, upper + margin * span, shape + (config.num_dims,))
-
-
-def level_centres(config, levels):
-    """Inputs in the middle of quantum cells q (…, d): u = (q + 1/2) / P regions."""
-    lower, upper = np.asarray(config.lower), np.asarray(config.upper)
-    u = (np.asarray(levels) + 0.5) / config.num_partitions
-    return lower + u / np.asarray(config.resolution) * (upper - lower)
-
-
-CONFIGS = {
-    "hashed": (hashed(), None),
-    "hashed, M not a power of two": (hashed(num_storage=37), None),
-    "hashed per run, with outputs": (hashed(hash_per_run=True), 3),
-    "uniform offsets": (hashed(offsets="uniform"), 2),
-    "collision-free": (dense(), None),
-    "collision-free, outputs": (dense(), 3),
-}
 
 
 @pytest.mark.parametrize("name", CONFIGS)
@@ -359,29 +319,6 @@ def test_with_enough_storage_there_are_no_collisions():
     assert np.all(CMAC(enough, 2, num_outputs=3).collisions() == 0)
 
 
-@pytest.mark.parametrize("fields, error", [
-    ({"lower": (0.0, 1.0), "upper": (1.0,)}, ValueError),
-    ({"lower": (0.0,), "upper": (0.0,)}, ValueError),
-    ({"lower": (float("nan"),), "upper": (1.0,)}, ValueError),
-    ({"lower": ("a",), "upper": (1.0,)}, TypeError),
-    ({"resolution": 0}, ValueError),
-    ({"resolution": 2.5}, TypeError),
-    ({"resolution": (2, 3)}, ValueError),
-    ({"num_partitions": 0}, ValueError),
-    ({"num_partitions": True}, TypeError),
-    ({"num_storage": 0}, ValueError),
-    ({"num_storage": 2**40}, ValueError),
-    ({"offsets": "random"}, ValueError),
-    ({"hash_seed": -1}, ValueError),
-    ({"hash_per_run": 1}, TypeError),
-    ({"lower": (-1e308,), "upper": (1e308,)}, ValueError),  # upper − lower overflows
-    ({"lower": (0.0,), "upper": (5e-324,)}, ValueError),  # too narrow to quantize
-])
-def test_config_rejects_bad_fields(fields, error):
-    with pytest.raises(error):
-        CMACConfig(**{"lower": (0.0,), "upper": (1.0,), "resolution": 4, **fields})
-
-
 def test_config_round_trips_through_json():
     config = hashed(offsets="uniform", hash_seed=9, hash_per_run=True)
     assert CMACConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
@@ -389,156 +326,10 @@ def test_config_round_trips_through_json():
         CMACConfig.from_dict({**config.to_dict(), "tilings": 3})
 
 
-def test_bad_inputs_raise_and_change_nothing():
-    config = hashed()
-    cmac = CMAC(config, 2, num_outputs=2)
-    cmac.weights = np.random.default_rng(9).normal(size=cmac.weights.shape)
-    before = cmac.weights.copy()
-    x = uniform_inputs(config, (2,))
-    good = dict(target=np.zeros(2), learning_rate=0.1, output=np.array([0, 1]))
-    bad_calls = [
-        ({"x": np.full((2, 3), np.nan)}, ValueError),
-        ({"x": np.full((2, 3), np.inf)}, ValueError),
-        ({"x": np.zeros((3, 3))}, ValueError),
-        ({"x": np.zeros((2, 2))}, ValueError),
-        ({"x": np.zeros((2, 4, 1, 3))}, ValueError),
-        ({"x": np.zeros((2, 4, 3))}, ValueError),  # N samples a run need (2, 4) targets
-        ({"x": np.zeros((2, 4, 3)), "target": np.zeros((2, 4))}, ValueError),  # and outputs
-        ({"x": np.array([["a"] * 3] * 2)}, TypeError),
-        ({"target": np.zeros(3)}, ValueError),
-        ({"target": np.array([0.0, np.nan])}, ValueError),
-        ({"learning_rate": -0.1}, ValueError),
-        ({"learning_rate": np.array([0.1, np.inf])}, ValueError),
-        ({"output": np.array([0, 2])}, ValueError),
-        ({"output": np.array([0.0, 1.0])}, TypeError),
-        ({"output": None}, ValueError),
-    ]
-    for change, error in bad_calls:
-        arguments = {"x": x, **good, **change}
-        with pytest.raises(error):
-            cmac.update(**arguments)
-    np.testing.assert_array_equal(cmac.weights, before)
-    for x_bad in (np.full((2, 3), np.nan), np.zeros((2, 2)), np.zeros(3)):
-        with pytest.raises(ValueError):
-            cmac.predict(x_bad)
-    with pytest.raises(ValueError, match="no outputs"):
-        CMAC(config, 2).update(x, np.zeros(2), 0.1, output=np.array([0, 0]))
-    with pytest.raises(TypeError):
-        CMAC({"lower": (0,)})
-    with pytest.raises(ValueError):
-        CMAC(config, num_runs=0)
-    for initial_value, error in ((True, TypeError), ("0.5", TypeError), (np.nan, ValueError)):
-        with pytest.raises(error, match="initial_value"):
-            CMAC(config, initial_value=initial_value)
-
-
-def test_save_and_load_round_trip(tmp_path):
-    config = hashed(hash_per_run=True, hash_seed=4)
-    cmac = CMAC(config, 3, num_outputs=2)
-    rng = np.random.default_rng(10)
-    for _ in range(50):
-        cmac.update(uniform_inputs(config, (3,), seed=int(rng.integers(1 << 30))),
-                    rng.normal(size=3), 0.5, output=rng.integers(0, 2, 3))
-    json_path, npz_path = cmac.save(tmp_path / "q")
-    assert json_path.name == "q.json" and re.fullmatch(r"q\.[0-9a-f]{16}\.npz", npz_path.name)
-    loaded = CMAC.load(tmp_path / "q.npz")
-    assert loaded.config == config and loaded.num_outputs == 2
-    x = uniform_inputs(config, (3, 40), seed=11)
-    np.testing.assert_array_equal(loaded.predict(x), cmac.predict(x))
-    # A second save replaces the first and leaves no stale arrays file behind.
-    cmac.update(x[:, 0], np.ones(3), 0.5, output=np.zeros(3, dtype=int))
-    assert cmac.save(tmp_path / "q")[1] != npz_path and not npz_path.exists()
-    assert len([p for p in tmp_path.iterdir() if p.suffix == ".npz"]) == 1
-    np.testing.assert_array_equal(CMAC.load(tmp_path / "q").weights, cmac.weights)
-
-
-def _hostile(cmac):
-    """(description, metadata changes, arrays) for files CMAC.load must refuse."""
-    good = cmac.to_dict()
-    weights = cmac.weights
-    return [
-        ("shape", {}, {"weights": np.zeros(weights.shape[:-1] + (65,))}),
-        ("arrays must be", {}, {"other": weights}),
-        ("arrays must be", {}, {"weights": weights, "extra": weights}),
-        ("dtype complex", {}, {"weights": weights + 1j}),
-        ("dtype <U", {}, {"weights": np.full(weights.shape, "a")}),
-        ("finite", {}, {"weights": np.full(weights.shape, np.nan)}),
-        ("describe a CMAC", {"kind": "Something"}, {"weights": weights}),
-        ("describe a CMAC", {"kind": "MultiresolutionCMAC"}, {"weights": weights}),
-        ("must be a dict", {"config": [1, 2]}, {"weights": weights}),
-        ("unknown CMACConfig fields", {"config": {**good["config"], "x": 1}},
-         {"weights": weights}),
-        ("num_storage", {"config": {**good["config"], "num_storage": 10**400}},
-         {"weights": weights}),
-        ("num_runs", {"num_runs": "3"}, {"weights": weights}),
-        ("num_runs", {"num_runs": True}, {"weights": weights}),
-        ("shape", {"num_runs": 10**400}, {"weights": weights}),
-        ("num_outputs", {"num_outputs": -2}, {"weights": weights}),
-    ]
-
-
-@pytest.mark.parametrize("case", range(15))
-def test_load_refuses_hostile_files_naming_them(tmp_path, case):
-    cmac = CMAC(hashed(), 3, num_outputs=2)
-    match, changes, arrays = _hostile(cmac)[case]
-    save_bundle(tmp_path / "q", {**cmac.to_dict(), **changes}, arrays)
-    with pytest.raises(ValueError, match=re.escape(str(tmp_path))) as error:
-        CMAC.load(tmp_path / "q")
-    assert match in str(error.value)
-
-
-def _truncate(path):
-    path.write_bytes(path.read_bytes()[:100])
-
-
-@pytest.mark.parametrize("damage, match", [
-    (lambda json_path, npz_path: _truncate(npz_path), "does not match the digest"),
-    (lambda json_path, npz_path: npz_path.write_bytes(b"PK\x03\x04garbage"), "digest"),
-    (lambda json_path, npz_path: npz_path.unlink(), "cannot be read"),
-    (lambda json_path, npz_path: json_path.unlink(), "cannot be read"),
-    (lambda json_path, npz_path: json_path.write_text("{not json"), "not valid JSON"),
-    (lambda json_path, npz_path: json_path.write_text("[" * 100_000), "not valid JSON"),
-    (lambda json_path, npz_path: json_path.write_bytes(b"\xff\xfe"), "cannot be read"),
-    (lambda json_path, npz_path: json_path.write_text("[]"), "arrays file"),
-    (lambda json_path, npz_path: json_path.write_text(
-        json.dumps({"kind": "CMAC", "arrays": {"file": "../q.npz", "sha256": "0"}})),
-     "arrays file"),
-])
-def test_load_refuses_damaged_files_naming_them(tmp_path, damage, match):
-    cmac = CMAC(hashed(), 2)
-    damage(*cmac.save(tmp_path / "q"))
-    with pytest.raises(ValueError, match=match) as error:
-        CMAC.load(tmp_path / "q")
-    assert str(tmp_path) in str(error.value)
-
-
-@pytest.mark.parametrize("value", [np.ones(64) + 1j, np.array(["a"] * 64), [None] * 64,
-                                   np.ones(64, dtype=bool), [[1.0] * 64, [1.0]]])
-def test_weights_refuse_non_real_arrays(value):
-    cmac = CMAC(hashed())
-    with pytest.raises(TypeError, match="weights"):
-        cmac.weights = value
-    assert np.all(cmac.weights == 0)
-
-
-def test_names_with_dots_keep_them(tmp_path):
-    config = hashed()
-    runs = {}
-    for name, value in (("run_beta0.1", 1.0), ("run_beta0.2", 2.0)):
-        runs[name] = CMAC(config, initial_value=value)
-        json_path, npz_path = runs[name].save(tmp_path / name)
-        assert json_path.name == f"{name}.json" and npz_path.name.startswith(f"{name}.")
-    for name, cmac in runs.items():
-        for given in (name, f"{name}.json", f"{name}.npz"):
-            np.testing.assert_array_equal(CMAC.load(tmp_path / given).weights, cmac.weights)
-
-
 def test_asymmetric_offsets_fit_3d_plane_waves_slightly_better_early():
     # What the demo measures, small: noisy samples of sin 2π(k·x) in random
-    # directions, 1000 per run, collision-free. The gain is small (about 0.5%
-    # of the RMSE) but consistent: with seeds 0 to 49 instead of 14, asymmetric
-    # offsets were lower in at least 83% of the pairs. (In 2-D, or trained
-    # longer, the two are within noise; see the demo's report.)
+    # directions, 1000 per run, collision-free. The gain is small but consistent,
+    # so the test asks asymmetric offsets to win most pairs, not all.
     runs, samples, rng = 8, 1000, np.random.default_rng(14)
     grid = np.stack(np.meshgrid(*[np.linspace(0, 1, 21)] * 3, indexing="ij"), -1)
     grid = np.repeat(grid.reshape(1, -1, 3), runs, axis=0)
@@ -567,6 +358,8 @@ def test_asymmetric_offsets_fit_3d_plane_waves_slightly_better_early():
     (lambda y: y.__setitem__((0, 19), 1e308), 0.5),              # the very last sample
     (lambda y: y.__setitem__((1, 0), 4.4e307), 1e3),             # a rate that overshoots
 ])
+
+
 def test_update_that_overflows_is_refused_and_changes_nothing(target, rate):
     cmac = CMAC(hashed(hash_per_run=True), 2, num_outputs=2)
     rng = np.random.default_rng(1)
@@ -592,3 +385,57 @@ def test_weights_at_the_limit_still_predict_finitely():
             cmac.weights = value
     with pytest.raises(ValueError, match="initial_value"):
         CMAC(hashed(), initial_value=1e308)
+
+
+def test_count_clipped():
+    q = CMAC(TD_CONFIG, num_runs=2, num_outputs=3)
+    x = np.array([[[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.0, -3.5]],
+                  [[0.2, 2.0, 3.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
+    np.testing.assert_array_equal(q.count_clipped(x), [2, 0])
+
+
+def test_quantization_is_step_one():
+    config = hashed()
+    lower, scale, top = config.quantization()
+    x = uniform_inputs(config, (50,), seed=3)
+    u = (x - np.asarray(config.lower)) / (np.asarray(config.upper) - np.asarray(config.lower))
+    np.testing.assert_allclose((x - lower) * scale, 8 * u * np.array([4, 6, 3]), rtol=1e-12)
+    np.testing.assert_array_equal(top, 8.0 * np.array([4, 6, 3]))
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_address_table_is_public_and_read_only(name):
+    config, outputs = CONFIGS[name]
+    cmac = CMAC(config, num_runs=3, num_outputs=outputs)
+    table, k = cmac.address_table, outputs or 1
+    hashes = 3 if config.hash_per_run and not config.collision_free else 1
+    assert table.table.shape[0] == config.num_partitions and table.table.dtype == np.uint64
+    assert table.columns.shape == (config.num_dims, hashes, k)
+    np.testing.assert_array_equal(table.base, np.arange(3 * k).reshape(3, k) * config.num_storage)
+    np.testing.assert_array_equal(table.lower, config.lower)
+    np.testing.assert_array_equal(table.upper, config.upper)
+    assert table.storage == config.num_storage
+    for array in (table.lower, table.upper, table.scale, table.top, table.table, table.columns,
+                  table.base):
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0
+
+
+def test_undo_update_restores_the_weights_before_the_last_update():
+    cmac = CMAC(hashed(hash_per_run=True, num_storage=16), 3, num_outputs=2)
+    rng = np.random.default_rng(4)
+    cmac.weights = rng.normal(size=cmac.weights.shape)
+    x = uniform_inputs(cmac.config, (3, 20), seed=5)
+    cmac.update(x[:, :5], rng.normal(size=(3, 5)), 0.5, output=rng.integers(0, 2, (3, 5)))
+    before = cmac.weights.copy()
+    cmac.update(x, rng.normal(size=(3, 20)), np.array([0.5, 1.0, 0.0]),
+                output=rng.integers(0, 2, (3, 20)))
+    assert not np.array_equal(cmac.weights, before)
+    cmac.undo_update()
+    np.testing.assert_array_equal(cmac.weights, before)
+    with pytest.raises(ValueError, match="no update to undo"):
+        cmac.undo_update()
+    with pytest.raises(ValueError, match="nothing was changed"):
+        cmac.update(x[:, 0], np.full(3, 1.7e308), 1.0, output=np.zeros(3, dtype=int))
+    with pytest.raises(ValueError, match="no update to undo"):
+        cmac.undo_update()

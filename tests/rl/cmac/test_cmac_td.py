@@ -1,104 +1,154 @@
-"""The CMAC's fused Q-learning step (SVIC's predict-update-predict) and its clip count."""
+"""TD(0) value learning of a fixed policy, tabular and CMAC, against exact value determination."""
 
 import numpy as np
 import pytest
 
+import tasks
 from rl.cmac import CMAC, CMACConfig
+from rl.tabular.planning import policy_iteration, value_determination
+from rl.cmac.td import TabularValues, TD0Config, learn_values, td0_step, td_error
 
-CONFIG = CMACConfig(lower=(-0.2, -2.0, -3.0), upper=(0.2, 2.0, 3.0), resolution=(4, 4, 4),
-                    num_partitions=4, num_storage=64, hash_per_run=True)
-
-
-def _batch(seed, runs=6):
-    rng = np.random.default_rng(seed)
-    x = rng.uniform(-1.3, 1.3, (runs, 3)) * np.array([0.2, 2.0, 3.0])
-    x_next = x + rng.normal(0, 0.3, (runs, 3)) * np.array([0.2, 2.0, 3.0])
-    return (x, rng.integers(0, 3, runs), np.where(rng.random(runs) < 0.3, -1.0, 0.0),
-            np.where(rng.random(runs) < 0.3, 0.0, 0.9), x_next)
+POLICY = np.array([0, 1, 0])  # a, b, a: the taxicab's optimal policy at the chapter's γ = 0.4
+RUNS = 4
 
 
-def _trained(runs=6):
-    q = CMAC(CONFIG, num_runs=runs, num_outputs=3)
-    q.weights = np.random.default_rng(1).normal(0, 0.5, q.weights.shape)
-    return q
+def taxicabs(runs=RUNS):
+    return [tasks.load("howard", "taxicab", task_kwargs={"random": seed}) for seed in range(runs)]
 
 
-def test_fused_step_equals_predict_update_predict_bit_for_bit():
-    fused, plain = _trained(), _trained()
-    for seed in range(20):
-        x, k, r, discount, x_next = _batch(seed)
-        error, q_next, clipped = fused.td_update(x, k, r, discount, x_next, 0.1)
-        target = r + discount * plain.predict(x_next).max(axis=1)
-        expected = plain.update(x, target, 0.1, output=k)
-        np.testing.assert_array_equal(error, expected)
-        np.testing.assert_array_equal(q_next, plain.predict(x_next))
-        np.testing.assert_array_equal(fused.weights, plain.weights)
-        np.testing.assert_array_equal(
-            clipped, (np.abs(x_next) > np.array([0.2, 2.0, 3.0])).any(axis=1))
+def exact_values(env, discount):
+    return value_determination(env.transitions, env.rewards, POLICY, discount, env.available)
 
 
-def test_inactive_runs_are_left_alone():
-    q = _trained()
-    before = q.weights.copy()
-    x, k, r, discount, x_next = _batch(0)
-    active = np.array([True, False, True, False, False, True])
-    error, q_next, _ = q.td_update(x, k, r, discount, x_next, 0.5, active=active)
-    np.testing.assert_array_equal(q.weights[~active], before[~active])
-    assert (q.weights[active] != before[active]).any()
-    assert (error[~active] == 0).all() and (q_next[~active] == 0).all()
+def test_td_error_is_the_chapter_error():
+    np.testing.assert_allclose(td_error(np.array([1.0, 2.0]), np.array([0.5, 1.0]), 0.4,
+                                        np.array([3.0, -1.0])),
+                               [0.5 + 0.4 * 3.0 - 1.0, 1.0 - 0.4 - 2.0])
 
 
-def test_traces_without_decay_are_the_one_step_rule():
-    with_traces, plain = _trained(), _trained()
-    traces = np.zeros(with_traces.weights.shape)
-    for seed in range(10):
-        x, k, r, discount, x_next = _batch(seed)
-        one, _, _ = with_traces.td_update(x, k, r, discount, x_next, 0.1, traces=traces,
-                                          trace_decay=np.zeros(6))
-        two, _, _ = plain.td_update(x, k, r, discount, x_next, 0.1)
-        np.testing.assert_allclose(one, two, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(with_traces.weights, plain.weights, rtol=0, atol=1e-12)
+def test_td0_step_moves_the_value_by_beta_times_the_error():
+    values = TabularValues(3, num_runs=2)
+    values.values[:] = [[1.0, 2.0, 3.0], [0.0, 0.0, 5.0]]
+    error = td0_step(values, np.array([0, 1]), np.array([1.0, 2.0]), 0.5, np.array([2, 2]), 0.1)
+    np.testing.assert_allclose(error, [1.0 + 0.5 * 3.0 - 1.0, 2.0 + 0.5 * 5.0 - 0.0])
+    np.testing.assert_allclose(values.values, [[1.15, 2.0, 3.0], [0.0, 0.45, 5.0]])
 
 
-def test_traces_carry_credit_back_along_a_path():
-    q = CMAC(CONFIG, num_runs=1, num_outputs=3)
-    traces = np.zeros(q.weights.shape)
-    path = [np.array([[0.01 * i, 0.0, 0.0]]) for i in range(-15, 15, 3)]
-    for i, (x, x_next) in enumerate(zip(path, path[1:])):
-        last = i == len(path) - 2
-        q.td_update(x, [0], [-1.0 if last else 0.0], [0.0 if last else 1.0], x_next, 0.5,
-                    traces=traces, trace_decay=[0.9 if i else 0.0])
-    # the failure at the end moved the value of the path's start
-    assert q.predict(path[0])[0, 0] < 0
+def test_td0_step_on_a_cmac_returns_the_td_error():
+    cmac = CMAC(CMACConfig((0.0,), (2.0,), 2, num_partitions=4, num_storage=64), 2)
+    cmac.weights = np.random.default_rng(0).normal(size=cmac.weights.shape)
+    x, x_next, reward = np.array([[0.0], [1.0]]), np.array([[1.0], [2.0]]), np.array([1.0, -1.0])
+    value, next_value = cmac.predict(x), cmac.predict(x_next)
+    error = td0_step(cmac, x, reward, 0.4, x_next, 0.5)
+    np.testing.assert_array_equal(error, td_error(value, reward, 0.4, next_value))
+    # Collision-free with β = 0.5: the value moves halfway to r + γ V(x').
+    np.testing.assert_allclose(cmac.predict(x), value + 0.5 * error, atol=1e-12)
 
 
-def test_count_clipped():
-    q = CMAC(CONFIG, num_runs=2, num_outputs=3)
-    x = np.array([[[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.0, -3.5]],
-                  [[0.2, 2.0, 3.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
-    np.testing.assert_array_equal(q.count_clipped(x), [2, 0])
+def _max_error(approximator, exact, states):
+    return np.abs(approximator.predict(states) - exact).max()
 
 
-@pytest.mark.parametrize("change, match", [
-    ({"x": np.zeros((6, 2))}, "shape"),
-    ({"output": np.full(6, 3)}, "output"),
-    ({"reward": np.full(6, np.nan)}, "reward"),
-    ({"discount": np.full(6, 1.5)}, "discount"),
-    ({"learning_rate": -0.1}, "learning_rate"),
-    ({"active": np.ones(6)}, "active"),
-    ({"traces": np.zeros((6, 3, 32))}, "traces"),
-    ({"trace_decay": np.zeros(6)}, "trace_decay needs traces"),
+def test_tabular_td0_converges_to_value_determination():
+    envs = taxicabs()
+    exact = exact_values(envs[0], 0.4)
+    np.testing.assert_allclose(exact, policy_iteration(
+        envs[0].transitions, envs[0].rewards, 0.4, envs[0].available).values)
+    states = np.repeat(np.arange(3)[None], RUNS, axis=0)
+    short, long = TabularValues(3, RUNS), TabularValues(3, RUNS)
+    config = TD0Config(discount=0.4, learning_rate=1.0, decay=20.0, steps=20_000)
+    learn_values(taxicabs(), POLICY, short, TD0Config(0.4, 1.0, 20.0, steps=1000))
+    errors = learn_values(envs, POLICY, long, config)
+    assert errors.shape == (20_000, RUNS)
+    assert _max_error(long, exact, states) < 0.4
+    assert _max_error(long, exact, states) < _max_error(short, exact, states) / 2
+
+
+def test_cmac_td0_converges_to_value_determination():
+    # The town's index as a 1-D input, two regions across three towns: neighbouring
+    # towns share storage elements, yet partition 2 gives each town a region of its
+    # own, so V^η is representable and TD(0) reaches it.
+    config = CMACConfig((-0.5,), (2.5,), 2, num_partitions=4, num_storage=64)
+    cmac = CMAC(config, RUNS)
+    inputs = np.repeat(np.arange(3.0)[None, :, None], RUNS, axis=0)
+    town_1, town_2, town_3 = (set(a) for a in cmac.addresses(inputs)[0])
+    assert town_1 & town_2 and town_2 & town_3
+    envs = taxicabs()
+    exact = exact_values(envs[0], 0.4)
+    learn_values(envs, POLICY, cmac, TD0Config(0.4, 1.0, 20.0, steps=20_000),
+                 encode=lambda states: states[:, None].astype(float))
+    assert _max_error(cmac, exact, inputs) < 0.4
+
+
+def test_learning_is_seeded():
+    first, second = TabularValues(3, 2), TabularValues(3, 2)
+    config = TD0Config(steps=500)
+    learn_values(taxicabs(2), POLICY, first, config)
+    learn_values(taxicabs(2), POLICY, second, config)
+    np.testing.assert_array_equal(first.values, second.values)
+    assert not np.array_equal(first.values[0], first.values[1])
+
+
+@pytest.mark.parametrize("fields, error", [
+    ({"discount": 1.0}, ValueError), ({"discount": -0.1}, ValueError),
+    ({"discount": "0.4"}, TypeError), ({"learning_rate": 0.0}, ValueError),
+    ({"learning_rate": 1.5}, ValueError), ({"learning_rate": True}, TypeError),
+    ({"decay": 0.0}, ValueError), ({"decay": True}, TypeError),
+    ({"steps": 0}, ValueError), ({"steps": 2.5}, ValueError),
 ])
-def test_td_update_validates_and_changes_nothing(change, match):
-    q = _trained()
-    before = q.weights.copy()
-    x, k, r, discount, x_next = _batch(3)
-    arguments = {**dict(x=x, output=k, reward=r, discount=discount, x_next=x_next,
-                        learning_rate=0.1), **change}
-    if "traces" in change:
-        arguments["trace_decay"] = np.zeros(6)
-    with pytest.raises((ValueError, TypeError), match=match):
-        q.td_update(**arguments)
-    np.testing.assert_array_equal(q.weights, before)
-    with pytest.raises(ValueError, match="outputs"):
-        CMAC(CONFIG, num_runs=6).td_update(x, k, r, discount, x_next, 0.1)
+def test_config_rejects_bad_fields(fields, error):
+    with pytest.raises(error, match=next(iter(fields))):
+        TD0Config(**fields)
+
+
+def test_decaying_rate():
+    config = TD0Config(learning_rate=0.5, decay=10.0)
+    assert config.rate(0) == 0.5 and config.rate(10) == 0.25
+    assert TD0Config(learning_rate=0.3).rate(1000) == 0.3
+
+
+def test_bad_arguments_raise():
+    values = TabularValues(3, 2)
+    with pytest.raises(ValueError, match="one environment per run"):
+        learn_values(taxicabs(3), POLICY, values, TD0Config(steps=10))
+    with pytest.raises(ValueError, match="not available"):
+        learn_values(taxicabs(2), np.array([0, 2, 0]), values, TD0Config(steps=10))
+    with pytest.raises(ValueError, match="policy"):
+        learn_values(taxicabs(2), np.array([0, 1]), values, TD0Config(steps=10))
+    with pytest.raises(ValueError):
+        values.update(np.array([0, 3]), np.zeros(2), 0.1)
+    with pytest.raises(ValueError):
+        values.predict(np.array([0.5, 1.0]))
+    for initial_value, error in ((True, TypeError), ("1", TypeError), (np.inf, ValueError)):
+        with pytest.raises(error, match="initial_value"):
+            TabularValues(3, 2, initial_value=initial_value)
+    np.testing.assert_array_equal(values.values, 0.0)
+
+
+@pytest.mark.parametrize("make, x", [
+    (lambda: TabularValues(3, 2, initial_value=-4e307), np.array([0, 1])),
+    (lambda: CMAC(CMACConfig((-0.5,), (2.5,), 2, num_partitions=4, num_storage=64), 2,
+                  initial_value=-4e307), np.array([[0.0], [1.0]])),
+])
+@pytest.mark.parametrize("reward, discount", [(1.7e308, 0.0), (1.7e308, 0.5), (1.5e308, 0.1)])
+def test_td0_refuses_targets_that_overflow_leaving_the_values(make, x, reward, discount):
+    approximator = make()
+    before = approximator.predict(x)
+    with pytest.raises(ValueError, match="nothing was changed"):
+        td0_step(approximator, x, np.full(2, reward), discount, x[::-1], 1.0)
+    np.testing.assert_array_equal(approximator.predict(x), before)
+
+
+@pytest.mark.parametrize("target, rate", [([1.7e308, 0.0], 1.0), ([0.0, -1e308], 2.0)])
+def test_tabular_update_that_overflows_changes_nothing(target, rate):
+    values = TabularValues(3, 2, initial_value=-1e308)
+    before = values.values.copy()
+    with pytest.raises(ValueError, match="overflows"):
+        values.update(np.array([0, 2]), np.array(target), rate)
+    np.testing.assert_array_equal(values.values, before)
+
+
+def test_td0_refuses_complex_rewards():
+    with pytest.raises(TypeError, match="r_t"):
+        td0_step(TabularValues(3, 2), np.array([0, 1]), np.ones(2) + 1j, 0.4, np.array([1, 2]),
+                 0.1)
