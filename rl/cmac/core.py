@@ -208,8 +208,8 @@ class CMAC:
     @property
     def address_table(self):
         """The `rl.cmac.kernels.AddressTable` the kernels address inputs with: the box,
-        step 1's scale and step 3's hash terms per level. Read-only: its arrays are this
-        CMAC's own."""
+        step 1's scale, step 3's hash terms per level and where each run's and output's
+        storage starts. Read-only: its arrays are this CMAC's own."""
         return self._addresses
 
     # -- addressing -------------------------------------------------------

@@ -7,10 +7,11 @@ the constants that scale x to its levels and map h_t onto the M storage elements
 grouped too (`Samples` for the LMS step, `Transition` for the Q-learning step).
 
 A kernel takes each of these named tuples as it is or as a plain tuple of its fields in
-order (`tuple(table)`), which is how `rl.cmac.CMAC` passes them: numba types a plain tuple
-at each call in compiled code and a named one in Python, a few µs a call. Either way the
-kernel unpacks it by position at its top, outside its loops, since reading a tuple's
-array inside a loop would count a reference to it at every read.
+order (`tuple(table)`), which is how `rl.cmac.CMAC` passes them: numba's dispatcher types a
+plain tuple in compiled code at each call but a named one through Python, an overhead
+every call would pay. Either way the kernel unpacks it by position at its top, outside
+its loops, since reading a tuple's array inside a loop would count a reference to it at
+every read.
 
 Inside, `_locate` picks x's column in each dimension and `_element` sums the picked terms
 into h_t and maps it onto an element. The kernels loop over runs and inputs with those
