@@ -239,7 +239,8 @@ class MultiresolutionCMAC:
                     raise
                 for done in reversed(self.levels[:index]):
                     done.undo_update()
-                raise ValueError(f"level {index}: {refusal} (levels 0 to {index - 1} were restored)") from None
+                raise ValueError(f"level {index}: {refusal} (levels 0 to {index - 1} were "
+                                 "restored)") from None
         return error
 
     def to_dict(self) -> dict:

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from cmac_helpers import hashed, uniform_inputs
-from rl.cmac import CMAC
+from rl.cmac import CMAC, CMACConfig
+from rl.cmac.files import load_model
 from rl.common.io import save_bundle
 
 
@@ -104,3 +105,23 @@ def test_names_with_dots_keep_them(tmp_path):
     for name, cmac in runs.items():
         for given in (name, f"{name}.json", f"{name}.npz"):
             np.testing.assert_array_equal(CMAC.load(tmp_path / given).weights, cmac.weights)
+
+
+def test_load_model_checks_each_named_array_against_its_level(tmp_path):
+    config = hashed()
+    save_bundle(tmp_path / "pair", {"kind": "Pair", "config": config.to_dict(), "num_runs": 2,
+                                    "num_outputs": None},
+                {"a": np.zeros((2, 64)), "b": np.ones((2, 64))})
+
+    def build(config, num_runs, num_outputs, arrays):
+        return config, num_runs, num_outputs, sorted(arrays)
+
+    assert load_model(tmp_path / "pair.json", "Pair", CMACConfig.from_dict,
+                      lambda c: {"a": c, "b": c}, build) == (config, 2, None, ["a", "b"])
+    for levels, match in ((lambda c: {"a": c}, "arrays must be"),
+                          (lambda c: {"a": c, "b": hashed(num_storage=32)}, "'b' must have shape")):
+        with pytest.raises(ValueError, match=match) as error:
+            load_model(tmp_path / "pair", "Pair", CMACConfig.from_dict, levels, build)
+        assert str(tmp_path / "pair.json") in str(error.value)
+    with pytest.raises(ValueError, match="must describe a CMAC"):
+        load_model(tmp_path / "pair", "CMAC", CMACConfig.from_dict, lambda c: {"a": c}, build)
