@@ -53,14 +53,14 @@ def _numpy_step(cmac):
     """`cmac.update` for shared hashing and M = 2^m, in numpy array operations.
 
     Levels q (d, B); each partition's hash is the sum of d columns of the CMAC's
-    `address_table`; the top m bits pick the element; gather, average, and one scatter per partition
-    (runs never share an element, so a partition's scatter has no repeats).
+    `address_table`; the top m bits pick the element; gather, average, and one scatter
+    per partition (runs never share an element, so a partition's scatter has no repeats).
     """
     addresses = cmac.address_table
     lower, scale, top = (v[:, None] for v in (addresses.lower, addresses.scale, addresses.top))
     table, columns = addresses.table, addresses.columns[:, 0, 0]
     shift = addresses.shift
-    base = np.arange(cmac.num_runs) * NUM_STORAGE  # where each run's storage starts
+    base = addresses.base[:, 0]
     flat = cmac.weights.reshape(-1)
     if not np.shares_memory(flat, cmac.weights):
         raise AssertionError("the numpy step must write the CMAC's own weights")
