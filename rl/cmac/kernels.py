@@ -193,7 +193,8 @@ def _average(weights, start, table, column, mode, shift, storage):
 
 @numba.njit(cache=True)
 def address_kernel(addresses, x, runs, out):
-    """out[n, k, t]: the element partition t of output k addresses for x[n] of run runs[n]."""
+    """out[n, k, t]: the element partition t of output k addresses for x[n] of run runs[n],
+    `rl.cmac.core`'s steps 1 to 3 (scale and quantize, offset, hash) through the table."""
     lower, _, scale, top, table, columns, mode, shift, storage, _ = addresses
     column = np.empty(x.shape[1], np.int64)
     per_run = columns.shape[1] > 1
@@ -207,8 +208,8 @@ def address_kernel(addresses, x, runs, out):
 
 @numba.njit(cache=True)
 def predict_kernel(addresses, weights, x, runs, out):
-    """out[n, k]: the average of the P elements output k of run runs[n] addresses for x[n],
-    as numpy's mean of the weights at `address_kernel`'s elements."""
+    """out[n, k]: the average of the P elements output k of run runs[n] addresses for x[n]:
+    the weights at `address_kernel`'s elements summed in partition order, times 1/P."""
     lower, _, scale, top, table, columns, mode, shift, storage, base = addresses
     column = np.empty(x.shape[1], np.int64)
     per_run = columns.shape[1] > 1
