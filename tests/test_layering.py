@@ -175,6 +175,32 @@ def test_no_module_uses_a_private_name_of_another():
     assert wrong == {}
 
 
+# Private attributes of another library's objects the lab must read, with why.
+FOREIGN_PRIVATE = {
+    # concurrent.futures has no public way to stop a pool's running workers
+    ("rl/runners/pool.py", "_processes"),
+}
+
+
+def private_attributes(path):
+    """Each private attribute (`obj._x`, not a dunder or a named tuple's API) that
+    `path` reads of an object other than `self` or `cls`."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    return sorted({node.attr for node in ast.walk(tree)
+                   if isinstance(node, ast.Attribute) and node.attr.startswith("_")
+                   and not node.attr.startswith("__") and node.attr not in NAMED_TUPLE_API
+                   and not (isinstance(node.value, ast.Name)
+                            and node.value.id in ("self", "cls"))})
+
+
+def test_no_library_module_reads_another_objects_private_attributes():
+    files = [path for top in ("rl", "tasks", "scripts")
+             for path in sorted((ROOT / top).rglob("*.py"))]
+    found = {(str(path.relative_to(ROOT)), name) for path in files
+             for name in private_attributes(path)}
+    assert found == FOREIGN_PRIVATE
+
+
 @pytest.mark.parametrize("text, found", [
     ("from rl.cmac.kernels import _table", ["rl.cmac.kernels:_table"]),
     ("from rl.cmac.kernels import (a,\n    _b)", ["rl.cmac.kernels:_b"]),

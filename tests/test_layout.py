@@ -31,7 +31,7 @@ def accepted_names(path):
     return [f"test_{stem}", f"test_{package}_{stem}"]
 
 
-def tests_of(module):
+def mirrored_tests(module):
     """The test files of `module`: in its folder's mirror under tests/ (its package's
     parent's, for an `__init__.py` below the top), named as `accepted_names` says."""
     relative = module.relative_to(ROOT)
@@ -43,7 +43,7 @@ def tests_of(module):
 
 
 def test_every_library_module_has_a_test_file_named_after_it():
-    missing = [str(path.relative_to(ROOT)) for path in library_modules() if not tests_of(path)]
+    missing = [str(path.relative_to(ROOT)) for path in library_modules() if not mirrored_tests(path)]
     assert missing == []
 
 
@@ -54,6 +54,6 @@ def test_test_files_have_unique_names():
 
 
 def test_the_check_finds_tests_by_folder_and_name():
-    assert tests_of(ROOT / "tasks" / "cartpole_batch.py") == ["test_cartpole_batch.py"]
-    assert "test_tasks.py" in tests_of(ROOT / "tasks" / "__init__.py")
-    assert tests_of(ROOT / "rl" / "ase_ace.py") == ["test_ase_ace.py"]
+    assert mirrored_tests(ROOT / "tasks" / "cartpole_batch.py") == ["test_cartpole_batch.py"]
+    assert "test_tasks.py" in mirrored_tests(ROOT / "tasks" / "__init__.py")
+    assert mirrored_tests(ROOT / "rl" / "ase_ace.py") == ["test_ase_ace.py"]

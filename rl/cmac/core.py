@@ -187,7 +187,6 @@ class CMAC:
             [np.stack([hash_keys(config, r, j) for j in range(k)]) for r in range(hashes)])
         self._addresses = address_table(config, keys, self.num_runs, k)
         self._fields = tuple(self._addresses)  # as the kernels take it (rl.cmac.kernels)
-        self._table = self._addresses.table  # read by rl.svic.policy.cmac_hashes
         self._weights = np.full((self.num_runs, k, config.num_storage), initial_value)
         self._flat = self._weights.reshape(-1)  # as the kernels address it
         self._runs = np.arange(self.num_runs)

@@ -71,4 +71,4 @@ def cmac_hashes(approximator):
     """The address tables of every action's CMAC (every level's, concatenated): the
     hash functions a checkpoint's weights were stored under."""
     levels = [approximator] if isinstance(approximator, CMAC) else approximator.levels
-    return np.concatenate([level._table.reshape(-1) for level in levels])
+    return np.concatenate([level.address_table.table.reshape(-1) for level in levels])

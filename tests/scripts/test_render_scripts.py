@@ -84,6 +84,6 @@ def test_the_benchmark_times_rendering_against_dm_control(tmp_path):
     benchmark.main(["--quick", "--only", "rendering", "--out", str(tmp_path)])
     rows = json.loads((tmp_path / "benchmark.json").read_text())["rows"]
     assert [row["name"].split(" vs ")[1] for row in rows] == [
-        "dm_control suite cartpole", "suite"]
+        "dm_control suite cartpole", "suite", "its shadow forced on"]
     assert all(row["ours"] > 0 and row["peer"] > 0 and row["unit"] == "frames/s"
                for row in rows)
