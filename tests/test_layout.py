@@ -43,7 +43,8 @@ def mirrored_tests(module):
 
 
 def test_every_library_module_has_a_test_file_named_after_it():
-    missing = [str(path.relative_to(ROOT)) for path in library_modules() if not mirrored_tests(path)]
+    missing = [str(path.relative_to(ROOT)) for path in library_modules()
+               if not mirrored_tests(path)]
     assert missing == []
 
 
