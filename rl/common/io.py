@@ -16,6 +16,7 @@ import dataclasses
 import json
 import os
 import pathlib
+import tomllib
 import zipfile
 from io import BytesIO
 
@@ -163,6 +164,20 @@ def load_bundle(path):
         raise ValueError(f"{npz_path} does not match the digest {json_path} records for it")
     del metadata["arrays"]
     return metadata, load_npz(npz_path)
+
+
+def read_toml(path, build):
+    """`build(data)` of the TOML file at `path`, with a ValueError naming the file when it
+    cannot be read or parsed, or when `build` refuses what it holds (TypeError or
+    ValueError), so a settings file's fault is one line."""
+    try:
+        data = tomllib.loads(pathlib.Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise ValueError(f"{path} is not a readable TOML file: {error}") from None
+    try:
+        return build(data)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: {error}") from None
 
 
 def write_csv_atomic(path, header, rows):

@@ -41,7 +41,6 @@ import pathlib
 import platform
 import socket
 import time
-import tomllib
 import traceback
 import typing
 
@@ -232,14 +231,7 @@ class Sweep:
     @classmethod
     def from_toml(cls, path, experiments):
         """A sweep from a TOML file (see `from_dict`); ValueError naming the file."""
-        try:
-            data = tomllib.loads(pathlib.Path(path).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-            raise ValueError(f"{path} is not a readable TOML file: {error}") from None
-        try:
-            return cls.from_dict(data, experiments)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"{path}: {error}") from None
+        return io.read_toml(path, lambda data: cls.from_dict(data, experiments))
 
 
 @dataclasses.dataclass(frozen=True)

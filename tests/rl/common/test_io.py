@@ -246,3 +246,21 @@ def test_a_torn_or_damaged_line_is_never_a_record(tmp_path):
     log.write_bytes(lines[0] + lines[1].replace(b"a line", b"b line") + lines[2])
     with pytest.raises(ValueError, match="line 2 is damaged"):
         io.read_jsonl(log)
+
+
+def test_read_toml_builds_from_the_file_or_names_it(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text('seeds = [1, 2]\nname = "a"\n')
+    assert io.read_toml(path, lambda data: data["seeds"]) == [1, 2]
+
+    def refuse(data):
+        raise ValueError(f"unknown field {sorted(data)[0]!r}")
+    with pytest.raises(ValueError, match=r"sweep.toml: unknown field 'name'"):
+        io.read_toml(path, refuse)
+    with pytest.raises(ValueError, match=r"sweep.toml: 'int' object"):
+        io.read_toml(path, lambda data: data["seeds"][0]["first"])
+    path.write_text("seeds = [1, 2\n")
+    with pytest.raises(ValueError, match="sweep.toml is not a readable TOML file"):
+        io.read_toml(path, dict)
+    with pytest.raises(ValueError, match="missing.toml is not a readable TOML file"):
+        io.read_toml(tmp_path / "missing.toml", dict)
