@@ -7,11 +7,10 @@ seed's phase, counters, state and running peak), its exploration draws ("draws",
 "records".
 """
 
-import dataclasses
-
 import numpy as np
 
-from rl.common.io import load_bundle, save_bundle
+from rl.common.checkpoints import open_checkpoint
+from rl.common.io import save_bundle
 from rl.model_control.config import ModelControlConfig
 from rl.svic.records import TrialRecord
 from rl.svic.streams import BLOCK
@@ -61,26 +60,9 @@ def load_checkpoint(cls, path, config=None, seeds=None, nthread=1):
         naming the field for one that does not fit (another config, seeds,
         shapes, dtypes or values).
     """
-    metadata, arrays = load_bundle(path)
-    if metadata.get("kind") != KIND:
-        raise ValueError(f"{path}: field 'kind' must be {KIND!r}, got {metadata.get('kind')!r}")
-    for name in _METADATA:
-        if name not in metadata:
-            raise ValueError(f"{path}: field {name!r} is missing")
-    try:
-        saved = ModelControlConfig.from_dict(metadata["config"])
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{path}: field 'config' is not a ModelControlConfig: {error}") from None
-    if config is not None and saved != config:
-        differ = [f.name for f in dataclasses.fields(ModelControlConfig)
-                  if getattr(saved, f.name) != getattr(config, f.name)]
-        raise ValueError(f"{path}: field 'config' differs from this run's in {differ}")
-    if seeds is not None and list(metadata["seeds"]) != list(seeds):
-        raise ValueError(f"{path}: field 'seeds' is {metadata['seeds']}, this run's {list(seeds)}")
-    try:
-        learner = cls(saved, metadata["seeds"], nthread=nthread)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{path}: field 'seeds': {error}") from None
+    learner, metadata, arrays = open_checkpoint(
+        path, KIND, ModelControlConfig, _METADATA, lambda saved, run_seeds: cls(
+            saved, run_seeds, nthread=nthread), config=config, seeds=seeds)
     records = _check(learner, path, metadata, arrays)
     _restore(learner, path, metadata, arrays, records)
     return learner

@@ -11,11 +11,10 @@ sums ("model_*"), its n-step queue ("queue_*"), and both simulators' states ("si
 "greedy_sim_*"). The metadata: "kind" ("SVIC"), "config", "seeds", "ticks", the
 Generators' states ("generators", "replay_generators") and "records"."""
 
-import dataclasses
-
 import numpy as np
 
-from rl.common.io import load_bundle, save_bundle
+from rl.common.checkpoints import open_checkpoint
+from rl.common.io import save_bundle
 from rl.svic.config import SVICConfig
 from rl.svic.policy import cmac_hashes, cmac_weights, set_cmac_weights
 from rl.svic.records import TrialRecord
@@ -104,26 +103,9 @@ def load_checkpoint(cls, path, config=None, seeds=None, nthread=1):
         and naming the field for one that does not fit (another config,
         seeds, shapes, dtypes or values).
     """
-    metadata, arrays = load_bundle(path)
-    if metadata.get("kind") != "SVIC":
-        raise ValueError(f"{path}: field 'kind' must be 'SVIC', got {metadata.get('kind')!r}")
-    for name in _METADATA:
-        if name not in metadata:
-            raise ValueError(f"{path}: field {name!r} is missing")
-    try:
-        saved = SVICConfig.from_dict(metadata["config"])
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{path}: field 'config' is not an SVICConfig: {error}") from None
-    if config is not None and saved != config:
-        differ = [f.name for f in dataclasses.fields(SVICConfig)
-                  if getattr(saved, f.name) != getattr(config, f.name)]
-        raise ValueError(f"{path}: field 'config' differs from this run's in {differ}")
-    if seeds is not None and list(metadata["seeds"]) != list(seeds):
-        raise ValueError(f"{path}: field 'seeds' is {metadata['seeds']}, this run's {list(seeds)}")
-    try:
-        learner = cls(saved, metadata["seeds"], nthread=nthread)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{path}: field 'seeds': {error}") from None
+    learner, metadata, arrays = open_checkpoint(
+        path, "SVIC", SVICConfig, _METADATA, lambda saved, run_seeds: cls(
+            saved, run_seeds, nthread=nthread), config=config, seeds=seeds)
     _restore(learner, path, metadata, arrays)
     return learner
 
