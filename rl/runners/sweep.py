@@ -55,7 +55,7 @@ from tasks.checks import check_count
 RESULTS = "results.jsonl"
 MANIFEST = "sweep.json"
 _LOCK = ".sweep.lock"
-_ROOT = pathlib.Path(__file__).resolve().parents[1]
+_ROOT = pathlib.Path(__file__).resolve().parents[2]    # the checkout: rl/runners/sweep.py
 
 
 def _check_experiment(experiment):

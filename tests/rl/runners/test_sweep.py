@@ -2,10 +2,12 @@
 real Dask LocalCluster on the loopback address with a worker killed mid-job."""
 
 import contextlib
+import hashlib
 import json
 import logging
 import os
 import pathlib
+import platform
 import re
 import signal
 import subprocess
@@ -13,6 +15,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import psutil
 import pytest
 
@@ -387,3 +390,10 @@ def test_dask_logs_below_warning_show_only_with_verbose(tmp_path, verbose):
         assert any("distributed.worker" in line for line in info), result.stderr
     else:
         assert info == []
+
+
+def test_versions_name_the_lock_this_checkout_installs():
+    lock = ROOT / "requirements.lock"
+    found = sweep.versions()
+    assert found["lock_sha256"] == hashlib.sha256(lock.read_bytes()).hexdigest()
+    assert found["numpy"] == np.__version__ and found["python"] == platform.python_version()
