@@ -1,9 +1,9 @@
 """Kept controllers: does a seed's greedy policy still balance as learning goes on after
 its first balanced judgement?
 
-With the chapter's constant ξ = 0.85 no learning trial lasts 600 s (judgement a), so
-a run that stops at balance by every judgement learns on to its trial budget, and
-what it ends with is not the policy that balanced. Here every seed of one batch
+A run that stops only when every judgement has passed may learn on long after its first
+balanced judgement (under a constant ξ, judgement (a) may never pass), so what it ends
+with need not be the policy that balanced. Here every seed of one batch
 learns for max_trials trials (`stop_when_balanced=False`), under the chapter's
 settings and under each tuned preset of the chapter's task (`tuned`) on the same
 seeds. A run's greedy policy η(x) = argmax_i CMAC_i(x) is snapshot at its first
