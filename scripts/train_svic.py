@@ -19,6 +19,7 @@ the first) to MuJoCo Studio's web viewer while the batch trains: its latest stat
 at a steady frame rate, as learning runs faster than real time (`rl.svic.watching`).
 """
 
+import collections
 import contextlib
 import pathlib
 import sys
@@ -30,6 +31,7 @@ import live
 from rl.svic.evaluation import TARGET_SHARE
 from rl.experiments import markdown, training
 from rl.svic import SVICConfig, presets
+from rl.svic.trials import DONE
 from rl.svic.watching import SeedStream
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 
@@ -152,15 +154,25 @@ def count(number, noun):
     return f"{number} {noun}{'s' * (number != 1)}"
 
 
+def trials_ahead(learner, counts):
+    """The trials the run will have recorded at its end, as far as is known now: each
+    finished seed's own (`counts`, its records so far), each learning seed's budget."""
+    done = learner.trials.phase == DONE
+    return sum(counts.get(seed, 0) if finished else learner.config.max_trials
+               for seed, finished in zip(learner.seeds, done))
+
+
 def train(out, learner, log, args, stream):
-    total = learner.num_runs * learner.config.max_trials
+    counts = collections.Counter(record.seed for record in learner.records)
     balanced = balanced_seeds(learner.records, learner.config)     # a resumed run's too
-    with tqdm(total=total, initial=len(learner.records), desc="trials (at most)", unit="trial",
-              postfix=balanced_line(balanced, learner)) as bar:
+    with tqdm(total=trials_ahead(learner, counts), initial=len(learner.records),
+              desc="trials", unit="trial", postfix=balanced_line(balanced, learner)) as bar:
         def progress(record):
+            counts[record.seed] += 1
             for prefix, seeds in balanced.items():
                 if getattr(record, f"{prefix}balanced"):
                     seeds.add(record.seed)
+            bar.total = trials_ahead(learner, counts)      # seeds that stop end sooner
             bar.set_postfix_str(balanced_line(balanced, learner), refresh=False)
             bar.update()
         try:

@@ -231,3 +231,15 @@ def test_out_on_a_file_is_one_line(tmp_path):
         assert result.returncode == 2 and len(result.stderr.splitlines()) == 1, result.stderr
         assert "--out" in result.stderr and "Traceback" not in result.stderr
     assert blocker.read_text() == "keep" and list(tmp_path.iterdir()) == [blocker]
+
+
+def test_the_progress_bar_counts_the_trials_that_happen_not_the_budget(tmp_path):
+    """Seeds that balance stop; the bar's total shrinks to the trials the run records."""
+    out = tmp_path / "run"
+    result = train_here("--out", str(out), "--seeds", "0,1", "--trials", "300",
+                        "--time-limit", "2")
+    assert result.returncode == 0, result.stderr
+    recorded = len(rows(out / "trials.csv")) - 1
+    assert recorded < 2 * 300                    # both seeds balanced and stopped early
+    last = result.stderr.replace("\r", "\n").strip().splitlines()[-1]
+    assert f"{recorded}/{recorded}" in last, last
