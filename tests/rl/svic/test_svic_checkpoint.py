@@ -18,10 +18,16 @@ from rl.svic import SVIC, SVICConfig
 SMALL = SVICConfig(time_limit=2.0, max_trials=8, offsets="asymmetric")
 
 
-@pytest.mark.parametrize("change", [{"trace": 0.5}, {"return_steps": 4}, {"greedy_starts": 3},
-                                    {"mirror": True},
-                                    {"replay_size": 30, "replay_updates": 2},
-                                    {"replay_size": 30, "planning_updates": 1}])
+@pytest.mark.parametrize("change", [
+    {"trace": 0.5}, {"return_steps": 4}, {"greedy_starts": 3}, {"mirror": True},
+    {"replay_size": 30, "replay_updates": 2}, {"replay_size": 30, "planning_updates": 1},
+    {"target": "sarsa"}, {"target": "sarsa", "trace": 0.5},
+    {"target": "sarsa", "trace": 0.5, "replacing_traces": True},
+    {"target": "sarsa", "return_steps": 4},
+    {"target": "expected_sarsa", "replay_size": 30, "replay_updates": 2},
+    {"target": "expected_sarsa", "replay_size": 30, "planning_updates": 1},
+    {"target": "sarsa", "multiresolution": "staged", "num_levels": 2, "level_steps": 100},
+])
 def test_checkpoint_resumes_exactly(tmp_path, change):
     config = SVICConfig(time_limit=2.0, max_trials=6, **change)
     whole = SVIC(config, [1, 2])
@@ -34,7 +40,10 @@ def test_checkpoint_resumes_exactly(tmp_path, change):
     assert resumed.records == part.records and resumed.ticks == 150
     resumed.run()
     assert resumed.records == whole.records
-    np.testing.assert_array_equal(resumed.cmac.weights, whole.cmac.weights)
+    if config.multiresolution is None:
+        np.testing.assert_array_equal(resumed.cmac.weights, whole.cmac.weights)
+    else:
+        np.testing.assert_array_equal(resumed.cmac.levels[1].weights, whole.cmac.levels[1].weights)
 
 
 def test_a_checkpoint_within_a_judgement_resumes_exactly(tmp_path):
@@ -137,31 +146,6 @@ write_json_atomic(directory / "results.json",
                   {"records": [r.as_dict() for r in learner.records],
                    "weights": learner.cmac.weights.tolist()})
 '''
-
-
-@pytest.mark.parametrize("change", [
-    {"target": "sarsa"}, {"target": "sarsa", "trace": 0.5},
-    {"target": "sarsa", "trace": 0.5, "replacing_traces": True},
-    {"target": "sarsa", "return_steps": 4},
-    {"target": "expected_sarsa", "replay_size": 30, "replay_updates": 2},
-    {"target": "expected_sarsa", "replay_size": 30, "planning_updates": 1},
-    {"target": "sarsa", "multiresolution": "staged", "num_levels": 2, "level_steps": 100},
-])
-def test_checkpoint_of_each_target_resumes_exactly(tmp_path, change):
-    config = SVICConfig(time_limit=2.0, max_trials=6, **change)
-    whole = SVIC(config, [1, 2])
-    whole.run()
-    part = SVIC(config, [1, 2])
-    for _ in range(150):
-        part.step()
-    resumed = SVIC.load(part.save(tmp_path / "ckpt"), config=config, seeds=[1, 2])
-    assert resumed.records == part.records and resumed.ticks == 150
-    resumed.run()
-    assert resumed.records == whole.records
-    np.testing.assert_array_equal(resumed.cmac.weights if config.multiresolution is None
-                                  else resumed.cmac.levels[1].weights,
-                                  whole.cmac.weights if config.multiresolution is None
-                                  else whole.cmac.levels[1].weights)
 
 
 def test_a_sarsa_checkpoint_keeps_the_next_action_and_checks_it(tmp_path):

@@ -3,12 +3,12 @@ and on dm_control, balance and time limits, the options and the tasks."""
 
 import dataclasses
 import json
-import math
 
 import numpy as np
 import pytest
 
 import tasks
+from svic_configs import POLE_C_BOXES
 from rl.svic import SVIC, SVICConfig
 
 
@@ -106,12 +106,6 @@ def test_multiresolution_cmacs_learn_in_place_of_vanilla(tmp_path):
         SVICConfig(multiresolution="staged", trace=0.5)
 
 
-# pole.c's boxes (rl.ase_ace): θ at 0, ±1°, ±6° of ±12°, θ̇ at ±50°/s, ẋ at ±0.5 m/s, x at ±0.8 m
-POLE_C_BOXES = SVICConfig(include_cart_position=True, resolution=(6, 3, 3, 3), num_partitions=1,
-                          collision_free=True, track_limit=2.4, num_actions=2, force=10.0,
-                          lower=(-math.radians(12), -math.radians(150), -1.5),
-                          upper=(math.radians(12), math.radians(150), 1.5),
-                          angle_edges=tuple(math.radians(d) for d in (-6, -1, 0, 1, 6)))
 
 
 def test_angle_edges_reach_the_learner_its_policy_and_its_json():
