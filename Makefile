@@ -18,7 +18,7 @@ UV      := $(UV_VENV)/bin/uv
 # The one Python the lock is resolved for and the suite runs on (pyproject's requires-python).
 CHECK_PYTHON = $(1) -c 'import sys; v = sys.version_info; sys.exit(0 if v[:2] == (3, 11) else f"rl-control-lab needs Python 3.11; $(1) is {v[0]}.{v[1]}.{v[2]} (make PYTHON=python3.11 ...)")'
 
-.PHONY: test reproduce benchmark lock test-latest clean
+.PHONY: test reproduce benchmark docs lock test-latest clean
 
 $(UV): $(UV_LOCK)
 	@$(call CHECK_PYTHON,$(PYTHON))
@@ -44,6 +44,12 @@ reproduce: $(STAMP)
 benchmark: $(STAMP)
 	$(BIN)/python scripts/benchmark.py --out $(OUT)
 
+# The documentation site (mkdocs.yml) into site/, strict: a broken link, a missing page or an
+# unresolved API reference fails. Open site/index.html from disk; `$(BIN)/mkdocs serve` for a
+# live preview.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
 # Resolves the lock from pyproject.toml (dependencies, every extra, the build system), keeping
 # the current lock's pins (scripts/lock.py --upgrade takes the newest releases the index serves);
 # run `make test reproduce` on it before committing it.
@@ -57,9 +63,9 @@ test-latest:
 	rm -rf .venv-latest
 	$(PYTHON) -m venv .venv-latest
 	.venv-latest/bin/python -m pip install --quiet --upgrade pip
-	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[test,bench]'
+	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[test,bench,docs]'
 	.venv-latest/bin/python -m pip freeze --exclude-editable
 	RL_LAB_LATEST=1 .venv-latest/bin/python -m pytest -q -n 2
 
 clean:
-	rm -rf $(VENV) $(UV_VENV) .venv-latest $(OUT)
+	rm -rf $(VENV) $(UV_VENV) .venv-latest $(OUT) site

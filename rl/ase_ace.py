@@ -231,9 +231,11 @@ class ASEACE:
       nthread: the simulator's physics threads (results do not depend on it).
 
     Attributes:
-      config, seeds: as given; weights: the `Weights` (B, 162) now; records:
-      every `TrialRecord` so far; ticks: lockstep steps so far; done: whether
-      every seed has balanced or used up its trials.
+      config, seeds: as given.
+      weights: the `Weights` (B, 162) now.
+      records: every `TrialRecord` so far.
+      ticks: lockstep steps so far.
+      done: whether every seed has balanced or used up its trials.
     """
 
     def __init__(self, config=ASEACEConfig(), seeds=(0,), *, nthread=1):

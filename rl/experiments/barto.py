@@ -55,7 +55,7 @@ _THETA = math.radians(logic.FAILURE_ANGLE_DEGREES)
 # SVIC on Barto's task: the learning trial is judged, as ASE/ACE's (no greedy trials), so
 # ξ = 1 and the CMACs' optimistic start explores; the cart position in the state (the
 # second entry), collision-free storage (one element per region), ẋ in ±1.5 m/s, Q(λ = 0.8)
-# and β = 0.2, chosen by hand on seeds 2000-2015 (100 trials, RK4; docs/studies/notes.md).
+# and β = 0.2, chosen by hand on seeds 2000-2015 (100 trials, RK4; docs/results/notes.md).
 _SVIC = {**_BARTO_TASK, "greedy_trials": False, "greedy_probability": 1.0, "trace": 0.8,
          "learning_rate": 0.2, "collision_free": True, "lower": (-_THETA, -2.0, -1.5),
          "upper": (_THETA, 2.0, 1.5)}
@@ -302,7 +302,7 @@ one CMAC per push, {svic.num_partitions} partitions of 3 regions per input over
 storage element per region (collision-free), β = {svic.learning_rate}, γ = {svic.discount},
 Watkins' Q(λ = {svic.trace}), judged on its learning trial (no greedy trials) and so with
 ξ = {svic.greedy_probability:g}: it explores only through the CMACs' optimistic start at 0 —
-settings chosen on seeds 2000–2015 (the choice: docs/studies/notes.md); over
+settings chosen on seeds 2000–2015 (the choice: docs/results/notes.md); over
 (θ, θ̇, ẋ), the chapter's state, and over (θ, θ̇, ẋ, x).{learners} Quartiles are order
 statistics over all seeds, an unbalanced seed counting as beyond the budget (—); "most" is
 the largest count (— unless every seed balanced). The last three columns: the run's CPU

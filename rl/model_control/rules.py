@@ -74,8 +74,10 @@ def solve_dare(A, B, Q, R):
     the others.
 
     Args:
-      A (..., d, d), B (..., d, m); Q (d, d) or (..., d, d), positive definite;
-      R (m, m) or (..., m, m), positive definite.
+      A: (..., d, d).
+      B: (..., d, m).
+      Q: (d, d) or (..., d, d), positive definite.
+      R: (m, m) or (..., m, m), positive definite.
 
     Returns:
       (P (..., d, d), converged (...) bool): where (A, B) is not stabilisable the
