@@ -12,7 +12,13 @@ the `gym` extra; without it `import tasks` registers nothing.
 Cart-pole ids (`CartPoleEnv`): `Discrete(3)` actions as in `tasks.cartpole`; the
 observation is a `Dict` of float32 `Box`es, `state` (3,) = (θ, θ̇, ẋ) and
 `cart_position` (1,) = x (a scalar in the dm_control observation), which
-stable-baselines3's `MultiInputPolicy` takes as it is. The task ends episodes:
+stable-baselines3's `MultiInputPolicy` takes as it is; with `observation="box"`
+it is one float32 `Box` (4,) = (θ, θ̇, ẋ, x), as Gymnasium's own `CartPole-v1`
+gives, for `MlpPolicy` and any library that takes only a `Box`:
+
+    env = gymnasium.make("tasks/CartPoleBarto-v0", observation="box")
+
+The task ends episodes:
 terminated on failure or at the goal, truncated at `time_limit` seconds, so the
 ids register no `max_episode_steps`. `render_fps` is 50, one frame per 0.02 s
 control step. `gymnasium.make_vec(id, num_envs)` builds their vector entry point,
@@ -68,6 +74,34 @@ def register():
                                kwargs={"task": task})
 
 
+# The observations a cart-pole id gives (`observation=`): the dm_control observation's
+# entries as a Dict, or them concatenated in this order into one Box.
+OBSERVATIONS = ("dict", "box")
+OBSERVATION_SHAPES = {"state": (3,), "cart_position": (1,)}
+
+
+def observation_space(observation):
+    """The single cart-pole's observation space for `observation` ("dict" or "box")."""
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+    boxes = {name: spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
+             for name, shape in OBSERVATION_SHAPES.items()}
+    if observation == "dict":
+        return spaces.Dict(boxes)
+    return spaces.Box(-np.inf, np.inf, shape=(sum(s[0] for s in OBSERVATION_SHAPES.values()),),
+                      dtype=np.float32)
+
+
+def as_observation(values, observation):
+    """A dm_control observation (one environment's, or a batch's with a leading axis) as
+    float32 arrays of the single id's shapes: a dict for "dict", else one array (..., 4)."""
+    parts = {name: np.asarray(values[name], np.float32).reshape(-1, *shape)
+             for name, shape in OBSERVATION_SHAPES.items()}
+    if observation == "dict":       # in the order of the Dict space's keys (sorted)
+        return dict(sorted(parts.items()))
+    return np.concatenate(list(parts.values()), axis=-1)
+
+
 def _check_options(options):
     if options is not None and (not isinstance(options, dict) or options):
         raise ValueError(f"reset takes no options, got {options!r}")
@@ -84,6 +118,7 @@ class CartPoleEnv(gymnasium.Env):
       width, height: frame size in pixels, at most the model's off-screen buffer.
       camera_id: the camera's name or index ("tracking" follows the cart).
       visualize_reward: colour the cart and pole by the margin to failure.
+      observation: "dict" (`state` and `cart_position`) or "box" (one (4,) array).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": round(1 / logic.CONTROL_TIMESTEP)}
@@ -91,7 +126,9 @@ class CartPoleEnv(gymnasium.Env):
     def __init__(self, task="balance", time_limit=logic.TIME_LIMIT,
                  failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
                  force=logic.FORCE, render_mode=None, width=320, height=240,
-                 camera_id="tracking", visualize_reward=False):
+                 camera_id="tracking", visualize_reward=False, observation="dict"):
+        self.observation_space = observation_space(observation)
+        self._observation_kind = observation
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
@@ -109,9 +146,6 @@ class CartPoleEnv(gymnasium.Env):
                              f"[-1, {model.ncam}), got {camera_id!r}")
         self._camera_id = camera_id
         self.render_mode = render_mode
-        self.observation_space = spaces.Dict({
-            name: spaces.Box(-np.inf, np.inf, shape=spec.shape or (1,), dtype=np.float32)
-            for name, spec in self._env.observation_spec().items()})
         self.action_space = spaces.Discrete(self._env.action_spec().num_values)
         self._ended = True
 
@@ -121,8 +155,10 @@ class CartPoleEnv(gymnasium.Env):
         return self._env
 
     def _observation(self, timestep):
-        return {name: np.asarray(timestep.observation[name], np.float32).reshape(space.shape)
-                for name, space in self.observation_space.items()}
+        batch = as_observation(timestep.observation, self._observation_kind)
+        if self._observation_kind == "dict":
+            return {name: value[0] for name, value in batch.items()}
+        return batch[0]
 
     def reset(self, *, seed=None, options=None):
         _check_options(options)

@@ -22,8 +22,8 @@ Autoreset modes (`metadata["autoreset_mode"]`, Gymnasium's semantics):
                 first observation with reward 0, not terminated nor truncated.
     SAME_STEP   the step that ends an episode resets the sub-environment at once
                 and returns the first observation of the next episode; the last
-                one is in `info["final_obs"]` (an object array of observation
-                dicts, None where no episode ended; mask `info["_final_obs"]`),
+                one is in `info["final_obs"]` (an object array of observations,
+                None where no episode ended; mask `info["_final_obs"]`),
                 with `info["final_info"]` ({}: the single ids return no info)
                 and its mask `info["_final_info"]`.
     DISABLED    a step with an ended sub-environment raises ResetNeeded; reset
@@ -44,10 +44,10 @@ from gymnasium.vector.utils import batch_space
 from tasks import cartpole, checks, rendering
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import CartPoleBatch
+from tasks.gym import as_observation, observation_space
 
 TASKS = tuple(cartpole.SUITE)       # balance, balance_continuous, goal, barto
 _MAX_SEED = 2**32 - 1               # a RandomState's, as the single ids'
-OBSERVATION_SHAPES = {"state": (3,), "cart_position": (1,)}
 
 
 def _autoreset_mode(mode):
@@ -74,6 +74,7 @@ class CartPoleVectorEnv(VectorEnv):
       nthread: `CartPoleBatch`'s threads (results do not depend on it).
       visualize_reward: False only; the reward colours need the single ids
         (`vectorization_mode="sync"`).
+      observation: "dict" or "box", as for `tasks.gym.CartPoleEnv`.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": round(1 / logic.CONTROL_TIMESTEP),
@@ -83,8 +84,10 @@ class CartPoleVectorEnv(VectorEnv):
                  failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
                  force=logic.FORCE, render_mode=None, width=320, height=240,
                  camera_id="tracking", autoreset_mode=AutoresetMode.NEXT_STEP, nthread=1,
-                 visualize_reward=False):
+                 visualize_reward=False, observation="dict"):
         self.num_envs = checks.check_count("num_envs", num_envs, 1)
+        self.single_observation_space = observation_space(observation)
+        self._observation_kind = observation
         if not isinstance(visualize_reward, bool):
             raise TypeError(f"visualize_reward must be a bool, got {visualize_reward!r}")
         if visualize_reward:
@@ -106,9 +109,6 @@ class CartPoleVectorEnv(VectorEnv):
             num_actions=2 if task == "barto" else logic.NUM_ACTIONS, nthread=nthread)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
-        self.single_observation_space = spaces.Dict({
-            name: spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
-            for name, shape in OBSERVATION_SHAPES.items()})
         self.single_action_space = spaces.Discrete(self._batch.config.num_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -123,11 +123,26 @@ class CartPoleVectorEnv(VectorEnv):
 
     def _batched(self, observation):
         """A `CartPoleBatch` observation as float32 arrays of the single ids' shapes."""
-        return {name: np.asarray(observation[name], np.float32).reshape(-1, *space.shape)
-                for name, space in self.single_observation_space.items()}
+        return as_observation(observation, self._observation_kind)
 
     def _copy(self):
+        if self._observation_kind == "box":
+            return self._observations.copy()
         return {name: value.copy() for name, value in self._observations.items()}
+
+    def _assign(self, ids, observation):
+        """Sets the last observations of sub-environments `ids` to `observation`'s."""
+        if self._observation_kind == "box":
+            self._observations[ids] = observation
+        else:
+            for name, value in observation.items():
+                self._observations[name][ids] = value
+
+    def _member(self, i):
+        """Sub-environment i's last observation, as the single id gives it."""
+        if self._observation_kind == "box":
+            return self._observations[i].copy()
+        return {name: value[i].copy() for name, value in self._observations.items()}
 
     def _seeds(self, seed):
         """One seed (or None) per sub-environment, checked before anything changes."""
@@ -182,8 +197,7 @@ class CartPoleVectorEnv(VectorEnv):
         if mask is None:
             self._observations = first
         else:
-            for name, value in first.items():
-                self._observations[name][ids] = value
+            self._assign(ids, first)
         self._ended[ids] = False
         return self._copy(), {}
 
@@ -207,11 +221,10 @@ class CartPoleVectorEnv(VectorEnv):
             ids = np.flatnonzero(last)
             final = np.full(self.num_envs, None, dtype=object)
             for i in ids:
-                final[i] = {name: value[i].copy() for name, value in self._observations.items()}
+                final[i] = self._member(i)
             infos = {"final_obs": final, "_final_obs": last.copy(),
                      "final_info": {}, "_final_info": last.copy()}
-            for name, value in self._batched(self._batch.reset(ids).observation).items():
-                self._observations[name][ids] = value
+            self._assign(ids, self._batched(self._batch.reset(ids).observation))
             last = np.zeros(self.num_envs, bool)
         self._ended = last
         return self._copy(), rewards, terminations, truncations, infos

@@ -115,6 +115,23 @@ def test_cartpole_observations_are_what_stable_baselines3_takes():
         [physics.pole_angle(), physics.pole_angular_velocity(), physics.cart_velocity()]))
 
 
+@pytest.mark.parametrize("env_id", CARTPOLE_IDS)
+def test_a_box_observation_is_the_dict_concatenated_for_box_only_libraries(env_id):
+    """observation="box": one float32 (4,) Box, (θ, θ̇, ẋ, x), the Dict's entries in order,
+    passing Gymnasium's check, as `MlpPolicy` needs."""
+    flat, nested = gymnasium.make(env_id, observation="box"), gymnasium.make(env_id)
+    assert flat.observation_space == gymnasium.spaces.Box(-np.inf, np.inf, (4,), np.float32)
+    _check_env_strictly(gymnasium.make(env_id, observation="box", time_limit=1.0).unwrapped,
+                        skip_render_check=True)
+    pairs = [(flat.reset(seed=3)[0], nested.reset(seed=3)[0])]
+    for action in (0, 1, 0, 0):
+        pairs.append((flat.step(action)[0], nested.step(action)[0]))
+    for box, entries in pairs:
+        assert box.dtype == np.float32 and box in flat.observation_space
+        np.testing.assert_array_equal(box, np.concatenate([entries["state"],
+                                                           entries["cart_position"]]))
+
+
 def test_cartpole_seeds_like_tasks_load_and_is_deterministic():
     env = gymnasium.make("tasks/CartPoleBalanceContinuous-v0")
     runs = []
@@ -179,6 +196,7 @@ def test_cartpole_runs_in_a_vector_env_with_autoreset():
     ({"camera_id": 7}, ValueError, "camera_id"), ({"time_limit": -1}, ValueError, "time_limit"),
     ({"task": "swing_up"}, ValueError, "swing_up"), ({"visualize_reward": 1}, TypeError,
                                                      "visualize_reward"),
+    ({"observation": "flat"}, ValueError, r"observation must be one of \('dict', 'box'\)"),
 ])
 def test_cartpole_rejects_bad_settings(kwargs, error, match):
     with pytest.raises(error, match=match):

@@ -54,10 +54,11 @@ def _same_state(a, b):
     return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
+@pytest.mark.parametrize("observation", tasks.gym.OBSERVATIONS)
 @pytest.mark.parametrize("mode", MODES, ids=[m.value for m in MODES])
 @pytest.mark.parametrize("env_id", CARTPOLE_IDS)
-def test_the_vector_env_is_sync_vector_env_bit_for_bit(env_id, mode):
-    ours, peer = _pair(env_id, mode, **QUICK)
+def test_the_vector_env_is_sync_vector_env_bit_for_bit(env_id, mode, observation):
+    ours, peer = _pair(env_id, mode, observation=observation, **QUICK)
     assert type(ours.unwrapped) is CartPoleVectorEnv
     assert ours.metadata["autoreset_mode"] is mode is peer.metadata["autoreset_mode"]
     for name in ("single_observation_space", "single_action_space", "observation_space",
@@ -178,6 +179,7 @@ def test_num_envs_must_be_a_positive_integer(num_envs, error):
     ({"nthread": -1}, ValueError, "nthread"),
     ({"visualize_reward": True}, ValueError, "sync"), ({"visualize_reward": 1}, TypeError,
                                                        "visualize_reward"),
+    ({"observation": "flat"}, ValueError, "observation must be one of"),
 ])
 def test_bad_settings_are_refused(kwargs, error, match):
     with pytest.raises(error, match=match):
