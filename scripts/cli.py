@@ -110,22 +110,133 @@ def results_not_written(out):
     return Interrupted(f"{out} holds its config.json only; no results were written")
 
 
-def run_experiment(experiment, config, out, total, unit, counts=False):
+def run_experiment(experiment, config, out, total, unit, counts=False, ahead=None):
     """Runs an `rl.experiments` module's `run(config, progress)` under a progress bar of
     `total` `unit`s, then its `write(results, out)`; returns the run directory. The run
     calls `progress(item)` once per unit, or with `counts` `progress(n)` for n units.
-    Ctrl-C during the run raises `results_not_written(out)`."""
+    `ahead`: None where `total` is the work the run does, else called on each item
+    for the units the run will have done in all, as far as is known then (a seed
+    that stops ends its share), the bar's new total. Ctrl-C during the run raises
+    `results_not_written(out)`."""
     from tqdm import tqdm
 
     try:
-        with tqdm(total=total, desc=f"{unit}s (at most)", unit=unit, leave=False) as bar:
-            results = experiment.run(
-                config, progress=bar.update if counts else lambda _: bar.update())
+        with tqdm(total=total, desc=f"{unit}s", unit=unit, leave=False) as bar:
+            def progress(item):
+                if ahead is not None:
+                    bar.total = ahead(item)
+                bar.update(item if counts else 1)
+            results = experiment.run(config, progress=progress)
     except KeyboardInterrupt:
         raise results_not_written(out) from None
     experiment.write(results, out)
     print(f"wrote {out}")
     return out
+
+
+class RunSteps:
+    """`progress` for a bar over runs stepped together until each ends, as
+    `rl.svic.evaluation.evaluate` steps them (`progress(n)`: n runs took a step):
+    it counts the runs' steps, and the bar's total is what they will take as far as
+    is known, the runs still going to `steps` each (set when the first step shows
+    how many there are); `finish()` once they have all ended."""
+
+    def __init__(self, bar, steps):
+        self.bar = bar
+        self.steps = steps
+        self.step = 0
+
+    def __call__(self, stepped):
+        self.step += 1
+        self.bar.total = self.bar.n + stepped * (self.steps - self.step + 1)
+        self.bar.update(stepped)
+
+    def finish(self):
+        """The runs have all ended: the total is the steps they took."""
+        self.bar.total = self.bar.n
+        self.bar.refresh()
+
+
+def add_controller_flags(parser, trained=False, seed_also=""):
+    """--controller, --seed and --kept: what `rl.svic.controllers.load` takes (only a
+    training run with `trained`); `seed_also`: what else --seed does, for its help."""
+    from rl.svic import controllers
+
+    built_in = "" if trained else f"{' or '.join(controllers.BUILT_IN)}, or "
+    parser.add_argument(
+        "--controller", required=trained, default=None if trained else "bang-bang",
+        help=f"{built_in}a training run: its directory (each seed's kept (b) policy, else "
+             "kept (a), else its final one), kept.json, policies.json or checkpoint.json"
+             + ("" if trained else " (default: bang-bang)"))
+    parser.add_argument("--seed", type=int,
+                        help="the trained seed to run (default: the run's first seed that "
+                             "has the policy taken)" + seed_also
+                             + ("" if trained else "; for random, the actions' stream "
+                                "(default: 0)"))
+    parser.add_argument("--kept", choices=controllers.KEPT_CHOICES,
+                        help="take that kept policy of a run directory or kept.json: b, the "
+                             "one whose greedy trial lasted the time limit, or a, the one "
+                             "after the learning trial that did (default: b where the seed "
+                             "has one, else a, else the final policy)")
+
+
+def load_controller(parser, args, trained=False):
+    """The controller the flags of `add_controller_flags` name, its line (which policy of
+    which file) printed; a source that cannot be read (or, with `trained`, a built-in
+    one) exits through `parser.error`."""
+    from rl.svic import controllers
+
+    if trained and args.controller in controllers.BUILT_IN:
+        parser.error(f"argument --controller: {args.controller} is built in; "
+                     f"{parser.prog} takes a trained SVIC policy (a training run or its files)")
+    try:
+        controller = controllers.load(args.controller, seed=args.seed, kept=args.kept)
+    except (TypeError, ValueError) as error:
+        parser.error(str(error))
+    print(f"controller: {controller.taken}", flush=True)
+    return controller
+
+
+def track_limit(text):
+    """--track-limit's type: a length in metres, or none (an unbounded track)."""
+    if text.strip().lower() == "none":
+        return "none"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres or none, got {text!r}") from None
+
+
+def add_task_flags(parser):
+    """--task and the task's options, which a trained controller needs only to match
+    its run's own task (`rl.svic.controllers.Controller.task`)."""
+    from tasks import cartpole
+
+    parser.add_argument("--task", choices=sorted(cartpole.SUITE),
+                        help="the cart-pole task (default: a trained controller's run's "
+                             "task, else balance)")
+    parser.add_argument("--track-limit", type=track_limit, metavar="METRES",
+                        help="|x| at which a trial fails, or none for an unbounded track "
+                             "(default: the run's, else the task's)")
+    parser.add_argument("--force", type=float, metavar="NEWTONS",
+                        help="the bang-bang force F (default: the run's, else the task's)")
+    parser.add_argument("--num-actions", type=int, choices=(2, 3),
+                        help="3 (+F, -F, none) or 2 (+F, -F) (default: the run's, else the "
+                             "task's)")
+
+
+def task_of(parser, args, controller):
+    """(task name, task_kwargs) the controller runs on: its run's own unless the flags of
+    `add_task_flags` ask for another, which must be the same task for a trained one
+    (else `parser.error`, naming both)."""
+    options = {name: getattr(args, name) for name in ("track_limit", "force", "num_actions")
+               if getattr(args, name) is not None}
+    if options.get("track_limit") == "none":
+        options["track_limit"] = None
+    try:
+        return controller.task(args.task, **options)
+    except (TypeError, ValueError) as error:
+        parser.error(str(error))
 
 
 def _blamed(message, names):

@@ -15,13 +15,20 @@ import cli
 from rl.experiments import montage
 
 
+def trial_done(bar, record):
+    """Counts `record`'s trial; the montage ends at the first balanced one (learning or
+    greedy), so that one ends the bar's total, which was the budget."""
+    if record.balanced or record.greedy_balanced:
+        bar.total = bar.n + 1
+    bar.update()
+
+
 def main(argv=None):
     config, out = cli.parse_config(montage.MontageConfig, __doc__, "out/montage", argv,
                                    describe={"learner": cli.LEARNER_FLAG})
     try:
-        with tqdm(total=config.max_trials, desc="trials (at most)", unit="trial",
-                  leave=False) as bar:
-            results = montage.run(config, progress=lambda _: bar.update())
+        with tqdm(total=config.max_trials, desc="trials", unit="trial", leave=False) as bar:
+            results = montage.run(config, progress=lambda record: trial_done(bar, record))
     except KeyboardInterrupt:
         raise cli.results_not_written(out) from None
     with tqdm(total=montage.frame_count(results), unit="frame", leave=False) as bar:

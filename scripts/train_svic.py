@@ -211,10 +211,11 @@ def evaluate(p, args):
     except ValueError as error:
         p.error(str(error))
     limit = config.time_limit if args.eval_time_limit is None else args.eval_time_limit
-    with tqdm(total=round(limit / CONTROL_TIMESTEP), desc="steps (at most)", unit="step",
-              leave=False) as bar:
+    with tqdm(desc="steps", unit="step", leave=False) as bar:
+        steps = cli.RunSteps(bar, round(limit / CONTROL_TIMESTEP))     # every start's steps
         rows = training.evaluate_run(args.evaluate, starts=args.starts,
-                                     time_limit=args.eval_time_limit, progress=bar.update)
+                                     time_limit=args.eval_time_limit, progress=steps)
+        steps.finish()
     path = training.write_evaluation(rows, args.evaluate / training.EVALUATION)
     names = [name for name in POLICY_NAMES if f"{name}_share" in rows[0]]
     print(f"share of {args.starts} unseen starts per seed that last {limit:g} s "

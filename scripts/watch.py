@@ -1,8 +1,13 @@
 """Watches a controller balance the cart-pole live in a browser, in real time.
 
     watch.py                                   # the hand-written bang-bang controller
-    watch.py --controller runs/svic --seed 3   # a trained SVIC seed (run dir or .json)
+    watch.py --controller runs/track           # a run's kept (b) policy, on its own task
+    watch.py --controller runs/svic --seed 3 --kept a    # seed 3's kept (a) policy
     watch.py --controller random --speed 0.5   # random actions at half speed
+
+--controller takes what render_rollout.py's does (`rl.svic.controllers`) and prints
+which policy of which file it took; a trained controller runs on its run's own task,
+and --task and the task's options, if given, must ask for that task.
 
 Serves MuJoCo Studio's web viewer, to this machine only unless --public, and
 prints its URL; trials restart after a failure, as in learning. Runs until
@@ -14,22 +19,14 @@ import sys
 
 import cli
 import live
-from rl.svic import controllers
-from tasks import cartpole_logic
 from tasks import checks
 from tasks.live_rollout import play
 
 
 def parser():
     p = cli.Parser(description=__doc__.splitlines()[0])
-    p.add_argument("--controller", default="bang-bang",
-                   help=f"{' or '.join(controllers.BUILT_IN)}, or a training run: its "
-                        "directory, policies.json or checkpoint.json (default: bang-bang)")
-    p.add_argument("--seed", type=int,
-                   help="the trained seed to run (default: the run's first), or the "
-                        "random actions' stream (default: 0)")
-    p.add_argument("--task", choices=cartpole_logic.TASKS,
-                   help="the cart-pole task (default: the run's, else balance)")
+    cli.add_controller_flags(p)
+    cli.add_task_flags(p)
     p.add_argument("--env-seed", type=int, default=0,
                    help="the environment's seed: the trials' initial angles (default: 0)")
     p.add_argument("--speed", type=float, default=1.0,
@@ -47,15 +44,14 @@ def main(argv=None):
         checks.check_seed("--env-seed", args.env_seed, limit=2**32)
         if args.steps is not None:
             checks.check_count("--steps", args.steps, 0)
-        policy = controllers.load(args.controller, seed=args.seed)
     except (TypeError, ValueError) as error:
         p.error(str(error))
-    config = getattr(policy, "config", None)     # a trained policy's SVICConfig
-    task = args.task or (config.task if config else "balance")
-    task_kwargs = {**(config.task_kwargs() if config else {}), "random": args.env_seed}
+    controller = cli.load_controller(p, args)
+    task, task_kwargs = cli.task_of(p, args, controller)
     try:
         with live.open_view(p, args) as view:
-            trials = play(policy, view, task, task_kwargs, speed=args.speed, steps=args.steps)
+            trials = play(controller.policy, view, task, {**task_kwargs, "random": args.env_seed},
+                          speed=args.speed, steps=args.steps)
         print(f"stopped after {trials} trials")
     except KeyboardInterrupt:
         print("stopped", flush=True)

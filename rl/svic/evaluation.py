@@ -86,7 +86,8 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
       time_limit: s a run must last (default: config.time_limit), finite.
       start_seeds: None, or int (P, N) member seeds to start from instead.
       nthread: the batch's physics threads (results do not depend on it).
-      progress: None, or called with 1 after each control step of the batch.
+      progress: None, or called after each control step of the batch with the runs
+        it stepped (P·N at first, fewer as runs end).
 
     Raises:
       TypeError, ValueError: naming the argument that does not fit.
@@ -125,6 +126,7 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
         actions = np.argmax(cmac.predict(x.reshape(*start_seeds.shape, -1)), axis=-1)
         actions = unfold_actions(actions.reshape(-1), flipped)
         timestep = sim.step(actions)
+        stepped = int(running.sum())
         ended = running & timestep.last()
         if ended.any():
             steps[ended] = timestep.steps[ended]
@@ -132,7 +134,7 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
             running &= ~ended
             sim.freeze(np.flatnonzero(ended))
         if progress is not None:
-            progress(1)
+            progress(stepped)
     return Evaluation(seeds, start_seeds, steps.reshape(start_seeds.shape),
                       balanced.reshape(start_seeds.shape), time_limit)
 
