@@ -17,7 +17,7 @@ sys.path.insert(0, str(SCRIPTS))
 NAMES = sorted(path.stem for path in SCRIPTS.glob("*.py")
                if 'if __name__ == "__main__":' in path.read_text(encoding="utf-8"))
 # Scripts whose --out is one file (with the suffix it takes), not a run directory.
-FILE_OUT = {"render_rollout": ".mp4", "lock": ".lock"}
+FILE_OUT = {"render_rollout": ".mp4", "lock": ".lock", "evaluate": ".json"}
 # Scripts without --out, and why.
 NO_OUT = {"watch": "serves a live view, writes nothing"}
 

@@ -112,6 +112,11 @@ def test_policies_load_and_evaluate(tmp_path):
         trial = kept.trial("greedy", int(row["seed"]))
         assert row["kept_greedy_trial"] == ("" if trial is None else str(trial))
         assert (row["kept_greedy_share"] == "") == (trial is None)
+    # the bar counts every start's steps, and ends at those they ran
+    ran = sum(round(float(row[f"{name}_mean_s"]) / 0.02 * 4) for row in written
+              for name in ("kept_greedy", "kept_learning", "final") if row[f"{name}_share"] != "")
+    last = re.findall(r"steps: .*?(\d+)/(\d+) \[", evaluation.stderr)[-1]
+    assert last == (str(ran),) * 2 and "at most" not in evaluation.stderr
     # --episodes, the former name of --starts, still counts the starts
     again = train_here("--evaluate", str(out), "--eval-time-limit", "0.2", "--episodes", "2")
     assert again.returncode == 0 and "share of 2 unseen starts" in again.stdout

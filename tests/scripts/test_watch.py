@@ -53,6 +53,8 @@ def test_help(capsys):
     (["--port", "http"], ["--port", "'http'"]),
     (["--speed", "0"], ["--speed"]),
     (["--controller", "no/such/run"], ["no/such/run"]),
+    (["--kept", "b"], ["bang-bang is built in"]),
+    (["--track-limit", "0"], ["track_limit"]),
 ])
 def test_bad_arguments_are_one_line(capsys, args, words):
     one_line_error(capsys, watch.main, args, *words)
@@ -71,6 +73,7 @@ def test_ctrl_c_stops_it_cleanly():
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env=ENV)
     try:
+        assert child.stdout.readline() == "controller: bang-bang (tasks.controllers.BangBang)\n"
         line = child.stdout.readline()
         assert line.startswith(f"watching at http://127.0.0.1:{port}/"), line
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30) as page:
@@ -97,7 +100,8 @@ def test_public_warns_and_steps_run_out():
                  "--controller", "random")
     assert result.returncode == 0, result.stderr
     assert "no authentication" in result.stderr
-    assert result.stdout.splitlines()[0].startswith(f"watching at http://localhost:{port}/")
+    assert result.stdout.splitlines()[0] == "controller: random actions (stream 0)"
+    assert result.stdout.splitlines()[1].startswith(f"watching at http://localhost:{port}/")
     assert result.stdout.strip().splitlines()[-1].startswith("stopped after ")
     assert is_free(port)
 
@@ -110,18 +114,25 @@ def test_train_svic_watch_streams_and_finishes(tmp_path, capsys):
     assert result.stdout.splitlines()[0] == f"watching at http://127.0.0.1:{port}/ (Ctrl-C to stop)"
     assert (tmp_path / "run" / "policies.json").exists()
     assert is_free(port)
-    # the trained seed, watched
-    assert watch.main(["--controller", str(tmp_path / "run"), "--seed", "1", "--port",
-                       str(port), "--steps", "20", "--speed", "50"]) == 0
-    # as many trials as the same policy begins in 20 steps on the run's own task
-    policy = controllers.load(tmp_path / "run", seed=1)
-    env = tasks.load("cartpole", "balance", {**policy.config.task_kwargs(), "random": 0})
+    # the trained seed, watched: its kept policy, on the run's own task
+    assert watch.main(["--controller", str(tmp_path / "run" / "kept.json"), "--seed", "1",
+                       "--port", str(port), "--steps", "20", "--speed", "50"]) == 0
+    controller = controllers.load(tmp_path / "run" / "kept.json", seed=1)
+    task, task_kwargs = controller.task()
+    env = tasks.load("cartpole", task, {**task_kwargs, "random": 0})
     timestep, trials = env.reset(), 1
     for _ in range(20):
         if timestep.last():
             timestep, trials = env.reset(), trials + 1
-        timestep = env.step(policy(timestep.observation))
-    assert capsys.readouterr().out.strip().splitlines()[-1] == f"stopped after {trials} trials"
+        timestep = env.step(controller.policy(timestep.observation))
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == f"controller: {controller.taken}"
+    assert lines[-1] == f"stopped after {trials} trials"
+    assert is_free(port)
+    # the same run on another task: refused before any view opens
+    one_line_error(capsys, watch.main, ["--controller", str(tmp_path / "run"), "--task",
+                                        "barto", "--port", str(port)],
+                   "trained on balance with an unbounded track", "asked for is barto")
     assert is_free(port)
 
 

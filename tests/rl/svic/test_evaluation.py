@@ -91,10 +91,12 @@ def test_starts_are_the_seeds_own_and_none_of_training_s(trained):
     np.testing.assert_array_equal(alone.steps[0], result.steps[2])
 
 
-def test_progress_is_called_once_per_step(trained):
+def test_progress_is_called_once_per_step_with_the_runs_it_stepped(trained):
     calls = []
     result = evaluation.evaluate(*trained, starts=2, time_limit=0.5, progress=calls.append)
-    assert calls == [1] * int(result.steps.max()) and result.time_limit == 0.5
+    ends = result.steps.ravel()
+    assert calls == [int((ends >= step).sum()) for step in range(1, ends.max() + 1)]
+    assert sum(calls) == ends.sum() and result.time_limit == 0.5
 
 
 @pytest.mark.parametrize("change, error, match", [
