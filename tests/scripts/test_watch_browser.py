@@ -13,40 +13,13 @@ import time
 
 import imageio.v3 as iio
 import numpy as np
-import pytest
 
+from browser_helpers import chromium, needs_chromium, wait_for
 from live_helpers import free_port, is_free
 
-CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
-INSTALL = ("needs Debian's chromium and chromium-driver: run `apt-get install -y chromium "
-           "chromium-driver` as root (.ci/run does it when it can)")
-pytestmark = pytest.mark.skipif(
-    not (os.access(CHROMIUM, os.X_OK) and os.access(CHROMEDRIVER, os.X_OK)), reason=INSTALL)
+pytestmark = needs_chromium
 
 WATCH = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "watch.py"
-WIDTH, HEIGHT = 640, 480
-FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--window-size={WIDTH},{HEIGHT}")
-
-
-def chromium(profile):
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for flag in (*FLAGS, f"--user-data-dir={profile}"):
-        options.add_argument(flag)
-    return webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
-
-
-def wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            pytest.fail(f"no {what} within {timeout} s")
-        time.sleep(0.5)
 
 
 def screenshot(driver):
@@ -82,6 +55,7 @@ def test_the_page_shows_the_cart_pole_moving(tmp_path):
     driver = None
     pairs = []
     try:
+        assert watch.stdout.readline().startswith("controller: ")   # which controller it took
         url = watch.stdout.readline().split()[2]
         assert url == f"http://127.0.0.1:{port}/"
         driver = chromium(profile)
