@@ -15,6 +15,10 @@ from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import lock  # noqa: E402
+
 PROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 LOCK_TEXT = (ROOT / "requirements.lock").read_text()
 # The sources that name a direct requirement in uv's "# via" annotations.
@@ -40,6 +44,7 @@ def parse_lock(text):
 
 
 LOCK = parse_lock(LOCK_TEXT)
+APART = {extra: parse_lock((ROOT / name).read_text()) for extra, name in lock.APART.items()}
 
 
 def applies(entry):
@@ -47,10 +52,12 @@ def applies(entry):
 
 
 def project_requirements():
-    """Every requirement pyproject.toml states: runtime, every extra, the build system."""
+    """Every requirement of requirements.lock's: runtime, every extra not locked apart, the
+    build system."""
     lines = [*PROJECT["project"]["dependencies"], *PROJECT["build-system"]["requires"]]
-    for extra in PROJECT["project"]["optional-dependencies"].values():
-        lines += extra
+    for extra, requirements in PROJECT["project"]["optional-dependencies"].items():
+        if extra not in lock.APART:
+            lines += requirements
     return [Requirement(line) for line in lines]
 
 
@@ -94,6 +101,36 @@ def test_installed_environment_is_the_lock():
         if installed is None or canonicalize_name(installed) != canonicalize_name(entry.version):
             wrong[entry.name] = (entry.version, installed)
     assert not wrong, f"locked vs installed: {wrong}; run make test to reinstall the lock"
+
+
+def test_no_lock_holds_what_is_left_out():
+    for entries in (LOCK, *APART.values()):
+        assert {e.name for e in entries} & set(lock.LEFT_OUT) == set()
+
+
+@pytest.mark.parametrize("extra", sorted(lock.APART))
+def test_an_extra_locked_apart_is_pinned_over_the_same_pins(extra):
+    entries = APART[extra]
+    assert entries and all(entry.hashes for entry in entries)
+    main = {(e.name, e.marker and str(e.marker)): e.version for e in LOCK}
+    differ = [e.name for e in entries
+              if main.get((e.name, e.marker and str(e.marker)), e.version) != e.version]
+    assert differ == [], f"{lock.APART[extra]} pins these apart from requirements.lock: make lock"
+    for line in PROJECT["project"]["optional-dependencies"][extra]:
+        requirement = Requirement(line)
+        versions = [e.version for e in entries if e.name == canonicalize_name(requirement.name)]
+        assert versions and all(requirement.specifier.contains(v) for v in versions), line
+    assert {e.name for e in entries if e.sources & DIRECT_SOURCES} >= {
+        canonicalize_name(Requirement(line).name)
+        for line in PROJECT["project"]["optional-dependencies"][extra]}
+
+
+def test_the_left_out_marker_drops_whole_entries():
+    text = ("a==1 \\\n    --hash=sha256:x\n    # via b\n"
+            "gym==0.26 ; sys_platform == 'never' \\\n    --hash=sha256:y\n"
+            "c==2 ; python_full_version < '3.12' and sys_platform == 'never' \\\n"
+            "    --hash=sha256:z\n")
+    assert lock.without_left_out(text) == "a==1 \\\n    --hash=sha256:x\n    # via b\n"
 
 
 def test_lock_without_uv_says_make_lock_provides_it(tmp_path):
