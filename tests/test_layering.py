@@ -23,6 +23,7 @@ RL_PACKAGES = {
     "rl.ase_ace": {"rl.common", "rl.svic"},
     "rl.model_control": {"rl.cmac", "rl.common", "rl.svic"},
     "rl.runners": {"rl.common"},
+    "rl.baselines": set(),
     "rl.tune": {"rl.common", "rl.runners"},
     "rl.experiments": {"rl.ase_ace", "rl.cmac", "rl.common", "rl.model_control", "rl.runners",
                        "rl.svic", "rl.tabular", "rl.true_model"},
