@@ -1,5 +1,6 @@
 """Every Python example in the README runs as written, pasted into a script, and shows
-what it computes; every module, id and name the README points to exists."""
+what it computes; every module and name the README points to exists; every Gymnasium
+id is listed in the tasks guide."""
 
 import ast
 import importlib
@@ -8,7 +9,9 @@ import re
 
 import pytest
 
-README = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text()
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+TASKS_GUIDE = ROOT / "docs" / "guides" / "tasks.md"
 BLOCKS = re.findall(r"```python\n(.*?)```", README, re.S)
 
 
@@ -38,8 +41,6 @@ def bare_expressions(tree):
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_example_runs_as_a_script(index, tmp_path, monkeypatch, capsys):
-    # The TOML example is the file the load_file example reads.
-    (tmp_path / "mdp.toml").write_text(re.findall(r"```toml\n(.*?)```", README, re.S)[0])
     monkeypatch.chdir(tmp_path)
     tree = ast.parse(BLOCKS[index])
     assert bare_expressions(tree) == [], "print these values, or name them"
@@ -56,14 +57,19 @@ def test_readme_example_runs_as_a_script(index, tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().out.strip(), "the example shows nothing"
 
 
-def test_every_gymnasium_id_is_in_the_readme():
+def test_every_gymnasium_id_is_in_the_tasks_guide():
     from tasks import gym
 
-    assert [i for i in gym.IDS.values() if f"`{i}`" not in README] == []
+    guide = TASKS_GUIDE.read_text()
+    assert [i for i in gym.IDS.values() if f"`{i}`" not in guide] == []
 
 
-# `rl.x`, `tasks.x.y`, `rl.x.Name.attribute`: the README's references into the packages.
-REFERENCES = sorted(set(re.findall(r"`((?:rl|tasks)(?:\.[A-Za-z_]\w*)+)", README)))
+def references(text):
+    """`rl.x`, `tasks.x.y`, `rl.x.Name.attribute`: the text's references into the packages."""
+    return sorted(set(re.findall(r"`((?:rl|tasks)(?:\.[A-Za-z_]\w*)+)", text)))
+
+
+REFERENCES = references(README)
 
 
 @pytest.mark.parametrize("reference", REFERENCES)
@@ -88,4 +94,5 @@ def test_the_checks_see_what_they_look_for():
     exec(compile(ast.fix_missing_locations(tree), "check", "exec"),
          {"__kept__": lambda v, r, line: discarded.append(line) if v is not None else None})
     assert discarded == [1]
-    assert "tasks.gym" in REFERENCES and "rl.cmac.lms" in REFERENCES
+    assert references("`tasks.gym` and `rl.cmac.lms.lms`, not rl.x or `tasks`") == [
+        "rl.cmac.lms.lms", "tasks.gym"]
