@@ -96,6 +96,7 @@ nav:
       - api/svic.md
       - api/ase-ace.md
       - api/model-control.md
+      - api/baselines.md
       - api/runners.md
       - api/tune.md
       - api/experiments.md

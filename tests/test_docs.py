@@ -12,12 +12,15 @@ Every `rl.x` / `tasks.x` a page names in backticks exists.
 """
 
 import ast
+import contextlib
 import doctest
 import functools
 import importlib
+import io
 import os
 import pathlib
 import re
+import runpy
 import shlex
 import subprocess
 import sys
@@ -29,6 +32,13 @@ PAGES = [ROOT / "README.md", ROOT / "docs" / "index.md",
          *sorted((ROOT / "docs" / "guides").glob("*.md"))]
 FENCE = re.compile(r"^```([\w-]*)[^\n]*\n(.*?)^```[ \t]*$", re.S | re.M)
 FILE_LINE = re.compile(r"#\s*file:\s*(\S+)\s*\n")
+# A console command that is one of the lab's scripts and no more (no pipe, redirection or
+# chain): it runs in this process, as its shell command would, without a new interpreter's
+# seconds of imports.
+SCRIPT_COMMAND = re.compile(r"python3? (scripts/\w+\.py)((?: [^|;&<>`$]*)?)")
+# Scripts that run in a process of their own all the same: Optuna keeps a study's SQLite
+# connections open in the process that ran it (its -wal and -shm files with them).
+OWN_PROCESS = {"scripts/tune.py"}
 # What a ```sh block may run: make targets, the lab's scripts, and the commands around them.
 SH_COMMANDS = {"make", "python", "python3", "git", "cd", "pip", "export"}
 CHECKER = doctest.OutputChecker()
@@ -98,9 +108,11 @@ class KeepResults(ast.NodeTransformer):
 
 
 def bare_expressions(tree):
-    """Lines of expression statements that are not calls: in a script they show nothing."""
+    """Lines of expression statements that are neither calls nor docstrings: in a script
+    they show nothing."""
     return [node.lineno for node in ast.walk(tree)
-            if isinstance(node, ast.Expr) and not isinstance(node.value, ast.Call)]
+            if isinstance(node, ast.Expr) and not isinstance(node.value, ast.Call)
+            and not (isinstance(node.value, ast.Constant) and isinstance(node.value.value, str))]
 
 
 @pytest.mark.parametrize("page, index", cases("python"))
@@ -143,18 +155,46 @@ def console_commands(body):
     return [(command, "\n".join(lines).strip()) for command, lines in commands]
 
 
-@pytest.mark.parametrize("page, index", cases("console"))
-def test_console_block_runs_and_prints_what_the_page_shows(page, index, tmp_path):
-    prepare(tmp_path, page)
+def run_script(script, args):
+    """`python SCRIPT ARGS` in this process, its `__main__` block and all: (exit status,
+    stdout, stderr)."""
+    out, err, argv, path, code = io.StringIO(), io.StringIO(), sys.argv, sys.path, 0
+    sys.argv = [script, *args]
+    sys.path = [str((ROOT / script).parent), *path]      # as Python puts a script's folder
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            runpy.run_path(str(ROOT / script), run_name="__main__")
+    except SystemExit as exit_:
+        code = exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 1
+        if not isinstance(exit_.code, (int, type(None))):
+            err.write(f"{exit_.code}\n")
+    finally:
+        sys.argv, sys.path = argv, path
+    return code, out.getvalue(), err.getvalue()
+
+
+def run_command(command, folder):
+    """(exit status, stdout, stderr) of a console command run in `folder`."""
+    script = SCRIPT_COMMAND.fullmatch(command)
+    if script is not None and script[1] not in OWN_PROCESS:
+        return run_script(script[1], shlex.split(script[2]))
     env = {**os.environ, "PATH": f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}",
            "PYTHONUNBUFFERED": "1"}
+    done = subprocess.run(command, shell=True, cwd=folder, env=env, capture_output=True,
+                          text=True, timeout=300)
+    return done.returncode, done.stdout, done.stderr
+
+
+@pytest.mark.parametrize("page, index", cases("console"))
+def test_console_block_runs_and_prints_what_the_page_shows(page, index, tmp_path, monkeypatch):
+    prepare(tmp_path, page)
+    monkeypatch.chdir(tmp_path)
     for command, expected in console_commands(blocks(page)[index][1]):
-        done = subprocess.run(command, shell=True, cwd=tmp_path, env=env, capture_output=True,
-                              text=True, timeout=300)
-        assert done.returncode == 0, f"$ {command}\nexit {done.returncode}\n{done.stderr}"
+        code, out, err = run_command(command, tmp_path)
+        assert code == 0, f"$ {command}\nexit {code}\n{err}"
         if expected:
-            assert matches(expected, done.stdout), (
-                f"$ {command}\nthe page shows:\n{expected}\nit printed:\n{done.stdout}")
+            assert matches(expected, out), (
+                f"$ {command}\nthe page shows:\n{expected}\nit printed:\n{out}")
 
 
 @functools.cache
@@ -165,10 +205,9 @@ def make_targets():
 @functools.cache
 def script_flags(script):
     """The flags `python scripts/X.py --help` lists."""
-    done = subprocess.run([sys.executable, str(ROOT / script), "--help"], capture_output=True,
-                          text=True, timeout=120, cwd=ROOT)
-    assert done.returncode == 0, f"{script} --help: exit {done.returncode}\n{done.stderr}"
-    return set(re.findall(r"(?<![\w-])(--[a-z][\w-]*)", done.stdout))
+    code, out, err = run_script(script, ["--help"])
+    assert code == 0, f"{script} --help: exit {code}\n{err}"
+    return set(re.findall(r"(?<![\w-])(--[a-z][\w-]*)", out))
 
 
 def sh_commands(body):
@@ -213,6 +252,14 @@ def test_every_reference_into_the_packages_exists(page, reference):
             assert hasattr(found, part), f"{page}: {reference}: {found!r} has no {part}"
             found = getattr(found, part)
         return
+    pytest.fail(f"{page}: {reference}: no such module")
+
+
+def test_every_gymnasium_id_is_in_the_tasks_guide():
+    from tasks import gym
+
+    guide = (ROOT / "docs" / "guides" / "tasks.md").read_text()
+    assert [i for i in gym.IDS.values() if f"`{i}`" not in guide] == []
 
 
 def test_the_rules_read_blocks_as_the_guide_says():
@@ -225,3 +272,9 @@ def test_the_rules_read_blocks_as_the_guide_says():
         == ["make test", "make docs", "python scripts/x.py --a"]
     assert matches("W = ...\nok", "W = 0.25\nok\n")
     assert not matches("W = 0.5", "W = 0.25")
+    assert bare_expressions(ast.parse('"""doc"""\nx = 1\nx\nprint(x)\nf(x)')) == [3]
+    discarded = []
+    tree = KeepResults().visit(ast.parse("[].copy()\nlist().clear()\nprint(1)"))
+    exec(compile(ast.fix_missing_locations(tree), "check", "exec"),
+         {"__kept__": lambda v, r, line: discarded.append(line) if v is not None else None})
+    assert discarded == [1]
