@@ -117,15 +117,32 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
                         **{**config.task_kwargs(), "time_limit": time_limit})
     cmac = config.approximator(count)
     set_cmac_weights(cmac, weights)
-    steps = np.zeros(start_seeds.size, np.int64)
-    balanced = np.zeros(start_seeds.size, bool)
-    running = np.ones(start_seeds.size, bool)
+
+    def greedy(observation):
+        x, flipped = cmac_inputs(config, observation)
+        actions = np.argmax(cmac.predict(x.reshape(*start_seeds.shape, -1)), axis=-1)
+        return unfold_actions(actions.reshape(-1), flipped)
+
+    steps, balanced = run_from_starts(sim, greedy, progress)
+    return Evaluation(seeds, start_seeds, steps.reshape(start_seeds.shape),
+                      balanced.reshape(start_seeds.shape), time_limit)
+
+
+def run_from_starts(sim, act, progress=None):
+    """Runs every member of the `CartPoleBatch` `sim` from its first episode (a reset) with
+    `act(observation) -> actions` (the batch's observation; one action per member) until
+    it fails or lasts the batch's time limit.
+
+    Returns:
+      (steps, balanced): int64 and bool (members,), the 0.02 s steps each lasted and
+      whether it lasted the time limit.
+    """
+    steps = np.zeros(sim.batch_size, np.int64)
+    balanced = np.zeros(sim.batch_size, bool)
+    running = np.ones(sim.batch_size, bool)
     timestep = sim.reset()
     while running.any():
-        x, flipped = cmac_inputs(config, timestep.observation)
-        actions = np.argmax(cmac.predict(x.reshape(*start_seeds.shape, -1)), axis=-1)
-        actions = unfold_actions(actions.reshape(-1), flipped)
-        timestep = sim.step(actions)
+        timestep = sim.step(act(timestep.observation))
         stepped = int(running.sum())
         ended = running & timestep.last()
         if ended.any():
@@ -135,8 +152,7 @@ def evaluate(config, seeds, weights, starts=100, time_limit=None, start_seeds=No
             sim.freeze(np.flatnonzero(ended))
         if progress is not None:
             progress(stepped)
-    return Evaluation(seeds, start_seeds, steps.reshape(start_seeds.shape),
-                      balanced.reshape(start_seeds.shape), time_limit)
+    return steps, balanced
 
 
 def _check_start_seeds(start_seeds, count):

@@ -130,3 +130,25 @@ def test_a_policy_set_gives_each_seed_its_policy(trained):
                                   trained.policies()[8].action_values(probe))
     with pytest.raises(ValueError, match="seed 5"):
         trained.policy(5)
+
+
+def test_run_from_starts_steps_any_controller_as_one_environment_would():
+    """A bang-bang controller on the batch: each member as `tasks.load` of its start."""
+    from tasks.cartpole_batch import CartPoleBatch
+    from tasks.controllers import BangBang
+
+    config, starts = SVICConfig(time_limit=LIMIT), [11, 12, 13, 14]
+    controller = BangBang()
+    sim = CartPoleBatch(config.task, len(starts), random=starts,
+                        **{**config.task_kwargs(), "time_limit": LIMIT})
+    calls = []
+
+    def act(observation):
+        calls.append(len(observation["state"]))
+        return np.array([controller({k: v[i] for k, v in observation.items()})
+                         for i in range(len(starts))])
+
+    steps, balanced = evaluation.run_from_starts(sim, act)
+    expected = [one_at_a_time(config, controller, s, LIMIT) for s in starts]
+    assert steps.tolist() == [e[0] for e in expected]
+    assert balanced.tolist() == [e[1] for e in expected] and calls
