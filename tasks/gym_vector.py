@@ -50,6 +50,18 @@ TASKS = tuple(cartpole.SUITE)       # balance, balance_continuous, goal, barto
 _MAX_SEED = 2**32 - 1               # a RandomState's, as the single ids'
 
 
+def cartpole_batch(batch_size, random, task="balance", time_limit=logic.TIME_LIMIT,
+                   failure_angle_degrees=logic.FAILURE_ANGLE_DEGREES, track_limit=None,
+                   force=logic.FORCE, nthread=1):
+    """The `CartPoleBatch` of a cart-pole id's settings (`gymnasium.spec(id).kwargs`):
+    "barto" is the balance task with two actions."""
+    return CartPoleBatch("balance" if task == "barto" else task, batch_size, random=random,
+                         time_limit=time_limit, failure_angle_degrees=failure_angle_degrees,
+                         track_limit=track_limit, force=force,
+                         num_actions=2 if task == "barto" else logic.NUM_ACTIONS,
+                         nthread=nthread)
+
+
 def _autoreset_mode(mode):
     try:
         return AutoresetMode(mode)
@@ -102,11 +114,8 @@ class CartPoleVectorEnv(VectorEnv):
         self._frame_size = rendering.Renderer.check(width, height, camera_id)
         # one RandomState per sub-environment, reseeded by reset(seed=...)
         self._randoms = [np.random.RandomState() for _ in range(self.num_envs)]
-        self._batch = CartPoleBatch(
-            "balance" if task == "barto" else task, self.num_envs, random=self._randoms,
-            time_limit=time_limit, failure_angle_degrees=failure_angle_degrees,
-            track_limit=track_limit, force=force,
-            num_actions=2 if task == "barto" else logic.NUM_ACTIONS, nthread=nthread)
+        self._batch = cartpole_batch(self.num_envs, self._randoms, task, time_limit,
+                                     failure_angle_degrees, track_limit, force, nthread)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
         self.single_action_space = spaces.Discrete(self._batch.config.num_actions)

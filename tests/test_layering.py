@@ -25,8 +25,8 @@ RL_PACKAGES = {
     "rl.runners": {"rl.common"},
     "rl.baselines": set(),
     "rl.tune": {"rl.common", "rl.runners"},
-    "rl.experiments": {"rl.ase_ace", "rl.cmac", "rl.common", "rl.model_control", "rl.runners",
-                       "rl.svic", "rl.tabular", "rl.true_model"},
+    "rl.experiments": {"rl.ase_ace", "rl.baselines", "rl.cmac", "rl.common", "rl.model_control",
+                       "rl.runners", "rl.svic", "rl.tabular", "rl.true_model"},
 }
 # The lab's own top-level modules and packages, whose private names stay private: `rl`,
 # `tasks`, and what `scripts/` and `tests/` import from their own folders.

@@ -11,6 +11,9 @@ them; a study (`rl.tune`) tunes those with judgements (`TUNABLE`).
     cmac      a CMAC fit's test RMSE
     ase_ace   ASE/ACE on Barto's task: "learning", a trial of balance_steps (pole.c's
               100,000); "chapter", a trial of the chapter's 600 s (`barto.run_seeds`)
+    sb3       Stable-Baselines3's PPO or DQN: "solved", the simulated seconds of experience
+              until its deterministic policy lasts the limit from 95% of unseen starts
+              (`baselines.run_seeds`; needs the baselines extra to run)
 
     from rl.experiments.registry import EXPERIMENTS
     spec = rl.runners.sweep.Sweep.from_toml("study.toml", EXPERIMENTS)
@@ -18,7 +21,7 @@ them; a study (`rl.tune`) tunes those with judgements (`TUNABLE`).
 
 from rl.ase_ace import ASEACEConfig
 from rl.runners.experiment import Experiment
-from rl.experiments import barto, cmac_fit, common, reinforcement, stabilization
+from rl.experiments import baselines, barto, cmac_fit, common, reinforcement, stabilization
 from rl.svic import SVICConfig
 
 EXPERIMENTS = {experiment.name: experiment for experiment in (
@@ -53,6 +56,13 @@ EXPERIMENTS = {experiment.name: experiment for experiment in (
                 "failures before a trial lasts the chapter's 600 s"},
                judgements={"learning": "learning_failures_to_balance",
                            "chapter": "chapter_failures_to_balance"}),
+    Experiment("sb3", baselines.BaselinesConfig, baselines.run_seeds,
+               {"seconds_to_solve": "simulated seconds of experience until the deterministic "
+                                    "policy lasts the limit from 95% of unseen starts",
+                "failures_to_solve": "failed training episodes until then",
+                "first_lasted_failures": "failures before a training episode lasted the limit"},
+               judgements={"solved": "seconds_to_solve"}, budget="total_steps",
+               censors={"solved": (baselines.BaselinesConfig.budget_seconds, "s")}),
 )}
 TUNABLE = {name: experiment for name, experiment in EXPERIMENTS.items()
            if experiment.judgements}

@@ -19,7 +19,8 @@ NAMES = sorted(path.stem for path in SCRIPTS.glob("*.py")
 # Scripts whose --out is one file (with the suffix it takes), not a run directory.
 FILE_OUT = {"render_rollout": ".mp4", "lock": ".lock", "evaluate": ".json"}
 # Scripts without --out, and why.
-NO_OUT = {"watch": "serves a live view, writes nothing"}
+NO_OUT = {"watch": "serves a live view, writes nothing",
+          "results_pages": "writes the site's results pages, each where the site has it"}
 
 
 class Parsed(Exception):
