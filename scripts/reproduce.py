@@ -40,7 +40,7 @@ import planning_table  # noqa: E402
 from rl.common import io  # noqa: E402
 from rl.runners.pool import spawn_pool  # noqa: E402
 from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montage,  # noqa: E402
-                            reinforcement, svic_study)
+                            reinforcement, summary, svic_study)
 
 # The SVIC experiments at the reproduction's sizes. A learner's seeds run in lockstep, so
 # its cost follows its longest seed (a greedy trial that balances is 30,000 ticks) and
@@ -100,6 +100,23 @@ CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 60,
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
+# The size each section's claims were made at: the seeds at least `MIN_SEEDS` and the
+# other fields as given (those of the default the claim names where not given). A
+# section below it says so in the header, with the command that runs it at that size.
+MIN_SEEDS = 32
+CLAIM_SIZES = {
+    "figure_1_4": {"max_trials": 300, "tuned": "chapter-a,track"},
+    "svic_study": {"max_trials": 40, "variants": ""},
+    "reinforcement": {"continuous_trials": 100, "goal_trials": 200},
+    "barto": {"max_trials": 100},
+    "ceiling": {"controllers": ",".join(ceiling.CONTROLLERS), "table_steps": 1000},
+    "kept_controllers": {"max_trials": 60},
+}
+# The script that runs each section on its own.
+SECTION_SCRIPTS = {"figure_1_4": "figure_1_4", "svic_study": "svic_study",
+                   "reinforcement": "reinforcement", "montage": "learning_montage",
+                   "barto": "barto", "ceiling": "ceiling",
+                   "kept_controllers": "kept_controllers"}
 
 
 # How an empty string field reads in the sizes table.
@@ -127,6 +144,52 @@ def size(name, quick_benchmark=False):
         return "its defaults", "its defaults"
     return tuple(", ".join(f"{field} {_text(field, getattr(c, field))}" for field in changed)
                  for c in (config, default))
+
+
+def below_claim_size(name):
+    """The fields of section `name`'s config below its claim's size (`CLAIM_SIZES`), as
+    report text ("seeds 8 of 32", ...); [] where it is at that size."""
+    if name not in CLAIM_SIZES:
+        return []
+    config = SVIC_SIZES[MODULES[name]]
+    short = [f"seeds {config.seeds} of {MIN_SEEDS}"] if config.seeds < MIN_SEEDS else []
+    return short + [f"{field} {_text(field, getattr(config, field))} of {_text(field, value)}"
+                    for field, value in CLAIM_SIZES[name].items()
+                    if getattr(config, field) != value]
+
+
+def full_size_command(name):
+    """The command that runs section `name` at its claim's size: its script with the
+    flags of the fields where that size differs from the script's defaults."""
+    default = type(SVIC_SIZES[MODULES[name]])()
+    wanted = {**({"seeds": MIN_SEEDS} if default.seeds < MIN_SEEDS else {}),
+              **CLAIM_SIZES.get(name, {})}
+    flags = "".join(f" --{field.replace('_', '-')} {value if value != '' else chr(34) * 2}"
+                    for field, value in wanted.items() if getattr(default, field) != value)
+    return f"python scripts/{SECTION_SCRIPTS[name]}.py{flags}"
+
+
+def summary_rows(names, done):
+    """The claims table's rows of the sections `names` that ran (`done`: run_job's
+    {name: (run directory, ...)}), each with its "section", in the report's order."""
+    return [{**row, "section": name} for name in EXPERIMENTS
+            if name in names and name in done
+            for row in summary.read(done[name][0])]
+
+
+def _cell(text):
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def summary_table(rows):
+    """REPORT.md's first table: every claim with the reference, ours, its spread over
+    seeds and the verdict."""
+    lines = [f"| {row['section']} | {_cell(row['claim'])} | {_cell(row['reference'])} "
+             f"| {_cell(row['ours'])} | {_cell(row['spread'])} | {row['seeds'] or '—'} "
+             f"| {'—' if row['trials'] is None else row['trials']} | **{_cell(row['verdict'])}** |"
+             for row in rows]
+    return "\n".join(["| section | claim | reference | ours | spread over seeds | seeds "
+                      "| trials | verdict |", "|---|---|---|---|---|---|---|---|", *lines])
 
 
 def _cpu_seconds():
@@ -214,6 +277,9 @@ machines and runs, the ratios are what to compare.
 """
 
 
+TITLE = "# RL Control Lab: reproduction report"
+
+
 def _minutes(seconds):
     return f"{int(seconds // 60)} min {seconds % 60:.0f} s" if seconds >= 60 else f"{seconds:.0f} s"
 
@@ -238,15 +304,25 @@ def header(names, timings, wall, workers, quick_benchmark=False):
     note = (f" {', '.join(smaller)} ran smaller than {'its' if len(smaller) == 1 else 'their'} "
             f"defaults, to keep the run short; the table names the fields that differ."
             if smaller else " Every section ran at its defaults.")
-    rows = "\n".join(f"| {name} | {sizes[name][0]} | {sizes[name][1]} | {timings[name][0]:.0f} s "
-                     f"| {timings[name][1]:.0f} s |" for name in names)
-    return f"""# RL Control Lab: reproduction report
-
-{ran} It took {_minutes(wall)}, {how} (Python {platform.python_version()},
+    short = {name: below_claim_size(name) for name in names}
+    claim = {name: "—" if name not in CLAIM_SIZES else "no" if short[name] else "yes"
+             for name in names}
+    rows = "\n".join(f"| {name} | {sizes[name][0]} | {sizes[name][1]} | {claim[name]} "
+                     f"| {timings[name][0]:.0f} s | {timings[name][1]:.0f} s |" for name in names)
+    below = [name for name in names if short[name]]
+    claims = ("Not at its claims' size (seeds at least "
+              f"{MIN_SEEDS}, the claim's trial budget and settings), to fit the run's time:\n\n"
+              + "\n".join(f"- {name}: {', '.join(short[name])}; `{full_size_command(name)}` "
+                          "runs it at full size." for name in below)
+              if below else f"Every learning result ran at its claim's size (seeds at least "
+              f"{MIN_SEEDS}, the claim's trial budget and settings).")
+    return f"""{ran} It took {_minutes(wall)}, {how} (Python {platform.python_version()},
 {platform.machine()}).{note}
 
-| section | ran at | default | wall | CPU |
-|---|---|---|---|---|
+{claims}
+
+| section | ran at | default | at its claim's size | wall | CPU |
+|---|---|---|---|---|---|
 {rows}
 
 Each section's files are in the directory named in its figure links.
@@ -280,8 +356,14 @@ def main(argv=None):
         benchmark.main(["--out", str(args.out)] + ([] if args.full_benchmark else ["--quick"]))
         timings[BENCHMARK] = (time.perf_counter() - bench, _cpu_seconds() - cpu)
         sections.append(benchmark_section(args.out / "benchmark.json"))
-    text = header(names, timings, time.perf_counter() - start, args.jobs, not args.full_benchmark)
-    path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([text, *sections]))
+    wall = time.perf_counter() - start
+    rows = summary_rows(names, done)
+    io.write_json_atomic(args.out / summary.FILE, {
+        "rows": rows, "wall_seconds": round(wall, 1), "python": platform.python_version(),
+        "machine": platform.machine()})
+    text = header(names, timings, wall, args.jobs, not args.full_benchmark)
+    path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([
+        TITLE, "", summary_table(rows), "", text, *sections]))
     print(f"wrote {path}")
     return path
 

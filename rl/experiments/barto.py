@@ -38,7 +38,7 @@ from rl.ase_ace import ASEACE, ASEACEConfig, failures_before
 from rl.common import io
 from rl.common.seeds import SeedRange
 from rl.common.stats import censored_quantiles
-from rl.experiments import common, model_control
+from rl.experiments import common, model_control, summary
 from rl.model_control import ModelControl
 from rl.runners.pool import spawn_pool
 from rl.svic import SVIC, SVICConfig, presets
@@ -329,6 +329,49 @@ ECDF above.
 """
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): per integration, ASE/ACE's
+    failures before 100,000 steps against pole.c's 79, then each other learner's against
+    ASE/ACE's on the same seeds."""
+    config, rows = results["config"], []
+    seeds = len(results["seeds"])
+    for integrator in config.integrator_list:
+        own = [r for r in results["runs"] if r["integrator"] == integrator]
+        anchor = next((r for r in own if r["learner"] == "ASE/ACE"), None)
+        for entry in own:
+            b = entry["balance"]
+            spread = summary.quartiles(b["q1"], b["q3"], b["share"])
+            if entry is anchor:
+                rows.append(summary.row(
+                    f"Barto's task ({integrator}): ASE/ACE's failures before 100,000 steps",
+                    f"{REFERENCE_FAILURES} (Sutton & Anderson's pole.c, one run)",
+                    common.fmt(b["median"]), spread, seeds, config.max_trials,
+                    common.claim_verdict((b["q1"], b["median"], b["q3"]),
+                                         REFERENCE_FAILURES)))
+                continue
+            reference, verdict = "—", "no ASE/ACE run to compare with"
+            if anchor is not None:
+                a = anchor["balance"]
+                reference = (f"ASE/ACE on the same seeds: {common.fmt(a['median'])} "
+                             f"({a['share']:.0%} balanced)")
+                verdict = _against(b, a)
+            rows.append(summary.row(
+                f"Barto's task ({integrator}): {entry['learner']}'s failures before "
+                "100,000 steps", reference, common.fmt(b["median"]), spread, seeds,
+                config.max_trials, verdict))
+    return rows
+
+
+def _against(ours, anchor):
+    """Fewer or more failures than ASE/ACE by the median (a median beyond the budget
+    ranks by the share balanced)."""
+    key = lambda s: (s["median"], -s["share"])  # noqa: E731
+    if key(ours) == key(anchor):
+        return "as ASE/ACE"
+    return "fewer failures than ASE/ACE" if key(ours) < key(anchor) else \
+        "more failures than ASE/ACE"
+
+
 def learner_notes(config):
     """What the report says of the tuned SVIC and the model's LQR, where they run."""
     notes = []
@@ -426,7 +469,8 @@ def plot_curves(results, path):
 
 
 def write(results, out):
-    """Writes trials.csv, seeds.csv, learners.json, the figures and report.md into `out`."""
+    """Writes trials.csv, seeds.csv, learners.json, the figures, summary.json and report.md
+    into `out`."""
     out = pathlib.Path(out)
     rows = [[e["learner"], e["integrator"], *t[:3], int(t[3])]
             for e in results["runs"] for t in e["trials"]]
@@ -446,5 +490,6 @@ def write(results, out):
                           for e in results["runs"]})
     plot_ecdf(results, out / "ecdf.png")
     plot_curves(results, out / "curve.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

@@ -35,7 +35,7 @@ import scipy.special
 
 from rl.common import io
 from rl.common.seeds import SeedRange
-from rl.experiments import common
+from rl.experiments import common, summary
 from rl.true_model.lookahead import Expectimax, LQRSign
 from rl.true_model.survival import SurvivalTable
 from rl.svic.rules import select_actions
@@ -433,6 +433,35 @@ The run took {cpu:.0f} s of CPU, {table['cpu_s']:.0f} s of it the dynamic progra
 """
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): the dynamic programme's
+    ceiling set against the chapter's run (600 s on its 39th trial, exploring), and each
+    explored controller's share of trials lasting the time limit against the ceiling."""
+    config, table = results["config"], results["table"]
+    xi, limit, seeds = config.greedy_probability, f"{config.time_limit:g} s", config.seeds
+    ceiling = table["ceiling"]
+    chance = within(ceiling, CHAPTER_TRIAL)
+    rows = [summary.row(
+        f"Ceiling: the best chance of a trial lasting {limit} with {1 - xi:.0%} of actions "
+        "random (dynamic programme)",
+        f"the chapter's run lasted {limit} on trial {CHAPTER_TRIAL}, exploring",
+        f"{ceiling:.1%} per trial",
+        f"exact up to its grid; a success within {CHAPTER_TRIAL} trials {chance:.0%}",
+        0, None, "allows it" if chance >= 0.5 else "makes it unlikely")]
+    for entry in results["runs"]:
+        if entry["greedy_probability"] != xi:
+            continue
+        s = entry["stats"]
+        place = ("inside" if s["low"] <= ceiling <= s["high"] else
+                 "above" if ceiling > s["high"] else "below")
+        rows.append(summary.row(
+            f"Ceiling: {entry['controller']} (true model) lasts {limit} under exploration",
+            f"the ceiling, {ceiling:.1%}", f"{s['share']:.0%} of trials",
+            f"Wilson 95% {s['low']:.0%}–{s['high']:.0%}; {s['survived']}/{s['trials']} lasted",
+            seeds, 1, f"ceiling {place} the interval"))
+    return rows
+
+
 def ceiling_curve(results, every=round(1 / logic.CONTROL_TIMESTEP)):
     """(seconds, best chance of lasting them) every `every` periods up to the time
     limit: the survival table's own values, then its hazard's extrapolation."""
@@ -471,7 +500,7 @@ def plot_survival(results, path):
 
 def write(results, out):
     """Writes trials.csv, ceiling.csv (the dynamic programme's best chance of lasting
-    each whole second), survival.png and report.md into `out`; returns it."""
+    each whole second), survival.png, summary.json and report.md into `out`; returns it."""
     out = pathlib.Path(out)
     header = ["controller", "greedy_probability", "seed", "steps", "seconds", "survived",
               "peak_speed", "final_position"]
@@ -488,5 +517,6 @@ def write(results, out):
     io.write_csv_atomic(out / "ceiling.csv", ["seconds", "survival"],
                         [[round(t, 2), p] for t, p in zip(*ceiling_curve(results))])
     plot_survival(results, out / "survival.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

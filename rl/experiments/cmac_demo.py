@@ -21,7 +21,7 @@ import numpy as np
 import tasks
 from rl.common import io
 from rl.cmac import CMAC, CMACConfig, check_size
-from rl.experiments import cmac_demo_report, taxicab
+from rl.experiments import cmac_demo_report, summary, taxicab
 from rl.experiments.cmac_fit import GRID_POINTS, grid, rmse, target_1d, target_2d, unit_box
 from rl.cmac.multiresolution import MultiresolutionCMAC, MultiresolutionConfig, Parallel, Staged
 from rl.cmac.td import TabularValues, TD0Config, learn_values
@@ -337,7 +337,7 @@ def run(config, progress=None):
 
 def write(results, out):
     """Writes storage, offsets, multiresolution and drift (.csv of metrics, .png), td.csv
-    and report.md into `out`; returns it."""
+    summary.json and report.md into `out`; returns it."""
     out = pathlib.Path(out)
     io.write_csv_atomic(out / "storage.csv",
                         ["dims", "storage", "seed", "regions", "rmse", "colliding_fraction"],
@@ -368,6 +368,7 @@ def write(results, out):
     cmac_demo_report.plot_offsets(results, out / "offsets.png")
     cmac_demo_report.plot_multiresolution(results, out / "multiresolution.png")
     cmac_demo_report.plot_drift(results, out / "drift.png")
+    summary.write(cmac_demo_report.summary_rows(results), out)
     io.write_text_atomic(out / "report.md", cmac_demo_report.report(results))
     return out
 

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from rl.experiments import common, markdown
+from rl.experiments import common, markdown, summary
 from rl.experiments.cmac_fit import grid, target_1d
 
 SIGNIFICANCE = 0.05  # of the offsets' sign tests
@@ -164,6 +164,34 @@ def report(results):
              *_td_section(config, results["td"]),
              "", f"Run time {results['seconds']:.0f} s.", ""]
     return "\n".join(lines)
+
+
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): section 3's two claims on
+    multiresolution CMACs, learning speed and a drifting target, staged against parallel."""
+    seeds = results["config"].seeds
+    curves = results["multiresolution"]["curves"]
+    staged, parallel = curves["multiresolution, staged"], curves["multiresolution, parallel"]
+    end = max(staged)
+    drift = results["drift"]["curves"]
+    final = max(drift["staged"])
+
+    def at(curve, n):
+        return f"{curve[n].mean():.3f} ± {curve[n].std():.3f}"
+
+    return [
+        summary.row("Multiresolution CMAC: the parallel approach learns somewhat slower "
+                    "than the staged", f"staged: RMSE {at(staged, end)} after {end} samples",
+                    f"parallel: RMSE {at(parallel, end)}", "mean ± std over seeds (2-D target)",
+                    seeds, None, "holds" if parallel[end].mean() > staged[end].mean()
+                    else "does not hold"),
+        summary.row("Multiresolution CMAC: the staged approach cannot follow a drifting "
+                    "target, the parallel can", f"staged: RMSE {at(drift['staged'], final)} "
+                    f"at step {final}", f"parallel: RMSE {at(drift['parallel'], final)}",
+                    "mean ± std over seeds (1-D drifting target)", seeds, None,
+                    "holds" if drift["parallel"][final].mean() < drift["staged"][final].mean()
+                    else "does not hold"),
+    ]
 
 
 # -- the figures --------------------------------------------------------------------------

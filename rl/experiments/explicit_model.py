@@ -17,7 +17,7 @@ import numpy as np
 
 from rl.common import io
 from rl.tabular import planning
-from rl.experiments import common, markdown, taxicab
+from rl.experiments import common, markdown, summary, taxicab
 from rl.tabular.explicit_model import ModelEstimate
 from rl.tabular.metrics import policy_matches
 from rl.tabular.svi import SVIConfig
@@ -170,14 +170,34 @@ At {checkpoints[-1]} transitions: explicit model optimal in {100 * model_share[-
 """
 
 
+def summary_rows(results):
+    """The claims table's row (`rl.experiments.summary`): the transitions each approach
+    needs before `SHARE` of the runs hold the optimal policy, from the same experience."""
+    config, checkpoints, curves = results["config"], results["checkpoints"], results["curves"]
+    shares = {name: curves[f"{name}_optimal"].mean(axis=1) for name in ("svi", "model")}
+    hits = {name: np.flatnonzero(share >= SHARE) for name, share in shares.items()}
+    first = {name: checkpoints[hit[0]] if hit.size else np.inf for name, hit in hits.items()}
+    verdict = ("the explicit model first" if first["model"] < first["svi"] else
+               "SVI first" if first["svi"] < first["model"] else
+               "neither within the budget" if np.isinf(first["svi"]) else "together")
+    return [summary.row(
+        f"Explicit model against SVI (section 3): transitions per run until {SHARE:.0%} of "
+        "runs hold the optimal policy",
+        f"SVI (direct) on the same transitions: {first_reaching(checkpoints, shares['svi'], SHARE)}",
+        f"explicit model: {first_reaching(checkpoints, shares['model'], SHARE)}",
+        f"at {checkpoints[-1]} transitions optimal: explicit model {shares['model'][-1]:.0%}, "
+        f"SVI {shares['svi'][-1]:.0%} of runs", config.runs, None, verdict)]
+
+
 def write(results, out):
-    """Writes curves.csv (the mean of each curve per checkpoint), explicit_model.png and
-    report.md into `out`; returns it."""
+    """Writes curves.csv (the mean of each curve per checkpoint), explicit_model.png,
+    summary.json and report.md into `out`; returns it."""
     out = pathlib.Path(out)
     curves = results["curves"]
     io.write_csv_atomic(out / "curves.csv", ["transitions", *curves], [
         [int(c), *(f"{curves[name][i].mean():.6g}" for name in curves)]
         for i, c in enumerate(results["checkpoints"])])
     plot(results, out / "explicit_model.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

@@ -16,7 +16,7 @@ import pathlib
 import numpy as np
 
 from rl.common import io
-from rl.experiments import common, markdown, stabilization, taxicab
+from rl.experiments import common, markdown, stabilization, summary, taxicab
 from rl.tabular.svi import SVIConfig
 from tasks.checks import check_count
 
@@ -140,29 +140,76 @@ def plot(results, path):
 
 
 def _verdict(holds, fails):
-    return "**holds**" if holds else ("**does not hold**" if fails else "**partly holds**")
+    return "holds" if holds else ("does not hold" if fails else "partly holds")
+
+
+def claim_checks(results):
+    """The chapter's four claims, each measured: {name: {"share" or "rank", "verdict"}}
+    (shares of runs whose earliest stable policy is optimal; Spearman's ρ of exploration
+    against stabilization time, a never-stabilized run counting at the horizon)."""
+    config, points = results["config"], results["summary"]
+    explore, optimal_share = results["exploration"], results["stable_optimal"]
+    low, scarce = 1 - explore < LOW_GREEDY - 1e-9, explore < SCARCE - 1e-9
+    high = ~low
+    time = np.where(results["stabilized"], results["time"], config.steps)
+    rank = np.corrcoef(average_ranks(explore), average_ranks(time))[0, 1]
+    low_points = [r["stable_optimal"] for r in points
+                  if 1 - r["exploration"] < LOW_GREEDY - 1e-9]
+    low_share, high_share = optimal_share[low].mean(), optimal_share[high].mean()
+    scarce_share = optimal_share[scarce].mean()
+    return {
+        "low": {"share": low_share, "runs": int(low.sum()), "points": low_points,
+                "verdict": _verdict(min(low_points) >= 0.9, low_share < 0.5)},
+        "high": {"share": high_share, "runs": int(high.sum()),
+                 "verdict": _verdict(high_share < 0.5, high_share > 0.9)},
+        "scarce": {"share": scarce_share, "runs": int(scarce.sum()),
+                   "final": results["final_optimal"][scarce].mean(),
+                   "verdict": _verdict(scarce_share < 0.5, scarce_share > 0.9)},
+        "speed": {"rank": rank, "verdict": _verdict(rank < -0.1, rank > 0.1)},
+    }
+
+
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): the chapter's four claims."""
+    checks, runs = claim_checks(results), int(results["exploration"].size)
+    low, high, scarce = checks["low"], checks["high"], checks["scarce"]
+    return [
+        summary.row("Figure 1-2: for ξ < 0.7 the earliest stable policy is optimal",
+                    "the chapter: optimal", f"optimal in {low['share']:.1%} of runs",
+                    f"per point {min(low['points']):.0%}–{max(low['points']):.0%}; "
+                    f"{low['runs']} runs", runs, None, low["verdict"]),
+        summary.row("Figure 1-2: for ξ ≥ 0.7 the earliest stable policy is often not optimal",
+                    "the chapter: not optimal", f"optimal in {high['share']:.1%} of runs",
+                    f"{high['runs']} runs", runs, None, high["verdict"]),
+        summary.row("Figure 1-2: under 30% exploration SVI settles on a suboptimal policy",
+                    "the chapter: suboptimal", f"suboptimal in {1 - scarce['share']:.1%} "
+                    "of runs", f"{scarce['runs']} runs; optimal at the horizon in "
+                    f"{scarce['final']:.1%}", runs, None, scarce["verdict"]),
+        summary.row("Figure 1-2: more exploration speeds stabilization",
+                    "the chapter: faster with more exploration",
+                    f"Spearman's ρ {checks['speed']['rank']:+.2f}",
+                    "exploration against stabilization time over every run", runs, None,
+                    checks["speed"]["verdict"]),
+    ]
 
 
 def report(results):
     """The chapter's claims, each with the measurement that checks it and a verdict."""
-    config, summary = results["config"], results["summary"]
+    config, points = results["config"], results["summary"]
     names = results["action_names"]
-    explore, optimal_share = results["exploration"], results["stable_optimal"]
-    low, scarce = 1 - explore < LOW_GREEDY - 1e-9, explore < SCARCE - 1e-9
-    high = ~low
+    explore = results["exploration"]
     never = int((~results["stabilized"]).sum())
-    time = np.where(results["stabilized"], results["time"], config.steps)
-    rank = np.corrcoef(average_ranks(explore), average_ranks(time))[0, 1]
-    low_points = [r["stable_optimal"] for r in summary
-                  if 1 - r["exploration"] < LOW_GREEDY - 1e-9]
-    first, middle, last = summary[0], summary[len(summary) // 2], summary[-1]
+    checks = claim_checks(results)
+    low, high, scarce, rank = (checks["low"], checks["high"], checks["scarce"],
+                               checks["speed"]["rank"])
+    first, middle, last = points[0], points[len(points) // 2], points[-1]
     table = markdown.table(
         ["exploration 1 − ξ", "median stabilization time", "interquartile range", "stabilized",
          "earliest stable policy optimal", "greedy policy optimal at the end"],
         [[f"{100 * r['exploration']:.0f}%", f"{r['median']:.0f}",
           f"{r['q25']:.0f}–{r['q75']:.0f}", f"{100 * r['stabilized']:.0f}%",
           f"{100 * r['stable_optimal']:.0f}%", f"{100 * r['final_optimal']:.0f}%"]
-         for r in summary])
+         for r in points])
     return f"""## Figure 1-2: policy stabilization on the taxicab
 
 SVI with γ = {config.discount}, β = {config.learning_rate}, {config.points} exploration levels
@@ -179,18 +226,18 @@ they count as not optimal, and at the horizon in the times (the "stabilized" col
 The chapter's claims, measured:
 
 - *For ξ < 0.7 the earliest stable policy is optimal*:
-  {_verdict(min(low_points) >= 0.9, optimal_share[low].mean() < 0.5)}. Optimal in
-  {100 * optimal_share[low].mean():.1f}% of the {low.sum()} runs with ξ < 0.7; per point
-  from {100 * min(low_points):.0f}% to {100 * max(low_points):.0f}%.
+  **{low["verdict"]}**. Optimal in
+  {100 * low["share"]:.1f}% of the {low["runs"]} runs with ξ < 0.7; per point
+  from {100 * min(low["points"]):.0f}% to {100 * max(low["points"]):.0f}%.
 - *For ξ ≥ 0.7 it often is not*:
-  {_verdict(optimal_share[high].mean() < 0.5, optimal_share[high].mean() > 0.9)}. Optimal in
-  {100 * optimal_share[high].mean():.1f}% of the {high.sum()} runs with ξ ≥ 0.7.
+  **{high["verdict"]}**. Optimal in
+  {100 * high["share"]:.1f}% of the {high["runs"]} runs with ξ ≥ 0.7.
 - *Too little exploration (< 30%) appears to settle on a suboptimal policy*:
-  {_verdict(optimal_share[scarce].mean() < 0.5, optimal_share[scarce].mean() > 0.9)}.
-  {100 * (1 - optimal_share[scarce].mean()):.1f}% of those runs' earliest stable policies are
-  suboptimal, while at the horizon {100 * results["final_optimal"][scarce].mean():.1f}% of them
+  **{scarce["verdict"]}**.
+  {100 * (1 - scarce["share"]):.1f}% of those runs' earliest stable policies are
+  suboptimal, while at the horizon {100 * scarce["final"]:.1f}% of them
   hold the optimal policy (the chapter: in the limit the optimal policy prevails).
-- *More exploration speeds stabilization*: {_verdict(rank < -0.1, rank > 0.1)}. The rank
+- *More exploration speeds stabilization*: **{checks["speed"]["verdict"]}**. The rank
   correlation between exploration and stabilization time is {rank:+.2f}; the median time is
   {first["median"]:.0f} iterations at {100 * first["exploration"]:.0f}% exploration,
   {middle["median"]:.0f} at {100 * middle["exploration"]:.0f}% and {last["median"]:.0f} at
@@ -201,8 +248,8 @@ The chapter's claims, measured:
 
 
 def write(results, out):
-    """Writes runs.csv (one row per run), figure_1_2.png and report.md into `out`;
-    returns it."""
+    """Writes runs.csv (one row per run), figure_1_2.png, summary.json and report.md into
+    `out`; returns it."""
     out = pathlib.Path(out)
     names = results["action_names"]
     io.write_csv_atomic(out / "runs.csv", [
@@ -215,5 +262,6 @@ def write(results, out):
              results["stable_policy"], results["stable_optimal"], results["final_policy"],
              results["final_optimal"]))])
     plot(results, out / "figure_1_2.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

@@ -26,7 +26,7 @@ import numpy as np
 
 from rl.common import io
 from rl.common.seeds import SeedRange
-from rl.experiments import common
+from rl.experiments import common, summary
 from rl.svic import SVICConfig, presets, summarize
 from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES
 from tasks.checks import check_count, is_real
@@ -236,6 +236,22 @@ training, with the failure boundary |θ| = 12° dashed.
 """
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): "balances after 38 failures"
+    under each run and judgement, in the report's order."""
+    config = results["config"]
+    rows = []
+    for entry, judgement in table_order(results["runs"]):
+        stats = entry["stats"][judgement]
+        letter = "(a) learning trial" if judgement == "learning" else "(b) greedy trial"
+        rows.append(summary.row(
+            f"Figure 1-4: SVIC balances after 38 failures — {entry['name']}, {letter}",
+            "38 failures (the chapter's one run)", common.fmt(stats["median"]),
+            summary.quartiles(stats["q1"], stats["q3"], stats["balanced"]),
+            len(results["seeds"]), config.max_trials, stats["verdict"]))
+    return rows
+
+
 def table_order(runs):
     """(entry, judgement) of each table row: each of the chapter's runs under each
     judgement, followed by the tuned runs of its track and judgement."""
@@ -381,7 +397,8 @@ def plot_value(results, path):
 
 
 def write(results, out):
-    """Writes trials.csv, seeds.csv, the figures and report.md into `out`; returns it."""
+    """Writes trials.csv, seeds.csv, the figures, summary.json and report.md into `out`;
+    returns it."""
     out = pathlib.Path(out)
     header, rows = None, []
     for entry in results["runs"]:
@@ -400,5 +417,6 @@ def write(results, out):
     plot_ecdf(results, out / "ecdf.png")
     plot_cart(results, out / "cart.png")
     plot_value(results, out / "value.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

@@ -32,7 +32,7 @@ from rl.common import io
 from rl.common.seeds import SeedRange
 from rl.svic import evaluation
 from rl.svic.evaluation import TARGET_SHARE
-from rl.experiments import common, markdown
+from rl.experiments import common, markdown, summary
 from rl.experiments.training import seed_weights
 from rl.svic.policy_files import JUDGEMENT_FIELDS, JUDGEMENT_LETTERS
 from rl.svic import SVIC, SVICConfig, presets
@@ -243,6 +243,30 @@ Target: a kept controller lasts {config.eval_time_limit:g} s from at least
 """
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): per run, the kept and the
+    final controllers' share of unseen starts lasted, against the 95% target."""
+    config, rows = results["config"], []
+    for entry in results["runs"]:
+        letter = JUDGEMENT_LETTERS[entry["judgement"]]
+        for policy, which in ((f"kept ({letter}, first balanced)",
+                               lambda s: s["trials_after_balance"] == 0),
+                              (f"final (after trial {config.max_trials})", lambda s: s["final"])):
+            shares = np.array([s["share"] for s in entry["snapshots"] if which(s)])
+            share, count, good = pooled(entry["snapshots"], which)
+            spread = ("no seed balanced" if not count else
+                      "median {:.0%}, quartiles {:.0%}–{:.0%} over {} seeds; {} at ≥ {:.0%}".format(
+                          *np.percentile(shares, [50, 25, 75]), count, good, TARGET_SHARE))
+            rows.append(summary.row(
+                f"Kept controllers: {entry['name']}, the {policy} greedy policy lasts "
+                f"{config.eval_time_limit:g} s from unseen starts",
+                f"the lab's target: ≥ {TARGET_SHARE:.0%} of {config.starts} starts",
+                _percent(share) + " of all starts", spread, len(results["seeds"]),
+                config.max_trials,
+                "met" if count and share >= TARGET_SHARE else "not met"))
+    return rows
+
+
 def _run_report(entry, seeds):
     """One run's paragraph and curve table."""
     svic, cpu = entry["svic"], entry["cpu_s"]
@@ -300,7 +324,8 @@ def plot(results, path):
 
 def write(results, out):
     """Writes trials.csv, snapshots.csv, seeds.csv (each with its run's settings in the
-    first column), learner.json, kept.png and report.md into `out`; returns it."""
+    first column), learner.json, kept.png, summary.json and report.md into `out`;
+    returns it."""
     out = pathlib.Path(out)
     header, rows = None, []
     for entry in results["runs"]:
@@ -325,5 +350,6 @@ def write(results, out):
     io.write_json_atomic(out / "learner.json",
                          {entry["name"]: entry["svic"].to_dict() for entry in results["runs"]})
     plot(results, out / "kept.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

@@ -30,7 +30,7 @@ import pathlib
 import time
 
 from rl.common import io
-from rl.experiments import common
+from rl.experiments import common, summary
 from rl.svic import SVIC, SVICConfig, seed_streams
 import tasks
 from tasks import checks, rendering, video
@@ -261,8 +261,9 @@ angle and the last reward. Training took {results['wall_s']:.1f} s.
 
 
 def write(results, out, progress=None):
-    """Writes the montage, the balancing GIF, trials.csv and report.md into `out`;
-    `progress(1)` after each frame. Returns `out`."""
+    """Writes the montage, the balancing GIF, trials.csv, summary.json (no rows: one
+    seed's video checks no claim) and report.md into `out`; `progress(1)` after each
+    frame. Returns `out`."""
     out = pathlib.Path(out)
     config = results["config"]
     header, rows = common.record_rows(results["records"])
@@ -274,6 +275,7 @@ def write(results, out, progress=None):
         tail = states[-round(config.gif_seconds * rendering.FPS):]
         rendering.render(out / BALANCING_GIF, tail, config.width, config.height,
                          fps=GIF_FPS, progress=progress)
+    summary.write([], out)
     io.write_text_atomic(out / "report.md", report(results))
     return out
 

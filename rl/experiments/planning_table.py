@@ -19,7 +19,7 @@ import numpy as np
 import tasks
 from rl.common import io
 from rl.tabular import planning
-from rl.experiments import markdown
+from rl.experiments import markdown, summary
 from tasks.checks import check_count, is_real
 
 TASKS = ("taxicab", "two_state")
@@ -145,13 +145,39 @@ action in x1 switches from u2 (stay) to u1 (leave) at γ = 0.9 exactly; measured
 """
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): section 2's threshold γ = 0.9,
+    the taxicab's changes of η* with γ, and the planners' agreement (exact: no seeds)."""
+    config, threshold = results["config"], results["threshold"]
+    taxicab = results["tasks"]["taxicab"]["stretches"]
+    agree = all(s["agree"] for entry in results["tasks"].values() for s in entry["stretches"])
+    near = abs(threshold - 0.9) <= 2 * config.tolerance
+    return [
+        summary.row("Two-state example: η*(x1) switches from stay to leave at γ = 0.9",
+                    "γ = 0.9 (section 2's arithmetic)", f"γ = {threshold:.6f}",
+                    f"exact, bisection to {config.tolerance:g}", 0, None,
+                    "holds" if near else "does not hold"),
+        summary.row("Small variations in γ change the taxicab's optimal policy",
+                    "the chapter: significant changes",
+                    f"{len(taxicab)} stretches of γ in [0, {config.max_discount:g}]",
+                    f"{len(taxicab) - 1} changes of η*", 0, None,
+                    "holds" if len(taxicab) > 1 else "does not hold"),
+        summary.row("Value iteration and in-place value iteration find policy iteration's "
+                    "η*", "policy iteration's η* at each stretch's midpoint",
+                    "agree" if agree else "disagree",
+                    f"{sum(len(e['stretches']) for e in results['tasks'].values())} stretches",
+                    0, None, "holds" if agree else "does not hold"),
+    ]
+
+
 def write(results, out):
-    """Writes planning.csv and report.md into `out`; returns it."""
+    """Writes planning.csv, summary.json and report.md into `out`; returns it."""
     out = pathlib.Path(out)
     rows = [[task, f"{s['low']:.9f}", f"{s['high']:.9f}",
              " ".join(entry["action_names"][u] for u in s["policy"])]
             for task, entry in results["tasks"].items() for s in entry["stretches"]]
     io.write_csv_atomic(out / "planning.csv",
                         ["task", "discount_from", "discount_to", "policy"], rows)
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

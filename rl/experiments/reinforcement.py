@@ -25,7 +25,7 @@ import numpy as np
 from rl.common import io
 from rl.common.seeds import SeedRange
 from rl.common.stats import censored_quantiles
-from rl.experiments import common
+from rl.experiments import common, summary
 from rl.svic import SVIC, SVICConfig, presets, summarize
 from tasks.checks import check_count, is_real
 
@@ -293,6 +293,32 @@ def report(results):
     return continuous_report(results) + "\n" + goal_report(results)
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): "a few seconds of simulated
+    time" under each judgement, and the trials by which the goal is learned."""
+    config, seeds = results["config"], len(results["seeds"])
+    rows = []
+    for judgement, stats in results["continuous_stats"].items():
+        holds = stats["median"] <= FEW_SECONDS
+        rows.append(summary.row(
+            "Continuous reinforcement: learns to balance in a few seconds of simulated "
+            f"time — {common.JUDGEMENT_NAMES[judgement][:3]} judgement",
+            f"\"a few seconds\" (read as ≤ {FEW_SECONDS:g} s)",
+            f"{common.fmt(stats['median'])} s",
+            summary.quartiles(stats["q1"], stats["q3"], stats["balanced"], unit=" s"),
+            seeds, config.continuous_trials, "holds" if holds else "does not hold"))
+    goal = results["goal_stats"]
+    rows.append(summary.row(
+        f"Goal reinforcement: learns to reach the goal ({LEARNED_HITS} of the last "
+        f"{LEARNED_WINDOW} trials reach it)",
+        "none: the chapter describes the task, not a result",
+        f"trial {common.fmt(goal['median'])}",
+        f"quartiles {common.fmt(goal['q1'])}–{common.fmt(goal['q3'])}; "
+        f"{goal['learned']:.0%} learned", seeds, config.goal_trials,
+        "half or more learn" if goal["learned"] >= 0.5 else "fewer than half learn"))
+    return rows
+
+
 def plot(results, path):
     """Left: ECDF of learning time before the first 600 s trial; right: of the trial by
     which the goal was learned."""
@@ -327,7 +353,7 @@ def plot(results, path):
 
 def write(results, out):
     """Writes continuous.csv, goal.csv (one row per trial and seed), goal_seeds.csv,
-    the figure and report.md."""
+    the figure, summary.json and report.md."""
     out = pathlib.Path(out)
     for name in ("continuous", "goal"):
         header, rows = common.record_rows(results[name])
@@ -337,5 +363,6 @@ def write(results, out):
                         [["" if v is None else (int(v) if isinstance(v, bool) else v)
                           for v in row.values()] for row in goal])
     plot(results, out / "reinforcement.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out

@@ -22,7 +22,7 @@ import numpy as np
 from rl.common import io
 from rl.common.seeds import SeedRange
 from rl.runners import sweep as rl_sweep
-from rl.experiments import common, sweep_summary
+from rl.experiments import common, summary, sweep_summary
 from rl.experiments.registry import EXPERIMENTS
 from rl.svic import SVICConfig, TrialRecord
 from tasks.checks import check_count
@@ -221,6 +221,28 @@ def recommendation(results):
     return "\n".join(out)
 
 
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): under each judgement, the
+    defaults' and the best variant's failures before balance against the chapter's 38."""
+    config, rows = results["config"], []
+    count = len(results["rows"])
+    for judgement in common.JUDGEMENTS:
+        top = best(results, judgement)[0]
+        base = next((r for r in results["rows"] if r["name"] == "defaults"), None)
+        for label, entry in (("the defaults", base), (f"the best of {count} variants", top)):
+            if entry is None:
+                continue
+            stats = entry["stats"][judgement]
+            name = "" if label == "the defaults" else f" ({entry['name']})"
+            rows.append(summary.row(
+                f"SVIC study: {label}{name} balance after 38 failures — "
+                f"{common.JUDGEMENT_NAMES[judgement][:3]} judgement",
+                "38 failures (the chapter's one run)", common.fmt(stats["median"]),
+                summary.quartiles(stats["q1"], stats["q3"], stats["balanced"]),
+                len(results["seeds"]), config.max_trials, stats["verdict"]))
+    return rows
+
+
 def report(results):
     """The markdown section: one table, the plot, the recommendation."""
     config = results["config"]
@@ -290,7 +312,8 @@ def plot(results, path):
 
 
 def write(results, out):
-    """Writes study.csv (one row per variant), trials.csv, the plot and report.md."""
+    """Writes study.csv (one row per variant), trials.csv, the plot, summary.json and
+    report.md."""
     out = pathlib.Path(out)
     header = ["variant", "varies"] + [f"{j}_{k}" for j in common.JUDGEMENTS
                                       for k in ("q1", "median", "q3", "balanced",
@@ -310,5 +333,6 @@ def write(results, out):
                          {row["name"]: row["svic"].to_dict() for row in results["rows"]})
     plot(results, out / "svic_study.png")
     sweep_summary.write(sweep_summary.summarize(results["sweep"], results["jobs"]), out)
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out
