@@ -4,12 +4,11 @@
     python scripts/benchmark.py --quick    # smaller sizes
 
 Writes `<out>/benchmark.json`: one row per comparison with name, ours, peer,
-unit, ratio and target. Absolute rates vary from machine to machine and run to
+unit, ratio and target (null for a peer figure with no target). Absolute rates vary from machine to machine and run to
 run; the ratios are what to compare.
 """
 
 import importlib
-import json
 import pathlib
 import sys
 
@@ -42,9 +41,10 @@ def main(argv=None):
     print(header)
     print("-" * len(header))
     for row in rows:
-        met = "" if row.ratio >= row.target else "  (below target)"
+        met = "  (below target)" if row.met is False else ""
+        target = "—" if row.target is None else f"{row.target:.2f}"
         print(f"{row.name:58} {row.ours:12.4g} {row.peer:12.4g} {row.unit:>14} "
-              f"{row.ratio:8.2f} {row.target:7.2f}{met}")
+              f"{row.ratio:8.2f} {target:>7}{met}")
     write_json_atomic(args.out / "benchmark.json",
                       {"quick": args.quick, "rows": [row.as_dict() for row in rows]})
     print(f"wrote {args.out / 'benchmark.json'}")

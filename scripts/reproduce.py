@@ -261,15 +261,23 @@ def section_text(name, run_dir):
                   (pathlib.Path(run_dir) / "report.md").read_text())
 
 
+def benchmark_row(row):
+    """One comparison as a table row; a peer figure with no target reads "—" for its
+    target and whether it is met."""
+    target, met = (("—", "—") if row["target"] is None else
+                   (f"≥ {row['target']:g}", "yes" if row["ratio"] >= row["target"] else "no"))
+    return (f"| {row['name']} | {row['ours']:.4g} | {row['peer']:.4g} | {row['unit']} "
+            f"| {row['ratio']:.2f} | {target} | {met} |")
+
+
 def benchmark_section(path):
-    rows = json.loads(path.read_text())["rows"]
-    lines = "\n".join(
-        f"| {r['name']} | {r['ours']:.4g} | {r['peer']:.4g} | {r['unit']} | {r['ratio']:.2f} "
-        f"| ≥ {r['target']:g} | {'yes' if r['ratio'] >= r['target'] else 'no'} |" for r in rows)
+    lines = "\n".join(benchmark_row(r) for r in json.loads(path.read_text())["rows"])
     return f"""## Benchmark
 
 `scripts/benchmark.py`: our code against a named peer in the same run; rates vary between
-machines and runs, the ratios are what to compare.
+machines and runs, the ratios are what to compare. A peer figure with no target (—) is
+there to compare with, not to beat: the vector env is held to the physics bound, MuJoCo's
+own loop of the same model.
 
 | comparison | ours | peer | unit | ratio | target | met |
 |---|---|---|---|---|---|---|

@@ -405,12 +405,12 @@ def write(results, out):
         header, part = common.record_rows(entry["records"], run=entry["name"])
         rows += part
     io.write_csv_atomic(out / "trials.csv", header, rows)
-    summary_rows, summary_header = [], None
+    seed_rows, seed_header = [], None
     for entry in results["runs"]:
         for row in summarize(entry["records"], results["seeds"]):
-            summary_header = ["run", *row]
-            summary_rows.append([entry["name"], *("" if v is None else v for v in row.values())])
-    io.write_csv_atomic(out / "seeds.csv", summary_header, summary_rows)
+            seed_header = ["run", *row]
+            seed_rows.append([entry["name"], *("" if v is None else v for v in row.values())])
+    io.write_csv_atomic(out / "seeds.csv", seed_header, seed_rows)
     io.write_json_atomic(out / "learner.json",
                          {entry["name"]: entry["svic"].to_dict() for entry in results["runs"]})
     plot_time_til_failure(results, out / "figure_1_4.png")

@@ -70,10 +70,13 @@ def read(run_dir):
 
 
 def quartiles(q1, q3, share=None, fmt=None, unit=""):
-    """The spread of a median: "quartiles a–b" (— beyond the budget), and the share
-    balanced where given."""
+    """The spread of a median: "quartiles a–b" (a quartile beyond the budget, inf, as
+    "—", said once), and the share balanced where given."""
     text = fmt or _number
-    spread = f"quartiles {text(q1)}{unit}–{text(q3)}{unit}"
+    ends = [("—" if math.isinf(q) else f"{text(q)}{unit}") for q in (q1, q3)]
+    spread = f"quartiles {ends[0]}–{ends[1]}"
+    if "—" in ends:
+        spread += " (— beyond the budget)"
     return spread if share is None else f"{spread}; {share:.0%} balanced"
 
 

@@ -10,17 +10,23 @@ from dm_control import suite
 
 @dataclasses.dataclass(frozen=True)
 class Comparison:
-    """One row of the benchmark table: `ratio = ours / peer`, met when >= `target`."""
+    """One row of the benchmark table: `ratio = ours / peer`, met when >= `target`; a
+    peer figure with no target (None) sets nothing to meet."""
 
     name: str
     ours: float
     peer: float
     unit: str
-    target: float
+    target: float | None
 
     @property
     def ratio(self) -> float:
         return self.ours / self.peer
+
+    @property
+    def met(self) -> bool | None:
+        """Whether the ratio reaches the target; None without one."""
+        return None if self.target is None else self.ratio >= self.target
 
     def as_dict(self) -> dict:
         return {**dataclasses.asdict(self), "ratio": self.ratio}

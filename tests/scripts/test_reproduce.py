@@ -1,5 +1,6 @@
 """scripts/reproduce.py: what its report says ran, at what size, in a fixed order."""
 
+import json
 import pathlib
 import sys
 
@@ -7,7 +8,7 @@ SCRIPTS = pathlib.Path(__file__).resolve().parents[2] / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
 import reproduce  # noqa: E402
-from rl.experiments import figure_1_4, svic_study  # noqa: E402
+from rl.experiments import barto, figure_1_4, summary, svic_study  # noqa: E402
 
 
 def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
@@ -19,9 +20,76 @@ def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
     left_out = head[head.index("left out:"):].split(".")[0]
     for name in (*reproduce.EXPERIMENTS[1:], reproduce.BENCHMARK):
         assert name in left_out
-    rows = [line for line in head.splitlines() if line.startswith("| planning ")]
-    assert len(rows) == 1 and "| its defaults | its defaults |" in rows[0]
+    rows = [line for line in head.splitlines() if line.startswith("| planning | its ")]
+    assert len(rows) == 1 and "| its defaults | its defaults | — |" in rows[0]
     assert "## Benchmark" not in text and (tmp_path / "planning" / "report.md").exists()
+
+
+def test_the_report_opens_with_the_claims_table_that_summary_json_holds(tmp_path):
+    path = reproduce.main(["--out", str(tmp_path), "--only", "planning",
+                           "--only", "figure_1_2"])
+    lines = path.read_text().splitlines()
+    assert lines[0] == reproduce.TITLE and lines[1] == ""
+    assert lines[2].startswith("| section | claim | reference | ours | spread over seeds |")
+    table = lines[2:lines.index("", 2)]
+    assert not any(line.startswith("|") for line in lines[:2])     # the first table
+    data = json.loads((tmp_path / "summary.json").read_text())
+    assert list(data) == ["rows", "wall_seconds", "python", "machine"]
+    assert data["wall_seconds"] > 0 and data["python"].startswith("3.")
+    rows = data["rows"]
+    assert len(table) == 2 + len(rows) and [r["section"] for r in rows] == (
+        ["planning"] * 3 + ["figure_1_2"] * 4)
+    for name in ("planning", "figure_1_2"):
+        own = [{k: v for k, v in r.items() if k != "section"} for r in rows
+               if r["section"] == name]
+        assert own == summary.read(tmp_path / name)
+    assert all(line.startswith(f"| {r['section']} | {r['claim']} |") and
+               line.endswith(f"| **{r['verdict']}** |") for line, r in zip(table[2:], rows))
+    assert "| — | — | **holds** |" in table[2]          # exact: no seeds, no trials
+
+
+def test_the_header_names_each_section_below_its_claim_size_and_its_command(monkeypatch):
+    monkeypatch.setitem(reproduce.SVIC_SIZES, barto, barto.BartoConfig(seeds=8, max_trials=50))
+    monkeypatch.setitem(reproduce.SVIC_SIZES, figure_1_4,
+                        figure_1_4.Figure14Config(seeds=32, max_trials=300, tuned="chapter-a"))
+    names = ["planning", "figure_1_4", "barto"]
+    head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 60.0, 2)
+    assert "Not at its claims' size" in head
+    assert ("- barto: seeds 8 of 32, max_trials 50 of 100; `python scripts/barto.py` runs it "
+            "at full size.") in head
+    assert ("- figure_1_4: tuned chapter-a of chapter-a,track; `python scripts/figure_1_4.py "
+            "--tuned chapter-a,track` runs it at full size.") in head
+    assert "| planning | its defaults | its defaults | — |" in head
+    assert "| barto | seeds 8, max_trials 50 | seeds 64, max_trials 100 | no |" in head
+    monkeypatch.setitem(reproduce.SVIC_SIZES, barto, barto.BartoConfig(seeds=32))
+    monkeypatch.setitem(reproduce.SVIC_SIZES, figure_1_4,
+                        figure_1_4.Figure14Config(seeds=32, tuned="chapter-a,track"))
+    head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 60.0, 2)
+    assert "Not at its claims' size" not in head and "ran at its claim's size" in head
+    assert "| barto | seeds 32 | seeds 64 | yes |" in head
+
+
+def test_every_section_below_its_claim_size_is_named_with_a_command_that_reaches_it():
+    names = [*reproduce.EXPERIMENTS, reproduce.BENCHMARK]
+    head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 600.0, 2)
+    for name in reproduce.CLAIM_SIZES:
+        short = reproduce.below_claim_size(name)
+        line = f"- {name}: {', '.join(short)}; `{reproduce.full_size_command(name)}`"
+        assert (line in head) == bool(short)
+    assert reproduce.full_size_command("svic_study") == "python scripts/svic_study.py"
+    assert reproduce.full_size_command("ceiling") == "python scripts/ceiling.py"
+
+
+def test_a_benchmark_row_with_no_target_prints_a_dash(tmp_path):
+    path = tmp_path / "benchmark.json"
+    path.write_text(json.dumps({"quick": True, "rows": [
+        {"name": "a vs physics", "ours": 2.0, "peer": 2.5, "unit": "steps/s", "target": 0.9,
+         "ratio": 0.8},
+        {"name": "a vs sync (peer figure)", "ours": 2.0, "peer": 0.5, "unit": "steps/s",
+         "target": None, "ratio": 4.0}]}))
+    text = reproduce.benchmark_section(path)
+    assert "| a vs physics | 2 | 2.5 | steps/s | 0.80 | ≥ 0.9 | no |" in text
+    assert "| a vs sync (peer figure) | 2 | 0.5 | steps/s | 4.00 | — | — |" in text
 
 
 def test_sizes_name_what_differs_from_the_defaults():
@@ -77,6 +145,7 @@ def test_the_report_keeps_the_section_order_whatever_order_they_finish_in(
         for name in reversed(chosen):
             (out / name).mkdir(parents=True)
             (out / name / "report.md").write_text(f"## Section {name}\n\n![f](f.png)\n")
+            summary.write([], out / name)
             done[name] = (str(out / name), 1.0, 1.0)
         return done
 
@@ -97,6 +166,8 @@ def test_only_the_new_sections_run_them_at_their_sizes_and_name_the_rest(
         for name in chosen:
             (out / name).mkdir(parents=True)
             (out / name / "report.md").write_text(f"## Section {name}\n")
+            summary.write([summary.row(f"claim of {name}", "r", "o", "s", 32, 1, "holds")],
+                          out / name)
             done[name] = (str(out / name), 1.0, 1.0)
         return done
 
@@ -110,6 +181,8 @@ def test_only_the_new_sections_run_them_at_their_sizes_and_name_the_rest(
     assert "barto" in left_out and "ceiling" not in left_out
     assert "ceiling, kept_controllers ran smaller than their defaults" in head
     assert text.index("## Section ceiling") < text.index("## Section kept_controllers")
+    assert text.index("claim of ceiling") < text.index("claim of kept_controllers") < text.index(
+        "\n## ")
 
 
 def test_help_says_the_svic_experiments_run_smaller(capsys):

@@ -258,8 +258,11 @@ def test_the_benchmark_rows_time_every_peer(monkeypatch):
 
     monkeypatch.setattr(gym_vector, "NUM_ENVS", (4,))
     rows = gym_vector.compare(quick=True)
-    assert [row.target for row in rows] == [15.0, 15.0, 0.0, 8.0, 0.8, 0.0]
-    assert "nthread=2" in rows[1].name
-    assert "bound" in rows[2].name and "no target" in rows[2].name
+    assert [row.target for row in rows] == [0.9, None, None, None, 8.0, 0.8, None]
+    assert "physics bound" in rows[0].name and "mujoco.batch" in rows[0].name
+    assert rows[0].peer == rows[3].ours           # the same physics rate, two comparisons
+    assert all("SyncVectorEnv" in row.name and "no target" in row.name for row in rows[1:4])
+    assert "nthread=2" in rows[2].name and "bound" in rows[3].name
     assert "orientation" in rows[-1].name and "no target" in rows[-1].name
+    assert [row.met for row in rows if row.target is None] == [None] * 4
     assert all(row.ours > 0 and row.peer > 0 for row in rows)

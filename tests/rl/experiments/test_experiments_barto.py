@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from rl.experiments import barto, model_control
+from rl.experiments import barto, model_control, summary
 from rl.model_control import ModelControlConfig
 from rl.svic import SVICConfig, presets
 
@@ -37,6 +37,11 @@ def test_small_run_on_both_integrations_writes_everything(tmp_path):
     assert len(rows) == 36 and {row["integrator"] for row in rows} == {"rk4", "euler"}
     for name in ("ecdf.png", "curve.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
+    rows = summary.read(out)
+    assert len(rows) == 6 and all(r["seeds"] == 2 and r["trials"] == 3 for r in rows)
+    assert "ASE/ACE" in rows[0]["claim"] and "79" in rows[0]["reference"]
+    assert rows[0]["verdict"] == "does not hold" and "ASE/ACE on the same seeds" in rows[1]["reference"]
+    assert rows[1]["verdict"] == "as ASE/ACE"   # neither balanced a seed
     report = (out / "report.md").read_text()
     assert "How much the integration matters" in report and "no learner balances" in report
     assert barto.run(config)["runs"][0]["trials"] == rk4["trials"]

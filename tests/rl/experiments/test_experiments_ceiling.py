@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from rl.experiments import ceiling
+from rl.experiments import ceiling, summary
 
 
 def test_exploration_replaces_actions_at_the_stated_rate_from_a_seeded_stream():
@@ -60,6 +60,10 @@ def test_run_and_write_at_a_tiny_size(tmp_path):
     assert len(rows) == 2 * 4 * 2 and {r["steps"] for r in rows} == {"20"}
     text = (tmp_path / "report.md").read_text()
     assert "## A ceiling for judgement (a)" in text
+    rows = summary.read(tmp_path)
+    assert len(rows) == 1 + 4 and rows[0]["seeds"] == 0 and rows[0]["trials"] is None
+    assert all(r["seeds"] == 2 and r["trials"] == 1 for r in rows[1:])
+    assert "the ceiling" in rows[1]["reference"]
     assert "| lqr | ξ = 0.85 | 2/2 | **100%** |" in text
     assert f"**{results['table']['ceiling']:.1%}**" in text
     assert (tmp_path / "survival.png").stat().st_size > 0

@@ -15,7 +15,7 @@ import cmac_demo as script  # noqa: E402
 from script_helpers import run_main  # noqa: E402
 import tasks  # noqa: E402
 from rl.tabular import planning  # noqa: E402
-from rl.experiments import cmac_demo  # noqa: E402
+from rl.experiments import cmac_demo, summary  # noqa: E402
 
 SMALL = ["--seeds", "2", "--storage-max", "256", "--samples-1d", "2000", "--samples-2d", "2000",
          "--offset-samples", "1000", "--offset-directions", "2",
@@ -115,7 +115,11 @@ def test_write_writes_the_run_directory(tiny, tmp_path):
     assert cmac_demo.write(tiny[0], tmp_path) == tmp_path
     names = {"storage", "offsets", "multiresolution", "drift"}
     assert {p.name for p in tmp_path.iterdir()} == (
-        {f"{n}.csv" for n in names} | {f"{n}.png" for n in names} | {"td.csv", "report.md"})
+        {f"{n}.csv" for n in names} | {f"{n}.png" for n in names}
+        | {"td.csv", "summary.json", "report.md"})
+    rows = summary.read(tmp_path)
+    assert [("parallel" in r["ours"], r["seeds"]) for r in rows] == [(True, 2), (True, 2)]
+    assert "drifting" in rows[1]["claim"] and rows[1]["verdict"] in ("holds", "does not hold")
     with open(tmp_path / "storage.csv") as f:
         assert len(list(csv.DictReader(f))) == 4 * 2
     report = (tmp_path / "report.md").read_text()

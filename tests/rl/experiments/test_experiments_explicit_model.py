@@ -6,7 +6,7 @@ import csv
 import numpy as np
 import pytest
 
-from rl.experiments import explicit_model
+from rl.experiments import explicit_model, summary
 
 
 EXPLICIT = explicit_model.ExplicitModelConfig(runs=3, steps=400, checkpoints=3)
@@ -33,7 +33,10 @@ def test_explicit_model_losses_are_against_the_optimum(explicit_results):
 def test_explicit_model_write(explicit_results, tmp_path):
     assert explicit_model.write(explicit_results, tmp_path) == tmp_path
     assert {p.name for p in tmp_path.iterdir()} == {"curves.csv", "explicit_model.png",
-                                                    "report.md"}
+                                                    "summary.json", "report.md"}
+    (row,) = summary.read(tmp_path)
+    assert row["seeds"] == explicit_results["config"].runs and row["trials"] is None
+    assert row["claim"].startswith("Explicit model against SVI") and "SVI" in row["reference"]
     with open(tmp_path / "curves.csv") as f:
         assert [int(row["transitions"]) for row in csv.DictReader(f)] == [10, 63, 400]
     assert "## Explicit model against SVI" in (tmp_path / "report.md").read_text()

@@ -6,7 +6,7 @@ import csv
 import numpy as np
 import pytest
 
-from rl.experiments import figure_1_2
+from rl.experiments import figure_1_2, summary
 from rl.experiments.taxicab import solved
 
 
@@ -34,7 +34,13 @@ def test_figure_1_2_measures_every_run_against_the_optimum(figure_1_2_results):
 
 def test_figure_1_2_write(figure_1_2_results, tmp_path):
     assert figure_1_2.write(figure_1_2_results, tmp_path) == tmp_path
-    assert {p.name for p in tmp_path.iterdir()} == {"runs.csv", "figure_1_2.png", "report.md"}
+    assert {p.name for p in tmp_path.iterdir()} == {"runs.csv", "figure_1_2.png", "summary.json",
+                                                    "report.md"}
+    rows = summary.read(tmp_path)
+    assert len(rows) == 4 and all(r["seeds"] == 6 and r["trials"] is None for r in rows)
+    assert rows[0]["claim"].endswith("for ξ < 0.7 the earliest stable policy is optimal")
+    report = (tmp_path / "report.md").read_text()
+    assert [f"**{r['verdict']}**" in report for r in rows] == [True] * 4
     with open(tmp_path / "runs.csv") as f:
         assert len(list(csv.DictReader(f))) == 6
     assert "The chapter's claims, measured" in (tmp_path / "report.md").read_text()

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from rl.experiments import common, figure_1_4
+from rl.experiments import common, figure_1_4, summary
 from rl.svic import SVICConfig
 
 SCRIPTS = pathlib.Path(__file__).resolve().parents[3] / "scripts"
@@ -29,6 +29,10 @@ def test_figure_1_4_small_run_writes_everything(tmp_path):
     for name in ("figure_1_4.png", "ecdf.png", "cart.png", "value.png"):
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
     assert results["value"]["action"].shape == (5, 5)
+    rows = summary.read(out)                    # the schema, checked
+    assert len(rows) == 4 and all(r["seeds"] == 3 and r["trials"] == 4 for r in rows)
+    assert "unbounded, (a)" in rows[0]["claim"] and "38" in rows[0]["reference"]
+    assert rows[0]["verdict"] == results["runs"][0]["stats"]["learning"]["verdict"]
     again = figure_1_4.run(config)
     assert again["runs"][1]["records"] == results["runs"][1]["records"]
 

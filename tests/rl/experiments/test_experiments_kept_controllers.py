@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from rl.experiments import kept_controllers, training
+from rl.experiments import kept_controllers, summary, training
 from rl.svic import evaluation
 from rl.svic.policy_files import KeptPolicies
 
@@ -33,6 +33,10 @@ def test_the_experiment_at_a_tiny_size_writes_its_report_and_figure(tmp_path):
     report = (out / "report.md").read_text()
     assert "kept.png" in report and "Target" in report and "CPU time" in report
     assert (out / "kept.png").read_bytes()[:4] == b"\x89PNG"
+    rows = summary.read(out)
+    assert len(rows) == 2 and all(r["seeds"] == 3 and r["trials"] == 10 for r in rows)
+    assert "kept (b" in rows[0]["claim"] and "final (after trial 10)" in rows[1]["claim"]
+    assert "95%" in rows[0]["reference"] and rows[0]["verdict"] in ("met", "not met")
     assert entry["curve"][0]["trials_after_balance"] == 0
     assert entry["curve"][0]["seeds"] == len(balanced)
     for bad, field in (({"every": 0}, "every"), ({"starts": 0}, "starts"),

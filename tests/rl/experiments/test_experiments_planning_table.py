@@ -6,7 +6,7 @@ import csv
 import numpy as np
 import pytest
 
-from rl.experiments import planning_table
+from rl.experiments import planning_table, summary
 from rl.experiments.taxicab import solved
 
 
@@ -36,7 +36,11 @@ def test_planning_stretches_cover_the_grid_with_the_exact_policies(planning_resu
 
 def test_planning_write(planning_results, tmp_path):
     assert planning_table.write(planning_results, tmp_path) == tmp_path
-    assert {p.name for p in tmp_path.iterdir()} == {"planning.csv", "report.md"}
+    assert {p.name for p in tmp_path.iterdir()} == {"planning.csv", "summary.json", "report.md"}
+    rows = summary.read(tmp_path)
+    assert [r["verdict"] for r in rows] == ["holds"] * 3
+    assert all(r["seeds"] == 0 and r["trials"] is None for r in rows)     # exact
+    assert rows[0]["ours"] == "γ = 0.900000"
     with open(tmp_path / "planning.csv") as f:
         rows = list(csv.DictReader(f))
     assert [row["task"] for row in rows] == ["taxicab"] * 4 + ["two_state"] * 2

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from experiment_records import seed_records
-from rl.experiments import reinforcement
+from rl.experiments import reinforcement, summary
 from rl.svic import SVICConfig, TrialRecord
 
 SCRIPTS = pathlib.Path(__file__).resolve().parents[3] / "scripts"
@@ -25,6 +25,9 @@ def test_reinforcement_small_run(tmp_path):
     out = reinforcement.write(results, tmp_path)
     assert "a few seconds" in (out / "report.md").read_text()
     assert (out / "reinforcement.png").exists()
+    rows = summary.read(out)
+    assert [r["trials"] for r in rows] == [3, 3, 10] and {r["seeds"] for r in rows} == {2}
+    assert "a few seconds" in rows[0]["claim"] and "Goal" in rows[2]["claim"]
 
 
 def test_learning_time_sums_the_trials_before_balance():

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from rl.experiments import svic_study
+from rl.experiments import summary, svic_study
 
 SCRIPTS = pathlib.Path(__file__).resolve().parents[3] / "scripts"
 
@@ -23,6 +23,9 @@ def test_study_runs_variants_on_its_own_seeds(tmp_path):
     out = svic_study.write(results, tmp_path)
     assert len(list(csv.reader(open(out / "study.csv")))) == 3
     assert "Not varied" in (out / "report.md").read_text()
+    rows = summary.read(out)
+    assert len(rows) == 4 and all(r["seeds"] == 2 and r["trials"] == 3 for r in rows)
+    assert "the defaults" in rows[0]["claim"] and "the best of 2 variants" in rows[1]["claim"]
     with pytest.raises(ValueError, match="not among"):
         svic_study.StudyConfig(variants="no such variant")
 

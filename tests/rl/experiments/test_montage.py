@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from rl.experiments import montage
+from rl.experiments import montage, summary
 from rl.svic import SVIC
 from tasks import rendering
 
@@ -55,6 +55,7 @@ def test_cards_come_before_their_trials_in_order(results):
 
 def test_the_montage_video_has_every_frame_and_its_cards(results, tmp_path):
     out = montage.write(results, tmp_path)
+    assert summary.read(out) == []          # a video of one seed checks no claim
     frames = imageio_ffmpeg.read_frames(str(out / CONFIG.video))
     meta = next(frames)
     frames = [np.frombuffer(f, np.uint8).reshape(64, 96, 3) for f in frames]
