@@ -16,6 +16,7 @@ max_i CMAC_i over a (θ, θ̇) slice at ẋ = 0 beside the failure boundary.
     write(results, "out/figure_1_4")     # trials.csv, seeds.csv, figures, report.md
 """
 
+import contextlib
 import dataclasses
 import math
 import pathlib
@@ -27,6 +28,7 @@ import numpy as np
 from rl.common import io
 from rl.common.seeds import SeedRange
 from rl.experiments import common, summary
+from rl.runners.pool import spawn_pool
 from rl.svic import SVICConfig, presets, summarize
 from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES
 from tasks.checks import check_count, is_real
@@ -50,6 +52,8 @@ class Figure14Config(SeedRange):
         none), each run on the same seeds, budget and time limit beside the chapter's
         settings and reported under the track and judgement it was tuned for.
       value_points: grid points per axis of the value picture.
+      workers: processes running the runs side by side (results do not depend on it;
+        with 1, and `progress`, in this process).
     """
 
     seeds: int = 64
@@ -60,9 +64,11 @@ class Figure14Config(SeedRange):
     learner: str = ""
     tuned: str = ""
     value_points: int = 61
+    workers: int = 1
 
     def __post_init__(self):
         check_count("seeds", self.seeds)
+        check_count("workers", self.workers)
         check_count("first_seed", self.first_seed, minimum=0)
         check_count("max_trials", self.max_trials)
         check_count("value_points", self.value_points, minimum=2)
@@ -120,27 +126,43 @@ def run(config, progress=None):
 
     Args:
       config: a `Figure14Config`.
-      progress: None, or a callable on each `TrialRecord` as it completes.
+      progress: None, or a callable on each `TrialRecord` as it completes (with
+        `config.workers` > 1, on none: the runs go on in other processes).
     """
     seeds = config.seed_list
-    results = {"config": config, "seeds": seeds, "runs": [], "wall_s": {}}
-    trained = None
-    for spec in config.runs():
-        svic = spec["svic"]
-        start = time.perf_counter()
-        learner, records = common.train(svic, seeds, progress)
-        results["wall_s"][spec["name"]] = time.perf_counter() - start
-        bound = common.speed_bound(svic)
-        results["runs"].append({
-            **spec, "records": records,
-            "stats": {j: common.judgement_stats(records, seeds, j, bound)
-                      for j in common.JUDGEMENTS},
-            "time_til_failure": common.time_til_failure(records, seeds, svic.max_trials,
-                                                        svic.time_limit)})
-        if trained is None:
-            trained = learner
-    results["value"] = value_picture(trained, config.value_points)
+    specs = config.runs()
+    jobs = [(spec["svic"], seeds, config.value_points if i == 0 else None)
+            for i, spec in enumerate(specs)]
+    with contextlib.ExitStack() as stack:
+        if config.workers == 1 or len(jobs) == 1:
+            outcomes = (_train_run(job, progress) for job in jobs)
+        else:
+            outcomes = stack.enter_context(spawn_pool(min(config.workers, len(jobs)))).map(
+                _train_run, jobs)
+        results = {"config": config, "seeds": seeds, "runs": [], "wall_s": {}}
+        for spec, (records, seconds, value) in zip(specs, outcomes):
+            svic = spec["svic"]
+            results["wall_s"][spec["name"]] = seconds
+            bound = common.speed_bound(svic)
+            results["runs"].append({
+                **spec, "records": records,
+                "stats": {j: common.judgement_stats(records, seeds, j, bound)
+                          for j in common.JUDGEMENTS},
+                "time_til_failure": common.time_til_failure(records, seeds, svic.max_trials,
+                                                            svic.time_limit)})
+            if value is not None:
+                results["value"] = value
     return results
+
+
+def _train_run(job, progress=None):
+    """One run: (records, wall seconds, the value picture of its learner where
+    `points` is given, else None)."""
+    svic, seeds, points = job
+    start = time.perf_counter()
+    learner, records = common.train(svic, seeds, progress)
+    seconds = time.perf_counter() - start
+    return records, seconds, None if points is None else value_picture(learner, points)
 
 
 def value_picture(learner, points=61):

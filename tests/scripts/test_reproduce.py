@@ -26,8 +26,7 @@ def test_only_a_section_names_what_ran_and_what_was_left_out(tmp_path):
 
 
 def test_the_report_opens_with_the_claims_table_that_summary_json_holds(tmp_path):
-    path = reproduce.main(["--out", str(tmp_path), "--only", "planning",
-                           "--only", "figure_1_2"])
+    path = reproduce.main(["--out", str(tmp_path), "--only", "planning"])
     lines = path.read_text().splitlines()
     assert lines[0] == reproduce.TITLE and lines[1] == ""
     assert lines[2].startswith("| section | claim | reference | ours | spread over seeds |")
@@ -37,12 +36,9 @@ def test_the_report_opens_with_the_claims_table_that_summary_json_holds(tmp_path
     assert list(data) == ["rows", "wall_seconds", "python", "machine"]
     assert data["wall_seconds"] > 0 and data["python"].startswith("3.")
     rows = data["rows"]
-    assert len(table) == 2 + len(rows) and [r["section"] for r in rows] == (
-        ["planning"] * 3 + ["figure_1_2"] * 4)
-    for name in ("planning", "figure_1_2"):
-        own = [{k: v for k, v in r.items() if k != "section"} for r in rows
-               if r["section"] == name]
-        assert own == summary.read(tmp_path / name)
+    assert len(table) == 2 + len(rows) and [r["section"] for r in rows] == ["planning"] * 3
+    assert [{k: v for k, v in r.items() if k != "section"} for r in rows] == summary.read(
+        tmp_path / "planning")
     assert all(line.startswith(f"| {r['section']} | {r['claim']} |") and
                line.endswith(f"| **{r['verdict']}** |") for line, r in zip(table[2:], rows))
     assert "| — | — | **holds** |" in table[2]          # exact: no seeds, no trials

@@ -2,6 +2,7 @@
 real runs, the tuned rows beside the chapter's, the learner's overrides."""
 
 import csv
+import dataclasses
 import importlib
 import pathlib
 import sys
@@ -33,8 +34,10 @@ def test_figure_1_4_small_run_writes_everything(tmp_path):
     assert len(rows) == 4 and all(r["seeds"] == 3 and r["trials"] == 4 for r in rows)
     assert "unbounded, (a)" in rows[0]["claim"] and "38" in rows[0]["reference"]
     assert rows[0]["verdict"] == results["runs"][0]["stats"]["learning"]["verdict"]
-    again = figure_1_4.run(config)
-    assert again["runs"][1]["records"] == results["runs"][1]["records"]
+    again = figure_1_4.run(dataclasses.replace(config, workers=2))    # the runs side by side
+    assert [r["records"] for r in again["runs"]] == [r["records"] for r in results["runs"]]
+    assert again["value"]["seed"] == results["value"]["seed"]
+    assert (again["value"]["value"] == results["value"]["value"]).all()
 
 
 def test_the_script_s_help_and_bad_flags(tmp_path):
