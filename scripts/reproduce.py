@@ -1,18 +1,24 @@
-"""Runs the experiments (the SVIC ones at smaller sizes) and a quick benchmark: out/REPORT.md.
+"""Runs the experiments, at their claims' sizes where they fit, and a quick benchmark: out/REPORT.md.
 
-The tabular experiments and the CMAC demonstration run at their defaults; the SVIC
-experiments on fewer seeds and at smaller trial budgets, the study with 4 of its
-variants, the ceiling with two of its four controllers and the montage at a smaller
-picture (`SVIC_SIZES`), and the benchmark at its quick sizes (`--full-benchmark` for
-`make benchmark`'s). The sizes are what fits the 12 minutes the whole run is meant to
-take on 2 cores (times measured are in the README).
-REPORT.md's header names each section's size beside its default, and, with --only,
-the sections that ran and those left out.
+REPORT.md opens with one table of every claim of the chapter and headline of the lab:
+the number it is set against (the chapter's, or an anchor such as pole.c's 79
+failures), ours with its spread over seeds, and the verdict, joined from the
+summary.json each section's run directory holds (`rl.experiments.summary`); out/
+summary.json holds the same rows with their section, the run's wall seconds and the
+machine. The tabular experiments and the CMAC demonstration run at their defaults;
+every SVIC learning result on at least 32 seeds at the trial budget its claim was made
+at (`SVIC_SIZES`, `CLAIM_SIZES`), but for what does not fit the 12 minutes the whole
+run is meant to take on 2 cores: Figure 1-4's row of the track preset, the study's 29
+other variants and its full size, and the kept controllers' full evaluation. The
+header names each section below its claims' size with the command that runs it at
+that size, and each section's size beside its default; with --only, the sections that
+ran and those left out. The benchmark runs at its quick sizes (`--full-benchmark` for
+`make benchmark`'s).
 
 Sections run --jobs at a time (2 by default), each in its own process and run
-directory under --out, the heaviest first (`CPU_SECONDS`; the study and Barto's
-comparison run their own 2 workers beside them, so both cores stay busy to the end);
-the report joins them in a fixed order whatever order they finish in. The montage
+directory under --out, the heaviest first (`CPU_SECONDS`; Figure 1-4, the study and
+Barto's comparison run their own 2 workers beside them, so both cores stay busy to the
+end); the report joins them in a fixed order whatever order they finish in. The montage
 follows Figure 1-4 in the same process and takes seed 0's trial records from it, so
 that it does not run the 600 s greedy trial inside its learner again
 (`rl.experiments.montage`). The benchmark runs last, alone: its ratios need quiet cores.
@@ -42,45 +48,42 @@ from rl.runners.pool import spawn_pool  # noqa: E402
 from rl.experiments import (barto, ceiling, figure_1_4, kept_controllers, montage,  # noqa: E402
                             reinforcement, summary, svic_study)
 
-# The SVIC experiments at the reproduction's sizes. A learner's seeds run in lockstep, so
-# its cost follows its longest seed (a greedy trial that balances is 30,000 ticks) and
-# grows with its seed count. Their reports name the sizes they ran at.
+# The SVIC experiments at the reproduction's sizes: each learning result on at least
+# MIN_SEEDS seeds at the trial budget its claim was made at, where that fits. A learner's
+# seeds run in lockstep in one process, so its cost follows its longest seed (a greedy
+# trial that balances is 30,000 ticks) and grows slowly with its seed count. Their
+# reports name the sizes they ran at; the header names those below their claims' size.
 STUDY_VARIANTS = ", ".join((
     "defaults", "ξ 1 (no exploration)", "decay trials τ 10",
     "decay trials τ 10 + trace 0.8 + ẋ ±1.5"))
 SVIC_SIZES = {
-    # 32 seeds of 64, 60 trials of 300, with the tuned preset chapter-a's row beside the
-    # chapter's judgement (a)
-    # (the track preset's row beside (b) on the track is
-    # `scripts/figure_1_4.py --tuned chapter-a,track`)
-    figure_1_4: figure_1_4.Figure14Config(seeds=32, max_trials=60, tuned="chapter-a"),
+    # 32 seeds of 64 at the claim's 300 trials, the tuned chapter-a's row beside the
+    # chapter's judgement (a), its runs on 2 processes. The track preset's row (judged
+    # by 40 greedy trials of 600 s in a row, 1.2 million steps a seed) does not fit
+    # (the header names `scripts/figure_1_4.py --tuned chapter-a,track`)
+    figure_1_4: figure_1_4.Figure14Config(seeds=32, tuned="chapter-a", workers=2),
     # 4 of the study's 33 variants (the defaults, exploration off and decayed, and the
     # best combination), 8 seeds of 32, 20 trials of 40: `scripts/svic_study.py` runs all
     svic_study: svic_study.StudyConfig(seeds=8, max_trials=20, variants=STUDY_VARIANTS),
-    # 16 seeds of 32, continuous reinforcement 60 trials of 100, goal 100 of 200
-    reinforcement: reinforcement.ReinforcementConfig(seeds=16, continuous_trials=60,
-                                                     goal_trials=100),
-    # seed 0 of Figure 1-4
+    # its defaults: 32 seeds, continuous reinforcement 100 trials, goal 200
+    reinforcement: reinforcement.ReinforcementConfig(),
+    # seed 0 of Figure 1-4, whose run it reuses
     montage: montage.MontageConfig(seed=0, width=320, height=240, card_seconds=0.8,
                                    head_seconds=2.0, tail_seconds=2.0, gif_seconds=3.0),
-    # ASE/ACE beside SVIC and the model's LQR on Barto's task, 8 seeds of 64 (each seed
-    # that balances costs 100,000 steps of each learner), MuJoCo's RK4 only, 50 trials
-    # per seed of pole.c's 100 (each seed's first 50 trials are those of the 100-trial
-    # run); the 100-trial run on both integrations is
+    # ASE/ACE beside SVIC (the barto preset over (θ, θ̇, ẋ, x)) and the model's LQR on
+    # Barto's task, 32 seeds of 64 at pole.c's 100 trials, MuJoCo's RK4 only (each seed
+    # that balances costs 100,000 steps of each learner); both integrations are
     # `scripts/barto.py --integrators rk4,euler`
-    barto: barto.BartoConfig(seeds=8, max_trials=50),
-    # the ceiling: the chapter's 600 s trials under exploration, on 8 seeds of 64, of
-    # the cheapest controller (lqr) and the best (survival, on the table) of the four,
-    # not again without exploration (there every controller lasts); the survival
-    # table's full grid solved for 300 backups (6 s) instead of 1000, its hazard
-    # carrying the ceiling to 600 s. A 600 s trial is 30,000 periods of a controller
-    # whatever the seeds
-    ceiling: ceiling.CeilingConfig(seeds=8, controllers="lqr,survival", table_steps=300,
-                                   exploration_off=False),
-    # 8 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
+    barto: barto.BartoConfig(seeds=32),
+    # the ceiling: the chapter's 600 s trials under exploration, on 32 seeds of 64, every
+    # controller, the survival table solved for its 1000 backups; not again without
+    # exploration (there every controller lasts). A 600 s trial is 30,000 periods of a
+    # controller whatever the seeds
+    ceiling: ceiling.CeilingConfig(seeds=32, exploration_off=False),
+    # 32 seeds of 64 learning their 60 trials; each snapshot from 16 unseen starts of 32,
     # for 60 s of 120, every 10 trials after balance instead of every 5
     kept_controllers: kept_controllers.KeptControllersConfig(
-        seeds=8, every=10, starts=16, eval_time_limit=60.0),
+        seeds=32, every=10, starts=16, eval_time_limit=60.0),
 }
 SCRIPTS = {"planning": planning_table, "figure_1_2": figure_1_2,
            "explicit_model": explicit_model, "cmac": cmac_demo}

@@ -89,25 +89,36 @@ def test_a_benchmark_row_with_no_target_prints_a_dash(tmp_path):
 
 
 def test_sizes_name_what_differs_from_the_defaults():
-    assert reproduce.size("figure_1_4") == ("seeds 32, max_trials 60, tuned chapter-a",
-                                            "seeds 64, max_trials 300, tuned none")
+    assert reproduce.size("figure_1_4") == ("seeds 32, tuned chapter-a", "seeds 64, tuned none")
     ran, default = reproduce.size("svic_study")
     assert ran == f"seeds 8, max_trials 20, variants {reproduce.STUDY_VARIANTS}"
     assert default == "seeds 32, max_trials 40, variants all"
-    assert reproduce.size("reinforcement") == ("seeds 16, continuous_trials 60, goal_trials 100",
-                                               "seeds 32, continuous_trials 100, goal_trials 200")
-    assert reproduce.size("barto") == ("seeds 8, max_trials 50", "seeds 64, max_trials 100")
+    assert reproduce.size("reinforcement") == ("its defaults", "its defaults")
+    assert reproduce.size("barto") == ("seeds 32", "seeds 64")
     ran, default = reproduce.size("montage")
     assert "width 320, height 240" in ran and "width 640, height 480" in default
-    ran, default = reproduce.size("ceiling")
-    assert ran == "seeds 8, controllers lqr,survival, table_steps 300, exploration_off False"
-    assert default.startswith("seeds 64, controllers lqr,lqr-next,expectimax,survival, ")
+    assert reproduce.size("ceiling") == ("seeds 32, exploration_off False",
+                                         "seeds 64, exploration_off True")
     assert reproduce.size("kept_controllers") == (
-        "seeds 8, every 10, starts 16, eval_time_limit 60",
+        "seeds 32, every 10, starts 16, eval_time_limit 60",
         "seeds 64, every 5, starts 32, eval_time_limit 120")
     assert reproduce.size("cmac") == ("its defaults", "its defaults")
     assert reproduce.size("benchmark", quick_benchmark=True) == ("quick sizes (--quick)",
                                                              "full sizes")
+
+
+def test_every_learning_result_runs_on_32_seeds_at_its_claim_s_budget_but_those_named():
+    for module, config in reproduce.SVIC_SIZES.items():
+        if module is not reproduce.montage and module is not reproduce.svic_study:
+            assert config.seeds >= reproduce.MIN_SEEDS, module
+    assert reproduce.below_claim_size("figure_1_4") == ["tuned chapter-a of chapter-a,track"]
+    assert reproduce.SVIC_SIZES[figure_1_4].max_trials == 300
+    assert reproduce.SVIC_SIZES[barto].max_trials == 100
+    assert reproduce.SVIC_SIZES[reproduce.reinforcement].goal_trials == 200
+    for name in ("reinforcement", "barto", "ceiling", "kept_controllers"):
+        assert reproduce.below_claim_size(name) == [], name
+    assert reproduce.below_claim_size("svic_study") == [
+        "seeds 8 of 32", "max_trials 20 of 40", f"variants {reproduce.STUDY_VARIANTS} of all"]
 
 
 def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
@@ -115,11 +126,12 @@ def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
     head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 600.0, 2)
     assert "ran every experiment of the lab and the benchmark" in head
     assert "2 sections at a time, then the benchmark alone" in head
-    assert ("| figure_1_4 | seeds 32, max_trials 60, tuned chapter-a | seeds 64, max_trials 300, "
-            "tuned none |") in head
-    assert "| ceiling | seeds 8, controllers lqr,survival, table_steps 300," in head
-    assert "| kept_controllers | seeds 8, every 10," in head
+    assert "| figure_1_4 | seeds 32, tuned chapter-a | seeds 64, tuned none | no |" in head
+    assert "| ceiling | seeds 32, exploration_off False | seeds 64, exploration_off True | yes |" \
+        in head
+    assert "| kept_controllers | seeds 32, every 10," in head
     assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
+    assert "- figure_1_4: tuned chapter-a of chapter-a,track;" in head
     assert "left out" not in head
 
 
@@ -176,18 +188,19 @@ def test_only_the_new_sections_run_them_at_their_sizes_and_name_the_rest(
     left_out = head[head.index("left out:"):].split(".")[0]
     assert "barto" in left_out and "ceiling" not in left_out
     assert "ceiling, kept_controllers ran smaller than their defaults" in head
+    assert "Every learning result ran at its claim's size" in head
     assert text.index("## Section ceiling") < text.index("## Section kept_controllers")
     assert text.index("claim of ceiling") < text.index("claim of kept_controllers") < text.index(
         "\n## ")
 
 
-def test_help_says_the_svic_experiments_run_smaller(capsys):
+def test_help_says_the_experiments_run_at_their_claims_sizes_where_they_fit(capsys):
     try:
         reproduce.main(["--help"])
     except SystemExit:
         pass
-    out = capsys.readouterr().out
-    assert "the SVIC ones at smaller sizes" in out and "a quick benchmark" in out
+    out = " ".join(capsys.readouterr().out.split())
+    assert "at their claims' sizes where they fit" in out and "a quick benchmark" in out
     assert "with its defaults" not in out
 
 
@@ -204,5 +217,5 @@ def test_jobs_must_be_positive(tmp_path, capsys):
 def test_reproduce_sizes_keep_seeds_apart():
     figure = reproduce.SVIC_SIZES[figure_1_4]
     study = reproduce.SVIC_SIZES[svic_study]
-    assert figure.seeds >= 32 and study.seeds >= 8
+    assert figure.seeds >= 32 and study.seeds >= 8 and figure.workers == 2
     assert not set(figure.seed_list) & set(study.seed_list)
