@@ -98,8 +98,8 @@ EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
 # and Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
 # which they start, heaviest first.
 CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 60,
-               "figure_1_4": 125, "svic_study": 80, "reinforcement": 75, "montage": 25,
-               "barto": 150, "ceiling": 35, "kept_controllers": 33}
+               "figure_1_4": 250, "svic_study": 80, "reinforcement": 200, "montage": 25,
+               "barto": 400, "ceiling": 150, "kept_controllers": 120}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
