@@ -94,12 +94,13 @@ MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
 EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
                "svic_study", "reinforcement", "montage", "barto", "ceiling",
                "kept_controllers")
-# CPU seconds of each section at these sizes, one at a time on an idle core (the study
-# and Barto's comparison on their 2 workers; the montage after Figure 1-4): the order in
-# which they start, heaviest first.
-CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 6, "cmac": 60,
-               "figure_1_4": 250, "svic_study": 80, "reinforcement": 200, "montage": 25,
-               "barto": 400, "ceiling": 150, "kept_controllers": 120}
+# CPU seconds of each section at these sizes, measured in one whole run beside other
+# work on 2 cores (Figure 1-4, the study and Barto's comparison with their 2 workers'; the
+# montage after Figure 1-4): the order in which they start, heaviest first. About 1040 s
+# in all, so about 9 minutes of the experiments on 2 idle cores, then the benchmark's 2.
+CPU_SECONDS = {"planning": 1, "figure_1_2": 10, "explicit_model": 3, "cmac": 30,
+               "figure_1_4": 236, "svic_study": 85, "reinforcement": 55, "montage": 15,
+               "barto": 386, "ceiling": 141, "kept_controllers": 77}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
@@ -151,12 +152,13 @@ def size(name, quick_benchmark=False):
 
 def below_claim_size(name):
     """The fields of section `name`'s config below its claim's size (`CLAIM_SIZES`), as
-    report text ("seeds 8 of 32", ...); [] where it is at that size."""
+    report text ("seeds 8 (claim: 32)", ...); [] where it is at that size."""
     if name not in CLAIM_SIZES:
         return []
     config = SVIC_SIZES[MODULES[name]]
-    short = [f"seeds {config.seeds} of {MIN_SEEDS}"] if config.seeds < MIN_SEEDS else []
-    return short + [f"{field} {_text(field, getattr(config, field))} of {_text(field, value)}"
+    short = [f"seeds {config.seeds} (claim: {MIN_SEEDS})"] if config.seeds < MIN_SEEDS else []
+    return short + [f"{field} {_text(field, getattr(config, field))} (claim: "
+                    f"{_text(field, value)})"
                     for field, value in CLAIM_SIZES[name].items()
                     if getattr(config, field) != value]
 

@@ -304,7 +304,7 @@ def summary_rows(results):
             "Continuous reinforcement: learns to balance in a few seconds of simulated "
             f"time — {common.JUDGEMENT_NAMES[judgement][:3]} judgement",
             f"\"a few seconds\" (read as ≤ {FEW_SECONDS:g} s)",
-            f"{common.fmt(stats['median'])} s",
+            common.fmt(stats["median"]) + ("" if math.isinf(stats["median"]) else " s"),
             summary.quartiles(stats["q1"], stats["q3"], stats["balanced"], unit=" s"),
             seeds, config.continuous_trials, "holds" if holds else "does not hold"))
     goal = results["goal_stats"]

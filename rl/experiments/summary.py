@@ -74,9 +74,9 @@ def quartiles(q1, q3, share=None, fmt=None, unit=""):
     "—", said once), and the share balanced where given."""
     text = fmt or _number
     ends = [("—" if math.isinf(q) else f"{text(q)}{unit}") for q in (q1, q3)]
-    spread = f"quartiles {ends[0]}–{ends[1]}"
-    if "—" in ends:
-        spread += " (— beyond the budget)"
+    spread = (f"quartiles {ends[0]}–{ends[1]}" if "—" not in ends else
+              f"quartiles {ends[0]}–{ends[1]} (— beyond the budget)" if ends[0] != "—" else
+              "quartiles beyond the budget")
     return spread if share is None else f"{spread}; {share:.0%} balanced"
 
 

@@ -51,10 +51,10 @@ def test_the_header_names_each_section_below_its_claim_size_and_its_command(monk
     names = ["planning", "figure_1_4", "barto"]
     head = reproduce.header(names, {name: (1.0, 1.0) for name in names}, 60.0, 2)
     assert "Not at its claims' size" in head
-    assert ("- barto: seeds 8 of 32, max_trials 50 of 100; `python scripts/barto.py` runs it "
-            "at full size.") in head
-    assert ("- figure_1_4: tuned chapter-a of chapter-a,track; `python scripts/figure_1_4.py "
-            "--tuned chapter-a,track` runs it at full size.") in head
+    assert ("- barto: seeds 8 (claim: 32), max_trials 50 (claim: 100); `python scripts/barto.py` "
+            "runs it at full size.") in head
+    assert ("- figure_1_4: tuned chapter-a (claim: chapter-a,track); `python "
+            "scripts/figure_1_4.py --tuned chapter-a,track` runs it at full size.") in head
     assert "| planning | its defaults | its defaults | — |" in head
     assert "| barto | seeds 8, max_trials 50 | seeds 64, max_trials 100 | no |" in head
     monkeypatch.setitem(reproduce.SVIC_SIZES, barto, barto.BartoConfig(seeds=32))
@@ -111,14 +111,15 @@ def test_every_learning_result_runs_on_32_seeds_at_its_claim_s_budget_but_those_
     for module, config in reproduce.SVIC_SIZES.items():
         if module is not reproduce.montage and module is not reproduce.svic_study:
             assert config.seeds >= reproduce.MIN_SEEDS, module
-    assert reproduce.below_claim_size("figure_1_4") == ["tuned chapter-a of chapter-a,track"]
+    assert reproduce.below_claim_size("figure_1_4") == ["tuned chapter-a (claim: chapter-a,track)"]
     assert reproduce.SVIC_SIZES[figure_1_4].max_trials == 300
     assert reproduce.SVIC_SIZES[barto].max_trials == 100
     assert reproduce.SVIC_SIZES[reproduce.reinforcement].goal_trials == 200
     for name in ("reinforcement", "barto", "ceiling", "kept_controllers"):
         assert reproduce.below_claim_size(name) == [], name
     assert reproduce.below_claim_size("svic_study") == [
-        "seeds 8 of 32", "max_trials 20 of 40", f"variants {reproduce.STUDY_VARIANTS} of all"]
+        "seeds 8 (claim: 32)", "max_trials 20 (claim: 40)",
+        f"variants {reproduce.STUDY_VARIANTS} (claim: all)"]
 
 
 def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
@@ -131,7 +132,7 @@ def test_the_header_of_a_whole_run_lists_every_section_with_its_size():
         in head
     assert "| kept_controllers | seeds 32, every 10," in head
     assert "barto, ceiling, kept_controllers ran smaller than their defaults" in head
-    assert "- figure_1_4: tuned chapter-a of chapter-a,track;" in head
+    assert "- figure_1_4: tuned chapter-a (claim: chapter-a,track);" in head
     assert "left out" not in head
 
 

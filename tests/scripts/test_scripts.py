@@ -87,6 +87,20 @@ def test_benchmark_writes_rows(tmp_path):
     assert rows[0]["ours"] > 0 and rows[0]["peer"] > 0
 
 
+def test_benchmark_prints_a_dash_for_a_peer_figure_with_no_target(tmp_path, monkeypatch,
+                                                                  capsys):
+    from benchmarks import gym_vector
+
+    monkeypatch.setattr(gym_vector, "NUM_ENVS", (4,))
+    benchmark.main(["--quick", "--only", "gym_vector", "--out", str(tmp_path)])
+    rows = json.loads((tmp_path / "benchmark.json").read_text())["rows"]
+    peers = [row for row in rows if row["target"] is None]
+    assert peers and all("no target" in row["name"] for row in peers)
+    printed = [line for line in capsys.readouterr().out.splitlines()
+               if line.startswith("gym make_vec n=4 vs SyncVectorEnv")]
+    assert len(printed) == 1 and printed[0].split()[-1] == "—"
+
+
 # Per script: settings that pass argparse's type check but cannot run.
 OUT_OF_RANGE = [
     ("figure_1_2", ["--points", "1"], "--points"),

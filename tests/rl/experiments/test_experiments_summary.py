@@ -46,4 +46,6 @@ def test_a_file_that_is_not_rows_is_refused(tmp_path):
 def test_quartiles_read_beyond_the_budget_as_a_dash():
     assert summary.quartiles(8.0, 20.0, 0.94) == "quartiles 8–20; 94% balanced"
     assert summary.quartiles(8.0, float("inf")) == "quartiles 8–— (— beyond the budget)"
+    assert summary.quartiles(float("inf"), float("inf"), 0.0) == (
+        "quartiles beyond the budget; 0% balanced")
     assert summary.quartiles(1.5, 2.25, unit=" s") == "quartiles 1.5 s–2.25 s"
