@@ -94,13 +94,13 @@ MODULES = {"figure_1_4": figure_1_4, "svic_study": svic_study,
 EXPERIMENTS = ("planning", "figure_1_2", "explicit_model", "cmac", "figure_1_4",
                "svic_study", "reinforcement", "montage", "barto", "ceiling",
                "kept_controllers")
-# CPU seconds of each section at these sizes, measured in one whole run beside other
-# work on 2 cores (Figure 1-4, the study and Barto's comparison with their 2 workers'; the
-# montage after Figure 1-4): the order in which they start, heaviest first. About 1040 s
-# in all, so about 9 minutes of the experiments on 2 idle cores, then the benchmark's 2.
-CPU_SECONDS = {"planning": 1, "figure_1_2": 10, "explicit_model": 3, "cmac": 30,
-               "figure_1_4": 236, "svic_study": 85, "reinforcement": 55, "montage": 15,
-               "barto": 386, "ceiling": 141, "kept_controllers": 77}
+# CPU seconds of each section at these sizes, measured in one whole run on 2 cores
+# (Figure 1-4, the study and Barto's comparison with their 2 workers'; the montage after
+# Figure 1-4): the order in which they start, heaviest first. About 900 s in all, so
+# about 8 minutes of the experiments on 2 cores, then the benchmark's 1.5.
+CPU_SECONDS = {"planning": 1, "figure_1_2": 11, "explicit_model": 3, "cmac": 36,
+               "figure_1_4": 169, "svic_study": 61, "reinforcement": 80, "montage": 14,
+               "barto": 305, "ceiling": 117, "kept_controllers": 98}
 BENCHMARK = "benchmark"
 # Fields that change how a run is spread over processes, not what it computes.
 NOT_SIZES = ("workers",)
