@@ -16,6 +16,7 @@ max_i CMAC_i over a (θ, θ̇) slice at ẋ = 0 beside the failure boundary.
     write(results, "out/figure_1_4")     # trials.csv, seeds.csv, figures, report.md
 """
 
+import contextlib
 import dataclasses
 import math
 import pathlib
@@ -26,7 +27,8 @@ import numpy as np
 
 from rl.common import io
 from rl.common.seeds import SeedRange
-from rl.experiments import common
+from rl.experiments import common, summary
+from rl.runners.pool import spawn_pool
 from rl.svic import SVICConfig, presets, summarize
 from tasks.cartpole_logic import FAILURE_ANGLE_DEGREES
 from tasks.checks import check_count, is_real
@@ -50,6 +52,8 @@ class Figure14Config(SeedRange):
         none), each run on the same seeds, budget and time limit beside the chapter's
         settings and reported under the track and judgement it was tuned for.
       value_points: grid points per axis of the value picture.
+      workers: processes running the runs side by side (results do not depend on it;
+        with 1, and `progress`, in this process).
     """
 
     seeds: int = 64
@@ -60,9 +64,11 @@ class Figure14Config(SeedRange):
     learner: str = ""
     tuned: str = ""
     value_points: int = 61
+    workers: int = 1
 
     def __post_init__(self):
         check_count("seeds", self.seeds)
+        check_count("workers", self.workers)
         check_count("first_seed", self.first_seed, minimum=0)
         check_count("max_trials", self.max_trials)
         check_count("value_points", self.value_points, minimum=2)
@@ -120,27 +126,43 @@ def run(config, progress=None):
 
     Args:
       config: a `Figure14Config`.
-      progress: None, or a callable on each `TrialRecord` as it completes.
+      progress: None, or a callable on each `TrialRecord` as it completes (with
+        `config.workers` > 1, on none: the runs go on in other processes).
     """
     seeds = config.seed_list
-    results = {"config": config, "seeds": seeds, "runs": [], "wall_s": {}}
-    trained = None
-    for spec in config.runs():
-        svic = spec["svic"]
-        start = time.perf_counter()
-        learner, records = common.train(svic, seeds, progress)
-        results["wall_s"][spec["name"]] = time.perf_counter() - start
-        bound = common.speed_bound(svic)
-        results["runs"].append({
-            **spec, "records": records,
-            "stats": {j: common.judgement_stats(records, seeds, j, bound)
-                      for j in common.JUDGEMENTS},
-            "time_til_failure": common.time_til_failure(records, seeds, svic.max_trials,
-                                                        svic.time_limit)})
-        if trained is None:
-            trained = learner
-    results["value"] = value_picture(trained, config.value_points)
+    specs = config.runs()
+    jobs = [(spec["svic"], seeds, config.value_points if i == 0 else None)
+            for i, spec in enumerate(specs)]
+    with contextlib.ExitStack() as stack:
+        if config.workers == 1 or len(jobs) == 1:
+            outcomes = (_train_run(job, progress) for job in jobs)
+        else:
+            outcomes = stack.enter_context(spawn_pool(min(config.workers, len(jobs)))).map(
+                _train_run, jobs)
+        results = {"config": config, "seeds": seeds, "runs": [], "wall_s": {}}
+        for spec, (records, seconds, value) in zip(specs, outcomes):
+            svic = spec["svic"]
+            results["wall_s"][spec["name"]] = seconds
+            bound = common.speed_bound(svic)
+            results["runs"].append({
+                **spec, "records": records,
+                "stats": {j: common.judgement_stats(records, seeds, j, bound)
+                          for j in common.JUDGEMENTS},
+                "time_til_failure": common.time_til_failure(records, seeds, svic.max_trials,
+                                                            svic.time_limit)})
+            if value is not None:
+                results["value"] = value
     return results
+
+
+def _train_run(job, progress=None):
+    """One run: (records, wall seconds, the value picture of its learner where
+    `points` is given, else None)."""
+    svic, seeds, points = job
+    start = time.perf_counter()
+    learner, records = common.train(svic, seeds, progress)
+    seconds = time.perf_counter() - start
+    return records, seconds, None if points is None else value_picture(learner, points)
 
 
 def value_picture(learner, points=61):
@@ -234,6 +256,22 @@ training, with the failure boundary |θ| = 12° dashed.
 
 ![value picture](value.png)
 """
+
+
+def summary_rows(results):
+    """The claims table's rows (`rl.experiments.summary`): "balances after 38 failures"
+    under each run and judgement, in the report's order."""
+    config = results["config"]
+    rows = []
+    for entry, judgement in table_order(results["runs"]):
+        stats = entry["stats"][judgement]
+        letter = "(a) learning trial" if judgement == "learning" else "(b) greedy trial"
+        rows.append(summary.row(
+            f"Figure 1-4: SVIC balances after 38 failures — {entry['name']}, {letter}",
+            "38 failures (the chapter's one run)", common.fmt(stats["median"]),
+            summary.quartiles(stats["q1"], stats["q3"], stats["balanced"]),
+            len(results["seeds"]), config.max_trials, stats["verdict"]))
+    return rows
 
 
 def table_order(runs):
@@ -381,24 +419,26 @@ def plot_value(results, path):
 
 
 def write(results, out):
-    """Writes trials.csv, seeds.csv, the figures and report.md into `out`; returns it."""
+    """Writes trials.csv, seeds.csv, the figures, summary.json and report.md into `out`;
+    returns it."""
     out = pathlib.Path(out)
     header, rows = None, []
     for entry in results["runs"]:
         header, part = common.record_rows(entry["records"], run=entry["name"])
         rows += part
     io.write_csv_atomic(out / "trials.csv", header, rows)
-    summary_rows, summary_header = [], None
+    seed_rows, seed_header = [], None
     for entry in results["runs"]:
         for row in summarize(entry["records"], results["seeds"]):
-            summary_header = ["run", *row]
-            summary_rows.append([entry["name"], *("" if v is None else v for v in row.values())])
-    io.write_csv_atomic(out / "seeds.csv", summary_header, summary_rows)
+            seed_header = ["run", *row]
+            seed_rows.append([entry["name"], *("" if v is None else v for v in row.values())])
+    io.write_csv_atomic(out / "seeds.csv", seed_header, seed_rows)
     io.write_json_atomic(out / "learner.json",
                          {entry["name"]: entry["svic"].to_dict() for entry in results["runs"]})
     plot_time_til_failure(results, out / "figure_1_4.png")
     plot_ecdf(results, out / "ecdf.png")
     plot_cart(results, out / "cart.png")
     plot_value(results, out / "value.png")
+    summary.write(summary_rows(results), out)
     io.write_text_atomic(out / "report.md", report(results))
     return out
