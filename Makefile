@@ -1,6 +1,6 @@
 # Two commands do all set-up on a fresh machine with CPython 3.11 and make:
-#   make reproduce   every experiment, the SVIC ones at smaller trial budgets (REPORT.md's
-#                    header names each size beside its default) -> out/ (figures, REPORT.md)
+#   make reproduce   every experiment at its claims' sizes where they fit (REPORT.md's header
+#                    names each size beside its default) -> out/ (figures, REPORT.md)
 #   make test        the test suite
 # Both install exactly requirements.lock (hash-checked) into .venv, then the project, editable,
 # with uv (itself pinned with hashes in requirements-uv.lock, in .venv-uv): a fifth of pip's

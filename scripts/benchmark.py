@@ -21,7 +21,7 @@ from rl.common.io import write_json_atomic  # noqa: E402
 # the modules of `benchmarks`, each imported when its area runs: together they import
 # most of the lab (seconds), which a script that runs one area, or none, need not wait for
 AREAS = ("svi", "cartpole", "cmac", "svic", "rendering", "sweep", "watch", "ase_ace", "tune",
-         "gym_vector")
+         "gym_vector", "sb3_vec_env")
 
 
 def main(argv=None):

@@ -30,7 +30,7 @@ import numpy as np
 from rl.common import io
 from rl.common.seeds import SeedRange
 from rl.common.stats import censored_quantiles
-from rl.experiments import markdown
+from rl.experiments import markdown, summary
 from rl.svic.evaluation import TARGET_SHARE, run_from_starts, unseen_start_seeds
 from tasks.cartpole_logic import CONTROL_TIMESTEP
 from tasks.checks import check_count, positive_number
@@ -252,13 +252,13 @@ def summary_rows(results):
     def shown(value):
         return f"{value:.0f} s" if np.isfinite(value) else f"> {config.budget_seconds():.0f} s"
 
-    return [{"claim": f"{config.algorithm.upper()} ({'tuned' if config.keywords() else 'SB3 defaults'}) "
-                      f"solves the {config.task} task: its deterministic policy lasts the limit "
-                      f"from {TARGET_SHARE:.0%} of unseen starts",
-             "reference": "the classic learners on the same measure",
-             "ours": f"median {shown(median)} of experience, {solved}/{len(seeds)} seeds",
-             "spread": f"Q1 {shown(q1)}, Q3 {shown(q3)}", "seeds": len(seeds),
-             "trials": None, "verdict": f"{solved}/{len(seeds)} solved"}]
+    settings = "its settings" if config.keywords() else "SB3's defaults"
+    return [summary.row(
+        f"{config.algorithm.upper()} ({settings}) solves the {config.task} task: its "
+        f"deterministic policy lasts the limit from {TARGET_SHARE:.0%} of unseen starts",
+        "the classic learners on the same measure",
+        f"median {shown(median)} of experience, {solved}/{len(seeds)} seeds",
+        f"Q1 {shown(q1)}, Q3 {shown(q3)}", len(seeds), None, f"{solved}/{len(seeds)} solved")]
 
 
 def write(results, out):
@@ -278,7 +278,7 @@ def write(results, out):
                         [(s.seed, steps, failures, f"{share:.4f}")
                          for s in seeds for steps, failures, share in s.checks])
     rows = summary_rows(results)
-    io.write_json_atomic(out / "summary.json", {"rows": rows})
+    summary.write(rows, out)
     table = markdown.table(
         ("seed", "experience to solve", "failures to solve", "failures before a training "
          "episode lasted", "CPU s"),

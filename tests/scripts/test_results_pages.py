@@ -70,6 +70,7 @@ def test_a_reproduction_is_recorded_with_its_summary_rows(copy_of_the_results, t
     (run / "barto" / "report.md").write_text("# Barto\n\n![ECDF](ecdf.png)\n")
     (run / "barto" / "ecdf.png").write_bytes(b"\x89PNG")
     (run / "barto" / "policies.npz").write_bytes(b"not recorded")
+    (run / "barto" / "trials.csv").write_text("not linked, not recorded")
     row = {"claim": "ASE/ACE learns", "reference": "pole.c", "ours": "83%", "spread": "Q1 47",
            "seeds": 32, "trials": 100, "verdict": "holds", "section": "barto"}
     (run / "summary.json").write_text(json.dumps(

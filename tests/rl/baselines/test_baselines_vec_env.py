@@ -127,3 +127,17 @@ def test_bad_steps_and_attributes_are_refused_and_change_nothing():
     assert_identical(envs.step(actions), fresh.step(actions))
     assert envs.get_attr("render_mode") == [None] * NUM_ENVS
     assert envs.env_is_wrapped(gymnasium.Wrapper) == [False] * NUM_ENVS
+
+
+def test_the_benchmark_times_it_against_dummy_vec_env_and_the_vector_env(monkeypatch):
+    import pathlib
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[3] / "scripts"))
+    from benchmarks import common, sb3_vec_env
+
+    monkeypatch.setattr(common, "rate", lambda fn, work, *args, **kwargs: fn() or work * 1.0)
+    rows = sb3_vec_env.compare(quick=True)
+    assert [row.target for row in rows] == [None, 0.9, None, 0.9]
+    assert ["n=8" in row.name for row in rows] == [True, True, False, False]
+    assert all("DummyVecEnv" in row.name for row in rows[::2])
