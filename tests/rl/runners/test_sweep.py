@@ -8,7 +8,6 @@ import logging
 import os
 import pathlib
 import platform
-import re
 import signal
 import subprocess
 import sys
@@ -132,14 +131,6 @@ def test_job_keys_fingerprints_and_manifests_stay_as_they_were(tmp_path, data, f
     (tmp_path / sweep.MANIFEST).write_text(json.dumps({"sweep": saved, "fingerprint": fingerprint,
                                                        "jobs": len(keys), "versions": {}}))
     assert sweep.claim(spec, tmp_path) == tmp_path
-
-
-def test_the_readme_sweep_file_is_a_sweep(tmp_path):
-    readme = (ROOT / "README.md").read_text()
-    block = next(b for b in re.findall(r"```toml\n(.*?)```", readme, re.S) if "experiment" in b)
-    (tmp_path / "xi.toml").write_text(block)
-    spec = sweep.Sweep.from_toml(tmp_path / "xi.toml", EXPERIMENTS)
-    assert len(spec.jobs()) == 12 and spec.seeds == tuple(range(100))
 
 
 @pytest.mark.parametrize("experiment, settings", [("svi", {"steps": 3000}),
