@@ -110,18 +110,21 @@ def results_not_written(out):
     return Interrupted(f"{out} holds its config.json only; no results were written")
 
 
-def run_experiment(experiment, config, out, total, unit, counts=False, ahead=None):
+def run_experiment(experiment, config, out, total, unit, counts=False, ahead=None,
+                   at_most=False):
     """Runs an `rl.experiments` module's `run(config, progress)` under a progress bar of
     `total` `unit`s, then its `write(results, out)`; returns the run directory. The run
     calls `progress(item)` once per unit, or with `counts` `progress(n)` for n units.
     `ahead`: None where `total` is the work the run does, else called on each item
     for the units the run will have done in all, as far as is known then (a seed
-    that stops ends its share), the bar's new total. Ctrl-C during the run raises
+    that stops ends its share), the bar's new total; `at_most`: `total` is a ceiling the
+    run may stop short of, and the bar says so. Ctrl-C during the run raises
     `results_not_written(out)`."""
     from tqdm import tqdm
 
     try:
-        with tqdm(total=total, desc=f"{unit}s", unit=unit, leave=False) as bar:
+        desc = f"{unit}s (at most)" if at_most else f"{unit}s"
+        with tqdm(total=total, desc=desc, unit=unit, leave=False) as bar:
             def progress(item):
                 if ahead is not None:
                     bar.total = ahead(item)

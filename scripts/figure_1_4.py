@@ -16,7 +16,7 @@ def main(argv=None):
                                    describe={"learner": cli.LEARNER_FLAG,
                                              "tuned": cli.TUNED_FLAG})
     total = config.seeds * config.max_trials * len(config.runs())
-    return cli.run_experiment(figure_1_4, config, out, total, "trial")
+    return cli.run_experiment(figure_1_4, config, out, total, "trial", at_most=True)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,8 @@ def main(argv=None):
                                    "out/kept_controllers", argv,
                                    describe={"learner": cli.LEARNER_FLAG,
                                              "tuned": cli.TUNED_FLAG})
-    return cli.run_experiment(kept_controllers, config, out, config.total_steps(), "step")
+    return cli.run_experiment(kept_controllers, config, out, config.total_steps(), "step",
+                              at_most=True)
 
 
 if __name__ == "__main__":

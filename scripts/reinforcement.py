@@ -14,7 +14,7 @@ def main(argv=None):
                                    "out/reinforcement", argv,
                                    describe={"learner": cli.LEARNER_FLAG})
     total = config.seeds * (config.continuous_trials + config.goal_trials)
-    return cli.run_experiment(reinforcement, config, out, total, "trial")
+    return cli.run_experiment(reinforcement, config, out, total, "trial", at_most=True)
 
 
 if __name__ == "__main__":

@@ -64,3 +64,8 @@ def test_run_experiment_names_its_units_and_takes_a_shrinking_total(tmp_path, ca
     assert cli.run_experiment(Experiment, None, tmp_path, 40, "trial", ahead=ahead) == tmp_path
     err = capsys.readouterr().err
     assert "trials:" in err and "at most" not in err and totals == [40, 32]
+
+
+def test_a_ceiling_that_the_run_may_stop_short_of_is_named_as_one(tmp_path, capsys):
+    cli.run_experiment(Experiment, None, tmp_path, 40, "trial", at_most=True)
+    assert "trials (at most):" in capsys.readouterr().err
