@@ -30,7 +30,8 @@ RL_PACKAGES = {
 }
 # The lab's own top-level modules and packages, whose private names stay private: `rl`,
 # `tasks`, and what `scripts/` and `tests/` import from their own folders.
-LAB = {"rl", "tasks", "cli", "benchmarks", "script_helpers", "live_helpers", "conftest"}
+LAB = {"rl", "tasks", "cli", "benchmarks", "script_helpers", "live_helpers", "gym_helpers",
+       "browser_helpers", "conftest"}
 # A named tuple's own API, public despite its underscore.
 NAMED_TUPLE_API = {"_asdict", "_field_defaults", "_fields", "_make", "_replace"}
 

@@ -12,14 +12,13 @@
 Each is timed once per round, for three rounds, and keeps its best.
 """
 
-import itertools
 
 import mujoco
 import numpy as np
 from dm_control import suite
 
 import tasks
-from benchmarks.common import Comparison, interleaved_rates
+from benchmarks.common import Comparison, interleaved_rates, stepper
 from tasks.cartpole import get_model_and_assets
 from tasks.cartpole_batch import CartPoleBatch
 
@@ -31,8 +30,7 @@ ENV_STEP_TARGET = 2.5               # (b) against (a): our task's own cost is sm
 
 def _stepper(env, actions):
     env.reset()
-    cycle = itertools.cycle(actions)
-    return lambda: env.step(next(cycle))
+    return stepper(env.step, actions)
 
 
 def compare(quick):

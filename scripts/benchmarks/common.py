@@ -51,6 +51,12 @@ def rate(fn, work, min_seconds=0.5, repeats=3):
     return best
 
 
+def stepper(step, actions):
+    """A call that steps `step` with the next row of `actions` each time, round and round."""
+    rows = itertools.cycle(actions)
+    return lambda: step(next(rows))
+
+
 def interleaved_rates(candidates, min_seconds, rounds=3):
     """{name: best rate} of `candidates` ({name: (work of one call, call)}), each timed
     once per round for `rounds` rounds, so that a change in the machine's load

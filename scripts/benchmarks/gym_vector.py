@@ -28,7 +28,7 @@ import mujoco.batch
 import numpy as np
 
 import tasks
-from benchmarks.common import Comparison, interleaved_rates
+from benchmarks.common import Comparison, interleaved_rates, stepper
 from tasks import cartpole
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import CartPoleBatch
@@ -37,20 +37,6 @@ ENV_ID = tasks.gym.IDS["cartpole", "balance"]
 NUM_ENVS = (64, 256)
 ASYNC_WORKERS = 2
 TARGETS = {"physics": 0.9, "async": 8.0, "batch": 0.8}
-
-
-def _stepper(step, actions):
-    """A call that steps `step` with the next row of `actions` each time."""
-    rows = iter(())
-
-    def call():
-        nonlocal rows
-        row = next(rows, None)
-        if row is None:
-            rows = iter(actions)
-            row = next(rows)
-        step(row)
-    return call
 
 
 def _physics(n, actions):
@@ -64,7 +50,7 @@ def _physics(n, actions):
     def step(row):
         ctrl[:, 0] = row
         batch.step()
-    return _stepper(step, forces)
+    return stepper(step, forces)
 
 
 def compare(quick):
@@ -78,20 +64,20 @@ def compare(quick):
             env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode=mode, **kwargs)
             env.reset(seed=0)
             envs.append(env)
-            candidates[name, n] = (n, _stepper(env.step, actions))
+            candidates[name, n] = (n, stepper(env.step, actions))
         batch = CartPoleBatch("balance", n, random=0)
         batch.reset()
-        candidates["batch", n] = (n, _stepper(batch.step, actions))
+        candidates["batch", n] = (n, stepper(batch.step, actions))
         candidates["physics", n] = (n, _physics(n, actions))
         gym_env = gymnasium.make_vec("CartPole-v1", num_envs=n,
                                      vectorization_mode="vector_entry_point")
         gym_env.reset(seed=0)
         envs.append(gym_env)
-        candidates["gymnasium", n] = (n, _stepper(gym_env.step, actions % 2))
+        candidates["gymnasium", n] = (n, stepper(gym_env.step, actions % 2))
     async_env = gymnasium.make_vec(ENV_ID, num_envs=ASYNC_WORKERS, vectorization_mode="async")
     async_env.reset(seed=0)
     envs.append(async_env)
-    candidates["async"] = (ASYNC_WORKERS, _stepper(
+    candidates["async"] = (ASYNC_WORKERS, stepper(
         async_env.step, rng.integers(0, 3, (100, ASYNC_WORKERS))))
     try:
         rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)

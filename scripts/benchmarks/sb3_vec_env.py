@@ -18,24 +18,11 @@ import gymnasium
 from gymnasium.vector import AutoresetMode
 import numpy as np
 
-from benchmarks.common import Comparison, interleaved_rates
+from benchmarks.common import Comparison, interleaved_rates, stepper
 
 ENV_ID = "tasks/CartPoleBarto-v0"
 NUM_ENVS = (8, 64)
 TARGET = 0.9        # of the vector env it wraps
-
-
-def _stepper(envs, actions):
-    rows = iter(())
-
-    def call():
-        nonlocal rows
-        row = next(rows, None)
-        if row is None:
-            rows = iter(actions)
-            row = next(rows)
-        envs.step(row)
-    return call
 
 
 def compare(quick):
@@ -56,12 +43,12 @@ def compare(quick):
             env.seed(0)
             env.reset()
             envs.append(env)
-            candidates[name, n] = (n, _stepper(env, actions))
+            candidates[name, n] = (n, stepper(env.step, actions))
         vector = gymnasium.make_vec(ENV_ID, num_envs=n, observation="box",
                                     autoreset_mode=AutoresetMode.SAME_STEP)
         vector.reset(seed=0)
         envs.append(vector)
-        candidates["vector", n] = (n, _stepper(vector, actions))
+        candidates["vector", n] = (n, stepper(vector.step, actions))
     try:
         rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
     finally:

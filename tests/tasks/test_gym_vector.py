@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import tasks
+from gym_helpers import assert_identical
 from tasks.gym_vector import CartPoleVectorEnv
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -26,28 +27,6 @@ def _pair(env_id, mode, num_envs=NUM_ENVS, **kwargs):
     peer = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync",
                               vector_kwargs={"autoreset_mode": mode}, **kwargs)
     return ours, peer
-
-
-def assert_identical(ours, peer, where=""):
-    """Equal types, keys, dtypes, shapes and bytes, through dicts and object arrays."""
-    if isinstance(peer, tuple):
-        assert isinstance(ours, tuple) and len(ours) == len(peer), where
-        for i, (a, b) in enumerate(zip(ours, peer)):
-            assert_identical(a, b, f"{where}[{i}]")
-    elif isinstance(peer, dict):
-        assert isinstance(ours, dict) and list(ours) == list(peer), where
-        for key in peer:
-            assert_identical(ours[key], peer[key], f"{where}[{key!r}]")
-    elif isinstance(peer, np.ndarray):
-        assert isinstance(ours, np.ndarray), where
-        assert (ours.dtype, ours.shape) == (peer.dtype, peer.shape), where
-        if peer.dtype == object:
-            for i, item in enumerate(peer):
-                assert_identical(ours[i], item, f"{where}[{i}]")
-        else:
-            assert ours.tobytes() == peer.tobytes(), where
-    else:
-        assert ours == peer, where
 
 
 def _same_state(a, b):

@@ -11,6 +11,7 @@ sb3 = pytest.importorskip("stable_baselines3",
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import tasks  # noqa: E402
+from gym_helpers import assert_identical  # noqa: E402
 from rl.baselines.vec_env import CartPoleVecEnv  # noqa: E402
 
 CARTPOLE_IDS = [i for (domain, _), i in tasks.gym.IDS.items() if domain == "cartpole"]
@@ -21,24 +22,6 @@ NUM_ENVS = 3
 
 def dummy(env_id, num_envs=NUM_ENVS, **kwargs):
     return DummyVecEnv([lambda: gymnasium.make(env_id, **kwargs) for _ in range(num_envs)])
-
-
-def assert_identical(ours, peer, where=""):
-    """Equal types, keys, dtypes, shapes and bytes, through dicts and lists."""
-    if isinstance(peer, (list, tuple)):
-        assert len(ours) == len(peer), where
-        for i, (a, b) in enumerate(zip(ours, peer)):
-            assert_identical(a, b, f"{where}[{i}]")
-    elif isinstance(peer, dict):
-        assert isinstance(ours, dict) and list(ours) == list(peer), where
-        for key in peer:
-            assert_identical(ours[key], peer[key], f"{where}[{key!r}]")
-    elif isinstance(peer, np.ndarray):
-        assert isinstance(ours, np.ndarray), where
-        assert (ours.dtype, ours.shape) == (peer.dtype, peer.shape), where
-        assert ours.tobytes() == peer.tobytes(), where
-    else:
-        assert type(ours) is type(peer) and ours == peer, where
 
 
 @pytest.mark.parametrize("observation", tasks.gym.OBSERVATIONS)
@@ -136,7 +119,7 @@ def test_the_benchmark_times_it_against_dummy_vec_env_and_the_vector_env(monkeyp
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[3] / "scripts"))
     from benchmarks import common, sb3_vec_env
 
-    monkeypatch.setattr(common, "rate", lambda fn, work, *args, **kwargs: fn() or work * 1.0)
+    monkeypatch.setattr(common, "rate", lambda fn, work, *args, **kwargs: (fn(), work)[1])
     rows = sb3_vec_env.compare(quick=True)
     assert [row.target for row in rows] == [None, 0.9, None, 0.9]
     assert ["n=8" in row.name for row in rows] == [True, True, False, False]
