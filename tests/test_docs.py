@@ -15,6 +15,7 @@ import ast
 import contextlib
 import doctest
 import functools
+import gc
 import importlib
 import io
 import os
@@ -36,9 +37,7 @@ FILE_LINE = re.compile(r"#\s*file:\s*(\S+)\s*\n")
 # chain): it runs in this process, as its shell command would, without a new interpreter's
 # seconds of imports.
 SCRIPT_COMMAND = re.compile(r"python3? (scripts/\w+\.py)((?: [^|;&<>`$]*)?)")
-# Scripts that run in a process of their own all the same: Optuna keeps a study's SQLite
-# connections open in the process that ran it (its -wal and -shm files with them).
-OWN_PROCESS = {"scripts/tune.py"}
+
 # What a ```sh block may run: make targets, the lab's scripts, and the commands around them.
 SH_COMMANDS = {"make", "python", "python3", "git", "cd", "pip", "export"}
 CHECKER = doctest.OutputChecker()
@@ -155,6 +154,16 @@ def console_commands(body):
     return [(command, "\n".join(lines).strip()) for command, lines in commands]
 
 
+def closed_as_at_exit():
+    """Closes the database connections a script left open, as its process's exit would:
+    Optuna keeps a study's SQLite connections (and its -wal and -shm files) open."""
+    gc.collect()
+    if "sqlalchemy" in sys.modules:
+        engines = sys.modules["sqlalchemy"].engine.Engine
+        for engine in [o for o in gc.get_objects() if isinstance(o, engines)]:
+            engine.dispose()
+
+
 def run_script(script, args):
     """`python SCRIPT ARGS` in this process, its `__main__` block and all: (exit status,
     stdout, stderr)."""
@@ -170,13 +179,14 @@ def run_script(script, args):
             err.write(f"{exit_.code}\n")
     finally:
         sys.argv, sys.path = argv, path
+        closed_as_at_exit()
     return code, out.getvalue(), err.getvalue()
 
 
 def run_command(command, folder):
     """(exit status, stdout, stderr) of a console command run in `folder`."""
     script = SCRIPT_COMMAND.fullmatch(command)
-    if script is not None and script[1] not in OWN_PROCESS:
+    if script is not None:
         return run_script(script[1], shlex.split(script[2]))
     env = {**os.environ, "PATH": f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}",
            "PYTHONUNBUFFERED": "1"}
