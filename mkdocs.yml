@@ -86,6 +86,7 @@ nav:
       - results/presets.md
       - results/studies.md
       - results/reproduction.md
+      - results/baselines.md
       - results/notes.md
   - API reference:
       - api/index.md

@@ -6,13 +6,16 @@
     docs/results/studies/NAME.md   (the TOML's log, what it searched and from what base)
     docs/results/reproduction.md   the summary table of the reproduction recorded in
                                    docs/results/reproduction/, with a page per section
+    docs/results/baselines.md      the deep-RL baselines' runs recorded in docs/results/baselines/
 
 A page is never edited by hand: change the file it comes from and run this script (the
 suite fails while a committed page differs from what it writes). `--reproduction OUT`
 first records the run `make reproduce` wrote into OUT (each section's report.md,
-summary.json, figures and tables) in docs/results/reproduction/, replacing the one there.
+summary.json, figures and tables) in docs/results/reproduction/, replacing the one there;
+`--baselines RUN...` records runs of scripts/baselines.py in docs/results/baselines/RUN.
 """
 
+import csv
 import json
 import pathlib
 import re
@@ -31,6 +34,9 @@ PRESETS = ROOT / "rl" / "svic" / "presets"
 STUDIES = ROOT / "docs" / "tune"
 RESULTS = ROOT / "docs" / "results"
 RECORD = RESULTS / "reproduction"
+BASELINES = RESULTS / "baselines"
+# What a baselines run keeps in the record: its report, summary rows and per-seed table.
+BASELINE_FILES = ("report.md", "summary.json", "seeds.csv")
 # What a section's directory keeps in the record: its report, its summary rows, and the files
 # its report links to (its figures and videos), not its tables of every trial.
 RECORDED = ("report.md", "summary.json")
@@ -217,6 +223,43 @@ def reproduction_page():
         *links, ""])
 
 
+def baselines_page():
+    runs = sorted(p.parent for p in BASELINES.glob("*/summary.json"))
+    rows, cpu = [], {}
+    for run in runs:
+        with open(run / "seeds.csv") as seeds:
+            cpu[run.name] = sum(float(row["cpu_seconds"]) for row in csv.DictReader(seeds))
+        for row in json.loads((run / "summary.json").read_text())["rows"]:
+            rows.append((f"[{run.name}](baselines/{run.name}/report.md)", row["claim"],
+                         row["ours"], row["spread"], str(row["seeds"]), row["verdict"],
+                         f"{cpu[run.name] / 60:.1f}"))
+    body = (table(("run", "claim", "ours", "spread", "seeds", "verdict", "CPU min"), rows)
+            if rows else "No run is recorded yet: `python scripts/baselines.py --out RUN`, "
+                         "then `python scripts/results_pages.py --baselines RUN`.")
+    return "\n".join([
+        GENERATED.format(source="docs/results/baselines/*/"), "# Deep-RL baselines\n",
+        "Stable-Baselines3's learners on the lab's tasks (`scripts/baselines.py`), judged by the "
+        "simulated experience until the deterministic policy lasts the task's limit from 95% "
+        "of unseen starts; a seed that never does is censored at its budget (>).\n", body, ""])
+
+
+def record_baselines(runs):
+    """Records each run of scripts/baselines.py in docs/results/baselines/<its name>/."""
+    for run in map(pathlib.Path, runs):
+        missing = [name for name in BASELINE_FILES if not (run / name).is_file()]
+        if missing:
+            raise SystemExit(f"results_pages.py: {run} lacks {', '.join(missing)}: not a "
+                             "finished scripts/baselines.py run directory")
+    for run in map(pathlib.Path, runs):
+        staged = BASELINES / f"{run.name}.new"
+        shutil.rmtree(staged, ignore_errors=True)
+        staged.mkdir(parents=True)
+        for name in BASELINE_FILES:
+            shutil.copyfile(run / name, staged / name)
+        shutil.rmtree(BASELINES / run.name, ignore_errors=True)
+        staged.rename(BASELINES / run.name)
+
+
 def record(run):
     """Replaces docs/results/reproduction/ with the files of the reproduction in `run`."""
     run = pathlib.Path(run)
@@ -242,7 +285,8 @@ def pages():
     studies = sorted(STUDIES.glob("*.toml"))
     out = {"docs/results/presets.md": presets_page(),
            "docs/results/studies.md": studies_index(studies),
-           "docs/results/reproduction.md": reproduction_page()}
+           "docs/results/reproduction.md": reproduction_page(),
+           "docs/results/baselines.md": baselines_page()}
     out.update({f"docs/results/studies/{path.stem}.md": study_page(path) for path in studies})
     return out
 
@@ -252,6 +296,9 @@ def main(argv=None):
     parser.add_argument("--reproduction", type=pathlib.Path, metavar="OUT",
                         help="first record the reproduction in OUT (what `make reproduce` "
                              "wrote) in docs/results/reproduction/")
+    parser.add_argument("--baselines", nargs="+", type=pathlib.Path, metavar="RUN",
+                        help="first record these runs of scripts/baselines.py in "
+                             "docs/results/baselines/")
     parser.add_argument("--check", action="store_true",
                         help="write nothing; exit 1 naming each page that differs from what "
                              "it would write")
@@ -260,6 +307,10 @@ def main(argv=None):
         if args.check:
             parser.error("--check writes nothing, so it cannot record --reproduction")
         record(args.reproduction)
+    if args.baselines:
+        if args.check:
+            parser.error("--check writes nothing, so it cannot record --baselines")
+        record_baselines(args.baselines)
     stale = []
     for name, text in pages().items():
         path = ROOT / name

@@ -34,6 +34,7 @@ def copy_of_the_results(tmp_path, monkeypatch):
     monkeypatch.setattr(results_pages, "STUDIES", tmp_path / "tune")
     monkeypatch.setattr(results_pages, "RESULTS", tmp_path / "results")
     monkeypatch.setattr(results_pages, "RECORD", tmp_path / "results" / "reproduction")
+    monkeypatch.setattr(results_pages, "BASELINES", tmp_path / "results" / "baselines")
     return tmp_path
 
 
@@ -89,3 +90,21 @@ def test_a_folder_without_a_summary_is_refused_and_nothing_is_replaced(copy_of_t
     done = run_main(results_pages.main, ["--reproduction", str(tmp_path / "empty")])
     assert done.returncode == 1 and "holds no summary.json" in done.stderr
     assert sorted(p.name for p in (copy_of_the_results / "results").rglob("*")) == before
+
+
+def test_baselines_runs_are_recorded_with_their_rows_and_cpu_time(copy_of_the_results, tmp_path):
+    run = tmp_path / "ppo-barto"
+    run.mkdir()
+    (run / "report.md").write_text("## PPO\n")
+    (run / "seeds.csv").write_text("seed,seconds_to_solve,failures_to_solve,"
+                                   "first_lasted_failures,cpu_seconds\n0,100,3,,60.0\n"
+                                   "1,,,,120.0\n")
+    row = {"claim": "PPO solves", "reference": "the classic learners", "ours": "median > 6000 s",
+           "spread": "Q1 100 s", "seeds": 2, "trials": None, "verdict": "1/2 solved"}
+    (run / "summary.json").write_text(json.dumps({"rows": [row]}))
+    assert run_main(results_pages.main, ["--baselines", str(run)]).returncode == 0
+    page = (copy_of_the_results / "docs" / "results" / "baselines.md").read_text()
+    assert ("| [ppo-barto](baselines/ppo-barto/report.md) | PPO solves | median > 6000 s | "
+            "Q1 100 s | 2 | 1/2 solved | 3.0 |") in page
+    done = run_main(results_pages.main, ["--baselines", str(tmp_path / "nothing")])
+    assert done.returncode == 1 and "lacks report.md" in done.stderr
