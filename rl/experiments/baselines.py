@@ -256,7 +256,7 @@ def summary_rows(results):
     return [summary.row(
         f"{config.algorithm.upper()} ({settings}) solves the {config.task} task: its "
         f"deterministic policy lasts the limit from {TARGET_SHARE:.0%} of unseen starts",
-        "the classic learners on the same measure",
+        "none yet: the classic learners are not judged by this measure",
         f"median {shown(median)} of experience, {solved}/{len(seeds)} seeds",
         f"Q1 {shown(q1)}, Q3 {shown(q3)}", len(seeds), None, f"{solved}/{len(seeds)} solved")]
 
