@@ -160,7 +160,7 @@ def closed_as_at_exit():
     gc.collect()
     if "sqlalchemy" in sys.modules:
         engines = sys.modules["sqlalchemy"].engine.Engine
-        for engine in [o for o in gc.get_objects() if isinstance(o, engines)]:
+        for engine in [o for o in gc.get_objects() if issubclass(type(o), engines)]:
             engine.dispose()
 
 
