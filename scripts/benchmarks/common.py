@@ -51,6 +51,16 @@ def rate(fn, work, min_seconds=0.5, repeats=3):
     return best
 
 
+def env_rates(candidates, envs, quick):
+    """`interleaved_rates` of the candidates stepping vector environments `envs` (at the
+    quick or the full timing), closing every one of them afterwards, whatever happens."""
+    try:
+        return interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
+    finally:
+        for env in envs:
+            env.close()
+
+
 def stepper(step, actions):
     """A call that steps `step` with the next row of `actions` each time, round and round."""
     rows = itertools.cycle(actions)

@@ -28,7 +28,7 @@ import mujoco.batch
 import numpy as np
 
 import tasks
-from benchmarks.common import Comparison, interleaved_rates, stepper
+from benchmarks.common import Comparison, env_rates, stepper
 from tasks import cartpole
 from tasks import cartpole_logic as logic
 from tasks.cartpole_batch import CartPoleBatch
@@ -79,11 +79,7 @@ def compare(quick):
     envs.append(async_env)
     candidates["async"] = (ASYNC_WORKERS, stepper(
         async_env.step, rng.integers(0, 3, (100, ASYNC_WORKERS))))
-    try:
-        rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
-    finally:
-        for env in envs:
-            env.close()
+    rates = env_rates(candidates, envs, quick)
 
     rows = []
     for n in NUM_ENVS:

@@ -18,7 +18,7 @@ import gymnasium
 from gymnasium.vector import AutoresetMode
 import numpy as np
 
-from benchmarks.common import Comparison, interleaved_rates, stepper
+from benchmarks.common import Comparison, env_rates, stepper
 
 ENV_ID = "tasks/CartPoleBarto-v0"
 NUM_ENVS = (8, 64)
@@ -49,11 +49,7 @@ def compare(quick):
         vector.reset(seed=0)
         envs.append(vector)
         candidates["vector", n] = (n, stepper(vector.step, actions))
-    try:
-        rates = interleaved_rates(candidates, min_seconds=0.2 if quick else 0.5)
-    finally:
-        for env in envs:
-            env.close()
+    rates = env_rates(candidates, envs, quick)
     rows = []
     for n in NUM_ENVS:
         rows += [Comparison(f"SB3 VecEnv adapter n={n} vs DummyVecEnv of our envs (no target)",
