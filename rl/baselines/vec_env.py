@@ -70,8 +70,7 @@ class CartPoleVecEnv(VecEnv):
         actions, self._actions = self._actions, None
         observations, rewards, terminations, truncations, info = self.vector_env.step(actions)
         dones = terminations | truncations
-        infos = [{"TimeLimit.truncated": bool(truncations[i] and not terminations[i])}
-                 for i in range(self.num_envs)]
+        infos = [{"TimeLimit.truncated": cut} for cut in (truncations & ~terminations).tolist()]
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = info["final_obs"][i]
             self.reset_infos[i] = {}

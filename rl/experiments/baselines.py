@@ -22,6 +22,7 @@ Stable-Baselines3 is the baselines extra: this module imports it only when it ru
 
 import dataclasses
 import json
+import pathlib
 import time
 import typing
 
@@ -147,6 +148,11 @@ class Linear:
         return progress_remaining * self.start
 
 
+# A seed's row in seeds.csv and in a sweep's or a study's results.
+SEED_FIELDS = ("seed", "seconds_to_solve", "failures_to_solve", "first_lasted_failures",
+               "cpu_seconds")
+
+
 class Seed(typing.NamedTuple):
     """What one seed's learner did."""
 
@@ -157,10 +163,20 @@ class Seed(typing.NamedTuple):
     cpu_seconds: float
     checks: list                  # (steps, failures, share) of every check
 
+    @property
+    def seconds_to_solve(self):
+        """The simulated seconds of experience until a check passed (None: none did)."""
+        return None if self.solved_steps is None else self.solved_steps * CONTROL_TIMESTEP
 
-def _judge(config, seed, model, sim):
-    """The share of `config.starts` unseen starts from which `model`'s deterministic
-    policy lasts the task's limit."""
+    @property
+    def failures_to_solve(self):
+        """The failed training episodes until a check passed (None: none did)."""
+        return None if self.solved_steps is None else self.failures
+
+
+def _judge(model, sim):
+    """The share of the members of `sim` (a seed's unseen starts) from which `model`'s
+    deterministic policy lasts the task's limit."""
     from tasks.gym import as_observation
 
     def act(observation):
@@ -203,7 +219,7 @@ def run_seed(config, seed):
             if self.num_timesteps < state["next"]:
                 return True
             state["next"] += config.check_every
-            share = _judge(config, seed, self.model, sim)
+            share = _judge(self.model, sim)
             state["checks"].append((self.num_timesteps, state["failures"], share))
             if share >= TARGET_SHARE:
                 state["solved"] = self.num_timesteps
@@ -218,17 +234,8 @@ def run_seed(config, seed):
 
 def run_seeds(config, seeds):
     """One row per seed, for a sweep or a study (`rl.experiments.registry`'s "sb3")."""
-    rows = []
-    for seed in seeds:
-        result = run_seed(config, seed)
-        solved = result.solved_steps is not None
-        rows.append({"seed": seed,
-                     "seconds_to_solve": result.solved_steps * CONTROL_TIMESTEP
-                     if solved else None,
-                     "failures_to_solve": result.failures if solved else None,
-                     "first_lasted_failures": result.first_lasted_failures,
-                     "cpu_seconds": result.cpu_seconds})
-    return rows
+    return [{name: getattr(result, name) for name in SEED_FIELDS}
+            for result in (run_seed(config, seed) for seed in seeds)]
 
 
 def run(config, progress=None):
@@ -243,8 +250,7 @@ def run(config, progress=None):
 
 def summary_rows(results):
     config, seeds = results["config"], results["seeds"]
-    seconds = [s.solved_steps * CONTROL_TIMESTEP if s.solved_steps is not None else None
-               for s in seeds]
+    seconds = [s.seconds_to_solve for s in seeds]
     solved = sum(s is not None for s in seconds)
     q1, median, q3 = censored_quantiles(np.array([s or 0.0 for s in seconds]),
                                         np.array([s is not None for s in seconds]))
@@ -263,17 +269,16 @@ def summary_rows(results):
 
 def write(results, out):
     """seeds.csv, checks.csv, summary.json and report.md into `out`."""
-    import pathlib
-
     out = pathlib.Path(out)
     config, seeds = results["config"], results["seeds"]
-    io.write_csv_atomic(out / "seeds.csv", ("seed", "seconds_to_solve", "failures_to_solve",
-                                            "first_lasted_failures", "cpu_seconds"),
-                        [(s.seed, "" if s.solved_steps is None
-                          else f"{s.solved_steps * CONTROL_TIMESTEP:g}",
-                          "" if s.solved_steps is None else s.failures,
-                          "" if s.first_lasted_failures is None else s.first_lasted_failures,
-                          f"{s.cpu_seconds:.1f}") for s in seeds])
+
+    def cell(value, blank="", fmt=""):
+        return blank if value is None else format(value, fmt)
+
+    io.write_csv_atomic(out / "seeds.csv", SEED_FIELDS,
+                        [(s.seed, cell(s.seconds_to_solve, fmt="g"), cell(s.failures_to_solve),
+                          cell(s.first_lasted_failures), f"{s.cpu_seconds:.1f}")
+                         for s in seeds])
     io.write_csv_atomic(out / "checks.csv", ("seed", "steps", "failures", "share"),
                         [(s.seed, steps, failures, f"{share:.4f}")
                          for s in seeds for steps, failures, share in s.checks])
@@ -282,9 +287,8 @@ def write(results, out):
     table = markdown.table(
         ("seed", "experience to solve", "failures to solve", "failures before a training "
          "episode lasted", "CPU s"),
-        [(s.seed, "—" if s.solved_steps is None else f"{s.solved_steps * CONTROL_TIMESTEP:.0f} s",
-          "—" if s.solved_steps is None else s.failures,
-          "—" if s.first_lasted_failures is None else s.first_lasted_failures,
+        [(s.seed, "—" if s.seconds_to_solve is None else f"{s.seconds_to_solve:.0f} s",
+          cell(s.failures_to_solve, "—"), cell(s.first_lasted_failures, "—"),
           f"{s.cpu_seconds:.0f}") for s in seeds])
     settings = json.dumps({k: getattr(v, "start", v) for k, v in config.keywords().items()})
     text = (f"## {config.algorithm.upper()} on the {config.task} task\n\n"
