@@ -72,6 +72,18 @@ def seeds_from_text(text):
     return seeds
 
 
+def seeds_as_text(seeds):
+    """Seeds as report text, runs of consecutive seeds as first–last in the order given:
+    "3200–3215, 116–163" (the way back of `seeds_from_text`, with en dashes)."""
+    runs = []
+    for seed in seeds:
+        if runs and seed == runs[-1][1] + 1:
+            runs[-1][1] = seed
+        else:
+            runs.append([seed, seed])
+    return ", ".join(f"{a}–{b}" if b > a else f"{a}" for a, b in runs)
+
+
 class SeedRange:
     """For an experiment's config with the fields `seeds` (a count) and `first_seed`:
     `seed_list`, the seeds first_seed, ..., first_seed + seeds - 1 it runs, one batch."""

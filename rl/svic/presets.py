@@ -18,6 +18,8 @@ import json
 import pathlib
 import re
 
+from rl.common.seeds import seeds_as_text
+
 FOLDER = pathlib.Path(__file__).resolve().parent / "presets"
 _NAME = re.compile(r"[a-z][a-z0-9-]*\Z")
 
@@ -50,13 +52,7 @@ class Preset:
     def tuning_seeds(self):
         """The tuning seeds as report text: runs of consecutive seeds as first–last,
         in the order the provenance lists them ("3200–3215, 116–163")."""
-        runs = []
-        for seed in self.provenance["tuning_seeds"]:
-            if runs and seed == runs[-1][1] + 1:
-                runs[-1][1] = seed
-            else:
-                runs.append([seed, seed])
-        return ", ".join(f"{a}–{b}" if b > a else f"{a}" for a, b in runs)
+        return seeds_as_text(self.provenance["tuning_seeds"])
 
 
 @functools.cache

@@ -65,3 +65,10 @@ def test_a_config_s_seed_list_runs_from_its_first_seed():
     assert Config().seed_list == [10, 11, 12]
     assert Config(seeds=1, first_seed=0).seed_list == [0]
     assert [f.name for f in dataclasses.fields(Config)] == ["seeds", "first_seed"]   # no more
+
+
+def test_seeds_as_text_joins_runs_of_consecutive_seeds_in_order():
+    from rl.common.seeds import seeds_as_text
+
+    assert seeds_as_text([3200, 3201, 3202, 116, 117, 5]) == "3200–3202, 116–117, 5"
+    assert seeds_as_text(range(0, 64)) == "0–63"
