@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rl.common.seeds import SeedRange, parse_seeds, seeds_from_text
+from rl.common.seeds import SeedRange, parse_seeds, seeds_as_text, seeds_from_text
 
 
 def test_a_list_or_a_table_names_the_seeds():
@@ -68,7 +68,5 @@ def test_a_config_s_seed_list_runs_from_its_first_seed():
 
 
 def test_seeds_as_text_joins_runs_of_consecutive_seeds_in_order():
-    from rl.common.seeds import seeds_as_text
-
     assert seeds_as_text([3200, 3201, 3202, 116, 117, 5]) == "3200–3202, 116–117, 5"
     assert seeds_as_text(range(0, 64)) == "0–63"
