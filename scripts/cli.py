@@ -8,6 +8,7 @@ bare environment.
 """
 
 import argparse
+import contextlib
 import dataclasses
 import pathlib
 import re
@@ -158,6 +159,21 @@ class RunSteps:
         """The runs have all ended: the total is the steps they took."""
         self.bar.total = self.bar.n
         self.bar.refresh()
+
+
+@contextlib.contextmanager
+def run_steps_bar(time_limit):
+    """A progress bar over runs stepped together for up to `time_limit` s each, as
+    `rl.svic.evaluation` steps them: yields its `RunSteps`, and finishes it once the
+    block ends without an exception."""
+    from tqdm import tqdm
+
+    from tasks.cartpole_logic import CONTROL_TIMESTEP
+
+    with tqdm(desc="steps", unit="step", leave=False) as bar:
+        steps = RunSteps(bar, round(time_limit / CONTROL_TIMESTEP))
+        yield steps
+        steps.finish()
 
 
 def add_controller_flags(parser, trained=False, seed_also=""):

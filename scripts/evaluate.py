@@ -19,7 +19,6 @@ import math
 import cli
 from rl.common import io
 from rl.svic import evaluation
-from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 
 def json_out(text):
@@ -48,14 +47,10 @@ def main(argv=None):
     controller = cli.load_controller(parser, args, trained=True)
     config, (seed,), _ = controller.policies
     limit = config.time_limit if args.time_limit is None else args.time_limit
-    from tqdm import tqdm
-
     try:
-        with tqdm(desc="steps", unit="step", leave=False) as bar:
-            steps = cli.RunSteps(bar, round(limit / CONTROL_TIMESTEP))
+        with cli.run_steps_bar(limit) as steps:
             result = evaluation.evaluate(*controller.policies, starts=args.starts,
                                          time_limit=limit, progress=steps)
-            steps.finish()
     except KeyboardInterrupt:
         raise cli.Interrupted("nothing was written" if args.out else "") from None
     lasted, share = int(result.balanced.sum()), float(result.share[0])

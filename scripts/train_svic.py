@@ -33,7 +33,6 @@ from rl.experiments import markdown, training
 from rl.svic import SVICConfig, presets
 from rl.svic.trials import DONE
 from rl.svic.watching import SeedStream
-from tasks.cartpole_logic import CONTROL_TIMESTEP
 
 FIRST = object()     # --watch without a seed: the run's first
 
@@ -211,11 +210,9 @@ def evaluate(p, args):
     except ValueError as error:
         p.error(str(error))
     limit = config.time_limit if args.eval_time_limit is None else args.eval_time_limit
-    with tqdm(desc="steps", unit="step", leave=False) as bar:
-        steps = cli.RunSteps(bar, round(limit / CONTROL_TIMESTEP))     # every start's steps
+    with cli.run_steps_bar(limit) as steps:      # every start's steps
         rows = training.evaluate_run(args.evaluate, starts=args.starts,
                                      time_limit=args.eval_time_limit, progress=steps)
-        steps.finish()
     path = training.write_evaluation(rows, args.evaluate / training.EVALUATION)
     names = [name for name in POLICY_NAMES if f"{name}_share" in rows[0]]
     print(f"share of {args.starts} unseen starts per seed that last {limit:g} s "
