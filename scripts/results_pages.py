@@ -15,6 +15,7 @@ summary.json, figures and tables) in docs/results/reproduction/, replacing the o
 `--baselines RUN...` records runs of scripts/baselines.py in docs/results/baselines/RUN.
 """
 
+import contextlib
 import csv
 import json
 import pathlib
@@ -250,13 +251,25 @@ def record_baselines(runs):
             raise SystemExit(f"results_pages.py: {run} lacks {', '.join(missing)}: not a "
                              "finished scripts/baselines.py run directory")
     for run in map(pathlib.Path, runs):
-        staged = BASELINES / f"{run.name}.new"
+        with replacing(BASELINES / run.name) as staged:
+            for name in BASELINE_FILES:
+                shutil.copyfile(run / name, staged / name)
+
+
+@contextlib.contextmanager
+def replacing(folder):
+    """A new folder to fill, which replaces `folder` whole once the block ends without an
+    exception (and is dropped if it raises): a record is never half written."""
+    staged = folder.with_name(folder.name + ".new")
+    shutil.rmtree(staged, ignore_errors=True)
+    staged.mkdir(parents=True)
+    try:
+        yield staged
+    except BaseException:
         shutil.rmtree(staged, ignore_errors=True)
-        staged.mkdir(parents=True)
-        for name in BASELINE_FILES:
-            shutil.copyfile(run / name, staged / name)
-        shutil.rmtree(BASELINES / run.name, ignore_errors=True)
-        staged.rename(BASELINES / run.name)
+        raise
+    shutil.rmtree(folder, ignore_errors=True)
+    staged.rename(folder)
 
 
 def record(run):
@@ -265,18 +278,14 @@ def record(run):
     if not (run / "summary.json").is_file():
         raise SystemExit(f"results_pages.py: {run} holds no summary.json: not a finished "
                          "`make reproduce` output directory")
-    staged = RECORD.with_name(RECORD.name + ".new")
-    shutil.rmtree(staged, ignore_errors=True)
-    staged.mkdir(parents=True)
-    shutil.copyfile(run / "summary.json", staged / "summary.json")
-    for section in sorted(p for p in run.iterdir() if (p / "report.md").is_file()):
-        (staged / section.name).mkdir()
-        linked = LINK.findall((section / "report.md").read_text())
-        for name in (*RECORDED, *linked):
-            if (section / name).is_file():
-                shutil.copyfile(section / name, staged / section.name / name)
-    shutil.rmtree(RECORD, ignore_errors=True)
-    staged.rename(RECORD)
+    with replacing(RECORD) as staged:
+        shutil.copyfile(run / "summary.json", staged / "summary.json")
+        for section in sorted(p for p in run.iterdir() if (p / "report.md").is_file()):
+            (staged / section.name).mkdir()
+            linked = LINK.findall((section / "report.md").read_text())
+            for name in (*RECORDED, *linked):
+                if (section / name).is_file():
+                    shutil.copyfile(section / name, staged / section.name / name)
 
 
 def pages():
