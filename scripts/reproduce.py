@@ -182,21 +182,6 @@ def summary_rows(names, done):
             for row in summary.read(done[name][0])]
 
 
-def _cell(text):
-    return str(text).replace("|", "\\|").replace("\n", " ")
-
-
-def summary_table(rows):
-    """REPORT.md's first table: every claim with the reference, ours, its spread over
-    seeds and the verdict."""
-    lines = [f"| {row['section']} | {_cell(row['claim'])} | {_cell(row['reference'])} "
-             f"| {_cell(row['ours'])} | {_cell(row['spread'])} | {row['seeds'] or '—'} "
-             f"| {'—' if row['trials'] is None else row['trials']} | **{_cell(row['verdict'])}** |"
-             for row in rows]
-    return "\n".join(["| section | claim | reference | ours | spread over seeds | seeds "
-                      "| trials | verdict |", "|---|---|---|---|---|---|---|---|", *lines])
-
-
 def _cpu_seconds():
     """CPU seconds of this process and of its children that have ended."""
     own, children = (resource.getrusage(who) for who in
@@ -376,7 +361,7 @@ def main(argv=None):
         "machine": platform.machine()})
     text = header(names, timings, wall, args.jobs, not args.full_benchmark)
     path = io.write_text_atomic(args.out / "REPORT.md", "\n".join([
-        TITLE, "", summary_table(rows), "", text, *sections]))
+        TITLE, "", summary.table(rows), "", text, *sections]))
     print(f"wrote {path}")
     return path
 

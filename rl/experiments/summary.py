@@ -69,6 +69,22 @@ def read(run_dir):
     return rows
 
 
+def _cell(text):
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def table(rows):
+    """The claims table of `rows`, each with its "section" (REPORT.md's first table and the
+    results page's): the reference, ours, its spread over seeds and the verdict; "—" for
+    the seeds of an exact result and the trials where none apply."""
+    lines = [f"| {row['section']} | {_cell(row['claim'])} | {_cell(row['reference'])} "
+             f"| {_cell(row['ours'])} | {_cell(row['spread'])} | {row['seeds'] or '—'} "
+             f"| {'—' if row['trials'] is None else row['trials']} | **{_cell(row['verdict'])}** |"
+             for row in rows]
+    return "\n".join(["| section | claim | reference | ours | spread over seeds | seeds "
+                      "| trials | verdict |", "|---|---|---|---|---|---|---|---|", *lines])
+
+
 def quartiles(q1, q3, share=None, fmt=None, unit=""):
     """The spread of a median: "quartiles a–b" (a quartile beyond the budget, inf, as
     "—", said once), and the share balanced where given."""

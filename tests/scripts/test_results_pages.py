@@ -80,7 +80,7 @@ def test_a_reproduction_is_recorded_with_its_summary_rows(copy_of_the_results, t
     record = copy_of_the_results / "results" / "reproduction"
     assert sorted(p.name for p in (record / "barto").iterdir()) == ["ecdf.png", "report.md"]
     page = (copy_of_the_results / "docs" / "results" / "reproduction.md").read_text()
-    assert "| barto | ASE/ACE learns | pole.c | 83% | Q1 47 | 32 | 100 | holds |" in page
+    assert "| barto | ASE/ACE learns | pole.c | 83% | Q1 47 | 32 | 100 | **holds** |" in page
     assert "[barto](reproduction/barto/report.md)" in page and "10.0 minutes" in page
 
 

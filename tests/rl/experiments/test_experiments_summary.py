@@ -49,3 +49,10 @@ def test_quartiles_read_beyond_the_budget_as_a_dash():
     assert summary.quartiles(float("inf"), float("inf"), 0.0) == (
         "quartiles beyond the budget; 0% balanced")
     assert summary.quartiles(1.5, 2.25, unit=" s") == "quartiles 1.5 s–2.25 s"
+
+
+def test_the_claims_table_escapes_cells_and_dashes_what_does_not_apply():
+    rows = [{**summary.row("a | b", "ref", "1", "exact", 0, None, "holds"), "section": "s"}]
+    lines = summary.table(rows).splitlines()
+    assert lines[0].startswith("| section | claim |") and len(lines) == 3
+    assert lines[2] == "| s | a \\| b | ref | 1 | exact | — | — | **holds** |"
