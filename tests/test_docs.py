@@ -256,7 +256,9 @@ def test_every_reference_into_the_packages_exists(page, reference):
     for split in range(len(parts), 0, -1):
         try:
             found = importlib.import_module(".".join(parts[:split]))
-        except ModuleNotFoundError:
+        except ModuleNotFoundError as error:
+            if error.name.split(".")[0] not in ("rl", "tasks"):   # the lab's module needs it
+                pytest.skip(f"{reference} needs {error.name}, an extra not installed")
             continue
         for part in parts[split:]:
             assert hasattr(found, part), f"{page}: {reference}: {found!r} has no {part}"
